@@ -1,0 +1,99 @@
+"""Input validation at the public API boundary.
+
+Every check runs on *concrete* values (Python floats, NumPy or JAX arrays that are not tracers) and
+raises ``ValueError`` naming the argument, the offending value and the allowed range. Under
+``jit``/``vmap``/``grad`` the values are tracers and the checks are skipped: the jitted inner
+functions (``*_internal``, ``residual``) assume already-validated, finite, internally-united input.
+"""
+
+from __future__ import annotations
+
+import math
+
+import jax
+import numpy as np
+
+
+def _is_tracer(value) -> bool:
+    leaves = jax.tree_util.tree_leaves(value)
+    return any(isinstance(leaf, jax.core.Tracer) for leaf in leaves)
+
+
+def _as_array(name: str, value) -> np.ndarray | None:
+    if _is_tracer(value):
+        return None
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{name} must be a number (or array of numbers), got {value!r}") from exc
+    return arr
+
+
+def _show(arr: np.ndarray) -> str:
+    if arr.ndim == 0:
+        return f"{float(arr):g}"
+    return np.array2string(arr, precision=6, threshold=8)
+
+
+def check_finite(name: str, value, unit: str = ""):
+    """Raise ``ValueError`` if ``value`` contains NaN or +-inf. Returns ``value`` unchanged."""
+    arr = _as_array(name, value)
+    if arr is not None and not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} must be finite, got {_show(arr)} {unit}".rstrip())
+    return value
+
+
+def check_range(
+    name: str,
+    value,
+    lo: float = -math.inf,
+    hi: float = math.inf,
+    unit: str = "",
+    lo_inclusive: bool = True,
+    hi_inclusive: bool = True,
+):
+    """Raise ``ValueError`` unless every entry of ``value`` is finite and lies in the interval.
+
+    The message reads e.g. ``"Ri = -1 mm is outside the allowed range (0, inf) mm"``.
+    """
+    arr = _as_array(name, value)
+    if arr is None:
+        return value
+    check_finite(name, arr, unit)
+    ok_lo = arr >= lo if lo_inclusive else arr > lo
+    ok_hi = arr <= hi if hi_inclusive else arr < hi
+    if not np.all(ok_lo & ok_hi):
+        bad = arr[~(ok_lo & ok_hi)] if arr.ndim else arr
+        interval = f"{'[' if lo_inclusive else '('}{lo:g}, {hi:g}{']' if hi_inclusive else ')'}"
+        u = f" {unit}" if unit else ""
+        raise ValueError(
+            f"{name} = {_show(np.asarray(bad))}{u} is outside the allowed range {interval}{u}"
+        )
+    return value
+
+
+def check_positive(name: str, value, unit: str = ""):
+    """``value`` > 0 and finite."""
+    return check_range(name, value, 0.0, math.inf, unit, lo_inclusive=False)
+
+
+def check_nonnegative(name: str, value, unit: str = ""):
+    """``value`` >= 0 and finite."""
+    return check_range(name, value, 0.0, math.inf, unit)
+
+
+def check_fibre_angle(name: str, value_deg):
+    """Fibre angle from the hoop direction, degrees, |alpha| <= 90."""
+    return check_range(name, value_deg, -90.0, 90.0, "deg")
+
+
+def check_less(name_a: str, a, name_b: str, b, unit: str = ""):
+    """Require a < b (e.g. Ri < Ro)."""
+    aa, bb = _as_array(name_a, a), _as_array(name_b, b)
+    if aa is None or bb is None:
+        return
+    if not np.all(aa < bb):
+        u = f" {unit}" if unit else ""
+        raise ValueError(
+            f"{name_a} = {_show(aa)}{u} must be smaller than {name_b} = {_show(bb)}{u}"
+        )

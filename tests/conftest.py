@@ -1,0 +1,5 @@
+import jax
+
+jax.config.update("jax_enable_x64", True)
+
+import softjax  # noqa: E402,F401

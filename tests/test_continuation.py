@@ -1,0 +1,43 @@
+"""Warm-started paths and first-maximum refinement on a problem with a known fold."""
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from softjax.continuation import first_maximum, path
+
+
+def residual(y, s):
+    # displacement-controlled: unknown load y[0] at control s; load(s) = s * exp(-s), max at s=1
+    return jnp.array([y[0] - s * jnp.exp(-s)])
+
+
+def test_path_and_first_maximum():
+    s = jnp.linspace(0.0, 3.0, 31)
+    sols = path(residual, jnp.zeros(1), jnp.array(0.0), lambda a, v: v, s)
+    assert bool(jnp.all(sols.converged))
+    loads = sols.y[:, 0]
+    np.testing.assert_allclose(loads, s * jnp.exp(-s), atol=1e-12)
+
+    def load_of(v):
+        from softjax.solver import solve
+
+        sol = solve(residual, jnp.zeros(1), v)
+        return sol.y[0], sol.y, sol.converged
+
+    lp = jax.jit(first_maximum, static_argnums=0)(load_of, s, loads, sols.converged)
+    assert bool(lp.found)
+    np.testing.assert_allclose(lp.control, 1.0, atol=1e-9)
+    np.testing.assert_allclose(lp.load, np.exp(-1.0), rtol=1e-12)
+
+
+def test_monotone_path_reports_no_maximum():
+    s = jnp.linspace(0.0, 0.9, 10)
+    sols = path(residual, jnp.zeros(1), jnp.array(0.0), lambda a, v: v, s)
+
+    def load_of(v):
+        return v * jnp.exp(-v), jnp.zeros(1), jnp.array(True)
+
+    lp = first_maximum(load_of, s, sols.y[:, 0], sols.converged)
+    assert not bool(lp.found)
+    np.testing.assert_allclose(lp.load, 0.9 * np.exp(-0.9), rtol=1e-12)

@@ -1,0 +1,78 @@
+"""The shared root solve: convergence, flags, implicit derivatives vs unrolled Newton and finite
+differences, jit and vmap."""
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from softjax.solver import SolverOptions, solve, solve_unrolled
+
+
+def residual(y, args):
+    # x^3 + a x - b = 0 coupled with y2 = sin(x) * c  (unique root for a > 0)
+    a, b, c = args
+    return jnp.array([y[0] ** 3 + a * y[0] - b, y[1] - c * jnp.sin(y[0])])
+
+
+ARGS = (jnp.array(1.5), jnp.array(2.0), jnp.array(0.7))
+
+
+def test_converges_to_root_with_flags():
+    sol = solve(residual, jnp.zeros(2), ARGS)
+    assert bool(sol.converged)
+    assert float(sol.residual_norm) < 1e-12
+    assert 0 < int(sol.iterations) < 20
+    np.testing.assert_allclose(residual(sol.y, ARGS), 0.0, atol=1e-12)
+
+
+def test_nonconvergence_is_flagged():
+    # x^2 + 1 = 0 has no real root
+    def r(y, args):
+        return y**2 + args
+
+    sol = solve(r, jnp.array([0.3]), jnp.array(1.0), SolverOptions(max_iter=30))
+    assert not bool(sol.converged)
+    assert float(sol.residual_norm) > 0.5
+
+
+def test_implicit_gradient_matches_fd_and_unrolled():
+    def x_of(args, which):
+        f = solve if which == "implicit" else solve_unrolled
+        return f(residual, jnp.array([1.0, 0.0]), args).y
+
+    J_imp = jax.jacobian(lambda a: x_of(a, "implicit"))(ARGS)
+    J_unr = jax.jacobian(lambda a: x_of(a, "unrolled"))(ARGS)
+    J_fwd = jax.jacfwd(lambda a: x_of(a, "implicit"))(ARGS)
+    h = 1e-6
+    for k in range(3):
+        up = list(ARGS)
+        dn = list(ARGS)
+        up[k] = up[k] + h
+        dn[k] = dn[k] - h
+        fd = (x_of(tuple(up), "implicit") - x_of(tuple(dn), "implicit")) / (2 * h)
+        np.testing.assert_allclose(J_imp[k], fd, rtol=1e-7, atol=1e-10)
+        np.testing.assert_allclose(J_unr[k], J_imp[k], rtol=1e-10, atol=1e-12)
+        np.testing.assert_allclose(J_fwd[k], J_imp[k], rtol=1e-10, atol=1e-12)
+
+
+def test_jit_and_vmap():
+    bs = jnp.linspace(0.5, 4.0, 7)
+
+    @jax.jit
+    def root(b):
+        return solve(residual, jnp.zeros(2), (ARGS[0], b, ARGS[2]))
+
+    sols = jax.vmap(root)(bs)
+    assert bool(jnp.all(sols.converged))
+    for b, y in zip(bs, sols.y):
+        np.testing.assert_allclose(y[0] ** 3 + 1.5 * y[0], b, rtol=1e-12)
+    g = jax.vmap(jax.grad(lambda b: root(b).y[0]))(bs)
+    x = sols.y[:, 0]
+    np.testing.assert_allclose(g, 1.0 / (3 * x**2 + 1.5), rtol=1e-10)
+
+
+@pytest.mark.parametrize("start", [-5.0, 0.0, 10.0])
+def test_damping_reaches_root_from_far(start):
+    sol = solve(residual, jnp.array([start, 0.0]), ARGS)
+    assert bool(sol.converged)
