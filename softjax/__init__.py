@@ -5,13 +5,18 @@ boundary: mm, kPa, degrees; internally mm, MPa, radians (:mod:`softjax.units`).
 """
 
 from . import _config  # noqa: F401  (enables float64 before anything else)
-from . import continuation, kinematics, materials, quantity, solver, units, validation
+from . import continuation, errors, kinematics, materials, quantity, solver, units, validation
 from .materials import HGO, LIBRARY, LinearFibre, Material, NeoHookean, get_material, material_names
+from .errors import ConvergenceError, DesignFileError, LimitPointError
 from .solver import Solution, SolverOptions, solve
 
 __version__ = "0.1.0"
 
 __all__ = [
+    "ConvergenceError",
+    "DesignFileError",
+    "LimitPointError",
+    "errors",
     "HGO",
     "LIBRARY",
     "LinearFibre",

@@ -1,0 +1,24 @@
+"""Exceptions raised by the eager (user-unit) API. Batched/jitted code returns flags instead."""
+
+
+class SoftjaxError(Exception):
+    """Base class of softjax's own errors."""
+
+
+class ConvergenceError(SoftjaxError, RuntimeError):
+    """A root solve did not converge; the message gives the residual norm and iterations."""
+
+
+class LimitPointError(SoftjaxError, ValueError):
+    """The requested load lies above a limit point: no equilibrium on the loaded branch.
+
+    ``limit`` holds the limit load in user units (kPa) when known.
+    """
+
+    def __init__(self, message: str, limit: float | None = None):
+        super().__init__(message)
+        self.limit = limit
+
+
+class DesignFileError(SoftjaxError, ValueError):
+    """A design file is malformed; the message names the file and the key."""
