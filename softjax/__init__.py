@@ -4,10 +4,19 @@ Importing softjax enables float64 in JAX (see :mod:`softjax._config`). Units at 
 boundary: mm, kPa, degrees; internally mm, MPa, radians (:mod:`softjax.units`).
 """
 
-from . import _config  # noqa: F401  (enables float64 before anything else)
-from . import continuation, errors, kinematics, materials, quantity, solver, units, validation
-from .materials import HGO, LIBRARY, LinearFibre, Material, NeoHookean, get_material, material_names
+from . import (
+    _config,  # noqa: F401  (enables float64 before anything else)
+    continuation,
+    errors,
+    kinematics,
+    materials,
+    quantity,
+    solver,
+    units,
+    validation,
+)
 from .errors import ConvergenceError, DesignFileError, LimitPointError
+from .materials import HGO, LIBRARY, LinearFibre, Material, NeoHookean, get_material, material_names
 from .solver import Solution, SolverOptions, solve
 
 __version__ = "0.1.0"

@@ -13,7 +13,8 @@ A *path* solves ``residual(y, set_param(args, s)) = 0`` for a sequence of values
 
 from __future__ import annotations
 
-from typing import Any, Callable, NamedTuple
+from collections.abc import Callable
+from typing import Any, NamedTuple
 
 import jax
 import jax.numpy as jnp

@@ -11,7 +11,8 @@ Source: MODELS.md section 1 (Connolly 2018, eqs. A.8, A.12, B.9).
 
 from __future__ import annotations
 
-from typing import Callable, NamedTuple
+from collections.abc import Callable
+from typing import NamedTuple
 
 import jax.numpy as jnp
 

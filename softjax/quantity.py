@@ -11,12 +11,12 @@ deformation, ``sigma_i + p = lambda_i dW/dlambda_i``, equal to the invariant for
 
 from __future__ import annotations
 
-from typing import Callable
+from collections.abc import Callable
 
 import jax
 import jax.numpy as jnp
 
-from .kinematics import first_invariant, fibre_invariants, fibre_vectors, left_cauchy_green
+from .kinematics import fibre_invariants, fibre_vectors, first_invariant, left_cauchy_green
 
 
 def invariant_derivatives(energy: Callable, I1, I4, params):

@@ -30,8 +30,8 @@ def _as_array(name: str, value) -> np.ndarray | None:
 
 
 def _show(arr: np.ndarray) -> str:
-    if arr.ndim == 0:
-        return f"{float(arr):g}"
+    if arr.size == 1:
+        return f"{float(arr.reshape(())):g}"
     return np.array2string(arr, precision=6, threshold=8)
 
 
@@ -64,7 +64,9 @@ def check_range(
     ok_hi = arr <= hi if hi_inclusive else arr < hi
     if not np.all(ok_lo & ok_hi):
         bad = arr[~(ok_lo & ok_hi)] if arr.ndim else arr
-        interval = f"{'[' if lo_inclusive else '('}{lo:g}, {hi:g}{']' if hi_inclusive else ')'}"
+        left = "[" if lo_inclusive and math.isfinite(lo) else "("
+        right = "]" if hi_inclusive and math.isfinite(hi) else ")"
+        interval = f"{left}{lo:g}, {hi:g}{right}"
         u = f" {unit}" if unit else ""
         raise ValueError(
             f"{name} = {_show(np.asarray(bad))}{u} is outside the allowed range {interval}{u}"
