@@ -70,15 +70,17 @@ def _newton(f, y0, opts: SolverOptions):
         return jnp.sqrt(jnp.sum(r * r))
 
     r0 = f(y0)
+    J0 = jnp.zeros((y0.shape[0], y0.shape[0]), y0.dtype) + jnp.eye(y0.shape[0], dtype=y0.dtype)
 
     def cond(c):
-        y, r, it = c
+        y, r, it, _ = c
         rn = norm(r)
         return (rn > opts.tol) & (it < opts.max_iter) & jnp.isfinite(rn)
 
     def body(c):
-        y, r, it = c
-        dy = -jnp.linalg.solve(_jac(f, y), r)
+        y, r, it, _ = c
+        J = _jac(f, y)
+        dy = -jnp.linalg.solve(J, r)
         dy = jnp.where(jnp.all(jnp.isfinite(dy)), dy, jnp.zeros_like(dy))
         rn = norm(r)
 
@@ -93,12 +95,13 @@ def _newton(f, y0, opts: SolverOptions):
             return t, f(y + t * dy), k + 1
 
         t, r_new, _ = jax.lax.while_loop(ls_cond, ls_body, (1.0, f(y + dy), 0))
-        return y + t * dy, r_new, it + 1
+        return y + t * dy, r_new, it + 1, J
 
-    y, r, it = jax.lax.while_loop(cond, body, (y0, r0, 0))
-    # one polishing step past the tolerance (quadratic convergence: near machine precision),
-    # kept only if it lowers the residual
-    y_p = y - jnp.linalg.solve(_jac(f, y), r)
+    y, r, it, J = jax.lax.while_loop(cond, body, (y0, r0, 0, J0))
+    # one polishing (chord) step past the tolerance with the last Jacobian (no new Jacobian is
+    # formed; near the root it brings the residual close to machine precision), kept only if it
+    # lowers the residual
+    y_p = y - jnp.linalg.solve(J, r)
     r_p = f(y_p)
     better = jnp.isfinite(norm(r_p)) & (norm(r_p) < norm(r))
     y = jnp.where(better, y_p, y)

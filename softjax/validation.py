@@ -59,15 +59,16 @@ def check_range(
     arr = _as_array(name, value)
     if arr is None:
         return value
-    check_finite(name, arr, unit)
+    left = "[" if lo_inclusive and math.isfinite(lo) else "("
+    right = "]" if hi_inclusive and math.isfinite(hi) else ")"
+    interval = f"{left}{lo:g}, {hi:g}{right}"
+    u = f" {unit}" if unit else ""
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} = {_show(arr)}{u} is not finite; allowed range {interval}{u}")
     ok_lo = arr >= lo if lo_inclusive else arr > lo
     ok_hi = arr <= hi if hi_inclusive else arr < hi
     if not np.all(ok_lo & ok_hi):
         bad = arr[~(ok_lo & ok_hi)] if arr.ndim else arr
-        left = "[" if lo_inclusive and math.isfinite(lo) else "("
-        right = "]" if hi_inclusive and math.isfinite(hi) else ")"
-        interval = f"{left}{lo:g}, {hi:g}{right}"
-        u = f" {unit}" if unit else ""
         raise ValueError(
             f"{name} = {_show(np.asarray(bad))}{u} is outside the allowed range {interval}{u}"
         )

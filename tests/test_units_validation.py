@@ -36,7 +36,7 @@ def test_messages_name_argument_value_and_range():
         check_positive("Ri", -1.0, "mm")
     with pytest.raises(ValueError, match=r"alpha = 95 deg .*\[-90, 90\]"):
         check_fibre_angle("alpha", [10.0, 95.0])
-    with pytest.raises(ValueError, match="must be finite"):
+    with pytest.raises(ValueError, match=r"P = nan kPa is not finite; allowed range \[0, 100\] kPa"):
         check_range("P", float("nan"), 0, 100, "kPa")
     with pytest.raises(ValueError, match="Ri = 3 mm must be smaller than Ro = 2 mm"):
         check_less("Ri", 3.0, "Ro", 2.0, "mm")

@@ -1,0 +1,280 @@
+"""Fibre-reinforced tube (MODELS.md section 2): identities, symmetries, energy form, magic angle,
+implicit derivatives, blocked states, batching, input validation."""
+
+import functools
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from softjax import tube
+from softjax.solver import solve_unrolled
+from softjax.tube_model import (
+    energy_gradient,
+    physical,
+    potential_energy,
+    residual_function,
+    scaled,
+    unknowns,
+    wall_integrals,
+)
+
+KPA = 1e-3  # MPa
+P2 = tube.make_params((40.0, -25.0))  # asymmetric two-family tube: twists, used for most checks
+SYM = tube.make_params((40.0, -40.0))
+ONE = tube.make_params((30.0,))
+# the single family as two coincident half-density families (same physics, see test below): lets
+# the batched checks share one compiled (n_fam = 2) program
+ONE2 = ONE._replace(alpha=jnp.concatenate([ONE.alpha, ONE.alpha]), density=ONE.density / 2)
+
+SOLVE = jax.jit(tube.solve, static_argnames=("mode", "opts", "quad"))
+N_BATCH = 8
+_BATCH = {m: jax.jit(jax.vmap(lambda p, P, c, m=m: tube.solve(p, P, m, c))) for m in tube.MODES}
+_REF = jax.jit(jax.vmap(lambda p, P: tube.solve(p, P, quad=(40, 8))))
+
+
+def _stack(params):
+    return jax.tree_util.tree_map(lambda *x: jnp.stack([jnp.asarray(v, float) for v in x]), *params)
+
+
+def many(mode, params, pressures, constraints=None, fn=None):
+    """Batched solves of (params[i], pressures[i]) padded to N_BATCH (one compile per mode)."""
+    n = len(params)
+    pad = N_BATCH - n
+    params = list(params) + [params[-1]] * pad
+    pressures = jnp.asarray(list(pressures) + [pressures[-1]] * pad, float)
+    cs = jnp.asarray(list(constraints if constraints is not None else [1.0 * (mode != "blocked_twist")] * n)
+                     + [0.0] * pad, float)
+    out = (fn or _BATCH[mode])(_stack(params), pressures, *(() if fn else (cs,)))
+    return jax.tree_util.tree_map(lambda x: x[:n], out)
+
+
+def test_reference_state_at_zero_pressure():
+    for s, p in ((SOLVE(P2, 0.0), P2), (SOLVE(ONE, 0.0), ONE)):
+        assert bool(s.converged) and bool(s.on_loaded_branch)
+        assert abs(float(s.lambda_z) - 1.0) < 1e-14
+        assert abs(float(s.ri) - p.Ri) < 1e-13
+        assert abs(float(s.tau)) < 1e-14
+    b = many("free", [SYM, ONE2, P2], [0.0, 0.0, 0.0])
+    np.testing.assert_allclose(b.lambda_z, 1.0, atol=1e-14)
+    np.testing.assert_allclose(b.ri, 6.35, atol=1e-13)
+    np.testing.assert_allclose(b.tau, 0.0, atol=1e-14)
+
+
+def test_twist_signs():
+    one = SOLVE(ONE, 20 * KPA)
+    flipped = SOLVE(ONE._replace(alpha=-ONE.alpha), 20 * KPA)
+    b = many("free", [SYM, P2, P2._replace(alpha=-P2.alpha)], [20 * KPA] * 3)
+    assert bool(one.converged & flipped.converged) and bool(jnp.all(b.converged))
+    assert float(one.tau) < -1e-3  # single family at +alpha: tau < 0
+    np.testing.assert_allclose(flipped.tau, -one.tau, rtol=1e-12)
+    np.testing.assert_allclose(flipped.lambda_z, one.lambda_z, rtol=1e-13)
+    assert abs(float(b.tau[0])) < 1e-14  # +-alpha: no twist
+    assert float(b.tau[1]) < 0 and abs(float(b.tau[1] + b.tau[2])) < 1e-13
+
+
+def test_single_family_equals_two_coincident_half_density_families():
+    a, b = SOLVE(ONE, 15 * KPA), many("free", [ONE2], [15 * KPA])
+    for f in ("lambda_z", "ri", "tau"):
+        np.testing.assert_allclose(getattr(a, f), getattr(b, f)[0], rtol=1e-11)
+
+
+GRAD_PI = jax.jit(jax.grad(potential_energy, argnums=(0, 1, 2)))
+WALL = jax.jit(wall_integrals)
+
+
+def _grad_pi_scaled(p, lam, ri, tau, P):
+    g = GRAD_PI(lam, ri, tau, P, p)
+    mu, Ri = p.mu, p.Ri
+    return np.array([g[0] / (mu * Ri**2), g[1] / (mu * Ri), g[2] / (mu * Ri**3)])
+
+
+def test_energy_gradient_vanishes_at_free_state():
+    P = 25 * KPA
+    b = many("free", [P2, ONE2], [P, P])
+    worst = 0.0
+    for i, p in enumerate((P2, ONE2)):
+        g = _grad_pi_scaled(p, b.lambda_z[i], b.ri[i], b.tau[i], P)
+        worst = max(worst, np.max(np.abs(g)))
+    print("max |grad Pi| / natural scale at solved free states:", worst)
+    assert worst < 1e-8
+
+
+def test_residuals_are_energy_gradient_combination():
+    # exact at any state: dPi/dlam = R2 + pi ri^2 R1 + tau R3, dPi/dri = 2 pi lam ri R1, dPi/dtau = lam R3
+    rng = np.random.default_rng(1)
+    for _ in range(3):
+        lam, ri, tau, P = 1 + 0.2 * rng.standard_normal(), 6.35 * (1 + 0.3 * rng.random()), \
+            0.03 * rng.standard_normal(), 0.02 * rng.random()
+        radial, R2, R3 = WALL(lam, ri, tau, P2)
+        R1 = radial - P
+        g = GRAD_PI(lam, ri, tau, P, P2)
+        combo = [R2 + np.pi * ri**2 * R1 + tau * R3, 2 * np.pi * lam * ri * R1, lam * R3]
+        scale = [P2.mu * P2.Ri**2, P2.mu * P2.Ri, P2.mu * P2.Ri**3]
+        for gi, ci, si in zip(g, combo, scale):
+            assert abs(float(gi - ci)) < 1e-11 * si
+        assert max(abs(float(c)) / s for c, s in zip(combo, scale)) > 1e-3  # non-trivial state
+
+
+def test_stability_hessian_is_energy_hessian():
+    v = scaled(1.1, 7.3, -0.02, 0.02, P2)
+
+    def pi_scaled(y):
+        lam, ri, tau, P = physical(v.at[:3].set(y), P2)
+        return potential_energy(lam, ri, tau, P, P2) / (P2.mu * P2.Ri**2)
+
+    H_energy = jax.jit(jax.hessian(pi_scaled))(v[:3])
+    H_resid = jax.jit(jax.jacfwd(lambda y: energy_gradient(v.at[:3].set(y), P2)))(v[:3])
+    np.testing.assert_allclose(H_resid, H_energy, rtol=1e-9, atol=1e-11 * np.abs(H_energy).max())
+
+
+def test_quadrature_default_matches_high_order_reference():
+    ps, Ps = [P2, ONE2, SYM], [40 * KPA, 30 * KPA, 60 * KPA]
+    a, b = many("free", ps, Ps), many("free", ps, Ps, fn=_REF)
+    assert bool(jnp.all(a.converged & b.converged))
+    worst = 0.0
+    for f in ("lambda_z", "ri", "tau"):
+        x, y = np.asarray(getattr(a, f)), np.asarray(getattr(b, f))
+        worst = max(worst, np.max(np.abs(x - y) / np.maximum(np.abs(y), 1e-3)))
+    print(f"quadrature {tube.QUAD} vs (40, 8): max relative difference", worst)
+    assert worst < 1e-10
+
+
+@functools.cache
+def _lambda_and_slope():
+    def g(a, mu):
+        p = SYM._replace(alpha=jnp.stack([a, -a]), mu=mu)
+        return tube.solve(p, 10 * KPA).lambda_z - 1.0
+
+    return jax.jit(jax.value_and_grad(g))
+
+
+@pytest.mark.parametrize("name", ["Dragon Skin 10", "Smooth-Sil 950"])
+def test_magic_angle_crossing(name):
+    vg = _lambda_and_slope()
+    mu = tube.make_params(elastomer=name).mu
+    a = jnp.deg2rad(35.0)
+    for _ in range(8):  # scalar Newton on alpha, slope by implicit differentiation
+        v, d = vg(a, mu)
+        a = a - v / d
+    v, d = vg(a, mu)
+    assert abs(float(v)) < 1e-12
+    h = 1e-6  # the reverse-mode (VJP) slope agrees with central differences
+    fd = (vg(a + h, mu)[0] - vg(a - h, mu)[0]) / (2 * h)
+    assert abs(float(d - fd)) < 1e-6 * abs(float(d))
+    crossing = float(jnp.rad2deg(a))
+    print(f"lambda_z = 1 crossing at 10 kPa, {name}: {crossing:.4f} deg")
+    assert abs(crossing - 35.264) < 0.5
+    lo, hi = vg(a - jnp.deg2rad(5.0), mu)[0], vg(a + jnp.deg2rad(5.0), mu)[0]
+    assert float(lo) > 0.0 > float(hi)  # extends below the crossing, contracts above
+
+
+def _params_of(th):
+    """theta = (alpha_0 rad, mu MPa, P MPa, Ri mm) -> (params, P)."""
+    return P2._replace(alpha=P2.alpha.at[0].set(th[0]), mu=th[1], Ri=th[3]), th[2]
+
+
+def test_implicit_derivatives_vs_finite_differences_and_unrolled():
+    th0 = jnp.array([P2.alpha[0], P2.mu, 20 * KPA, P2.Ri])
+
+    def implicit(th):
+        s = tube.solve(*_params_of(th))
+        return jnp.stack([s.lambda_z, s.ri, s.tau])
+
+    s0 = many("free", [P2], [th0[2]])
+    y_star = jnp.array([s0.lambda_z[0], s0.ri[0] / P2.Ri, s0.tau[0] * P2.Ri])
+    res = residual_function("free", "pressure")
+
+    def unrolled(th):
+        p, P = _params_of(th)
+        y = solve_unrolled(res, y_star, (p, scaled(1.0, p.Ri, 0.0, P, p)), n_iter=6).y
+        return jnp.stack([y[0], y[1] * p.Ri, y[2] / p.Ri])
+
+    J = np.asarray(jax.jit(jax.jacfwd(implicit))(th0))
+    Ju = np.asarray(jax.jit(jax.jacfwd(unrolled))(th0))
+    hs = 1e-5 * np.abs(np.asarray(th0))
+    ths = [th0 + sgn * jnp.zeros(4).at[i].set(hs[i]) for i in range(4) for sgn in (1, -1)]
+    b = many("free", *zip(*[_params_of(t) for t in ths]))
+    Y = np.stack([b.lambda_z, b.ri, b.tau])  # (3, 8)
+    Jfd = (Y[:, 0::2] - Y[:, 1::2]) / (2 * hs)
+    rel_fd = np.abs(J - Jfd) / (np.abs(J) + 1e-12 * np.abs(J).max())
+    print("max relative |implicit - FD| =", rel_fd.max(), " |implicit - unrolled| / max|J| =",
+          np.abs(J - Ju).max() / np.abs(J).max())
+    assert rel_fd.max() < 1e-6
+    np.testing.assert_allclose(J, Ju, rtol=1e-9, atol=1e-12 * np.abs(J).max())
+    assert np.all(np.abs(J[2]) > 0)  # every parameter moves the twist
+
+
+def test_blocked_extension_force_and_consistency():
+    P = 20 * KPA
+    p25 = tube.make_params((25.0, -25.0))
+    free = many("free", [P2, SYM], [P, P])
+    blk = many("blocked_extension", [P2, SYM, p25], [P] * 3, [free.lambda_z[0], 1.0, 1.0])
+    assert bool(jnp.all(blk.converged))
+    assert abs(float(blk.force[0])) < 1e-9 * P * P2.Ri**2  # blocked at the free stretch: no force
+    np.testing.assert_allclose([blk.ri[0], blk.tau[0]], [free.ri[0], free.tau[0]], rtol=1e-9)
+    assert float(jnp.max(jnp.abs(free.force))) == 0.0 and float(jnp.max(jnp.abs(free.torque))) == 0.0
+    # blocked at lambda_z = 1: a contracting (+-40) tube pulls on the constraint, an extending one pushes
+    assert float(free.lambda_z[1]) < 1.0 and float(blk.force[1]) > 0.0
+    assert float(blk.force[2]) < 0.0
+    assert abs(float(blk.lambda_z[1]) - 1.0) < 1e-15 and float(blk.torque[1]) == 0.0
+    print(f"blocked-extension force at 20 kPa: +-40 deg {float(blk.force[1]):.4f} N, +-25 deg "
+          f"{float(blk.force[2]):.4f} N")
+
+
+def test_blocked_twist_torque_sign_and_consistency():
+    P = 20 * KPA
+    flip = ONE2._replace(alpha=-ONE2.alpha)
+    free = many("free", [ONE2], [P])
+    blk = many("blocked_twist", [ONE2, flip, ONE2, SYM], [P] * 4, [0.0, 0.0, free.tau[0], 0.0])
+    assert bool(jnp.all(blk.converged)) and float(blk.tau[0]) == 0.0
+    assert float(free.tau[0]) < 0.0 < float(blk.torque[0])  # torque opposes the free twist direction
+    np.testing.assert_allclose(blk.torque[1], -blk.torque[0], rtol=1e-12)
+    assert abs(float(blk.torque[2])) < 1e-9 * P * ONE.Ri**3  # blocked at the free twist: no torque
+    np.testing.assert_allclose([blk.lambda_z[2], blk.ri[2]], [free.lambda_z[0], free.ri[0]], rtol=1e-9)
+    assert abs(float(blk.torque[3])) < 1e-12 and float(blk.force[3]) == 0.0  # symmetric: no torque
+    print(f"blocked-twist torque, single 30 deg family at 20 kPa: {float(blk.torque[0]):.4f} N mm")
+
+
+def test_vmap_equals_single_solves():
+    Ps = [5.0 * KPA, 15.0 * KPA, 30.0 * KPA]
+    ps = [P2._replace(alpha=jnp.deg2rad(jnp.array(a))) for a in ([20.0, -20.0], [40.0, -25.0], [60.0, -60.0])]
+    batched = many("free", ps, Ps)
+    assert bool(jnp.all(batched.converged))
+    for i in range(3):
+        s = SOLVE(ps[i], Ps[i])
+        for f in ("lambda_z", "ri", "ro", "tau"):
+            np.testing.assert_allclose(getattr(batched, f)[i], getattr(s, f), rtol=1e-12, atol=1e-15)
+
+
+def test_unknowns_table():
+    assert unknowns("free") == (0, 1, 2) and unknowns("free", "radius") == (0, 3, 2)
+    assert unknowns("blocked_extension", "radius") == (3, 2)
+    assert unknowns("blocked_twist", "radius") == (0, 3)
+
+
+@pytest.mark.parametrize("kwargs,pattern", [
+    ({"Ri": -1.0}, r"Ri = -1 mm .*\(0, inf\)"),
+    ({"Ri": float("nan")}, r"Ri = nan mm .*\(0, inf\)"),
+    ({"wall": 0.0}, r"wall = 0 mm .*\(0, inf\)"),
+    ({"fibre_layer": float("inf")}, r"fibre_layer = inf mm .*\(0, inf"),
+    ({"mu_kpa": -5.0}, r"mu_kpa = -5 kPa .*\(0, inf\)"),
+    ({"E_mpa": 0.0}, r"E_mpa = 0 MPa .*\(0, inf\)"),
+    ({"alpha_deg": (95.0, -40.0)}, r"alpha_deg = .*95.* deg .*\[-90, 90\]"),
+    ({"alpha_deg": (float("nan"),)}, r"alpha_deg = .*nan.* \[-90, 90\]"),
+    ({"fibre_density": -1.0}, r"fibre_density = -1 .*\[0, inf\)"),
+    ({"elastomer": "Dragon Skin 99"}, r"unknown material 'Dragon Skin 99'.*Dragon Skin 10"),
+    ({"elastomer": "Kevlar fibre"}, r"neo-hookean"),
+    ({"fibre": "Dragon Skin 10"}, r"linear fibre"),
+])
+def test_bad_params_raise(kwargs, pattern):
+    with pytest.raises(ValueError, match=pattern):
+        tube.make_params(**kwargs)
+
+
+def test_make_params_units():
+    p = tube.make_params((30.0,), mu_kpa=100.0, E_mpa=1000.0, Ri=5.0)
+    assert p.mu == pytest.approx(0.1) and p.E == 1000.0 and p.Ri == 5.0
+    np.testing.assert_allclose(p.alpha, [np.pi / 6], rtol=1e-15)
+    assert tube.make_params(elastomer="smooth-sil 950").mu == pytest.approx(0.68)
