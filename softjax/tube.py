@@ -52,16 +52,6 @@ __all__ = ["TubeParams", "TubeState", "TubeResult", "make_params", "solve", "ram
            "limit_pressure", "ramp_with_limit", "state", "MODES"]
 
 
-def _check(name, value, lo=-math.inf, hi=math.inf, unit="", lo_inclusive=True):
-    """check_range, with the allowed range also named for NaN/inf values."""
-    arr = np.asarray(value, dtype=float) if not isinstance(value, jax.core.Tracer) else None
-    if arr is not None and not np.all(np.isfinite(arr)):
-        u = f" {unit}" if unit else ""
-        interval = f"{'[' if lo_inclusive else '('}{lo:g}, {hi:g}{']' if math.isfinite(hi) else ')'}"
-        raise ValueError(f"{name} = {arr}{u} is not finite; allowed range {interval}{u}")
-    return check_range(name, value, lo, hi, unit, lo_inclusive=lo_inclusive)
-
-
 def make_params(alpha_deg=(40.0, -40.0), Ri=6.35, wall=2.0, fibre_layer=8.89e-4,
                 elastomer="Dragon Skin 10", fibre="Kevlar fibre", mu_kpa=None, E_mpa=None,
                 fibre_density=13.0, fibre_radius=None) -> TubeParams:
@@ -76,27 +66,27 @@ def make_params(alpha_deg=(40.0, -40.0), Ri=6.35, wall=2.0, fibre_layer=8.89e-4,
     alpha = np.atleast_1d(np.asarray(alpha_deg, dtype=float))
     if alpha.ndim != 1:
         raise ValueError(f"alpha_deg must be a 1-D sequence of angles, got shape {alpha.shape}")
-    _check("alpha_deg", alpha, -90.0, 90.0, "deg")
+    check_range("alpha_deg", alpha, -90.0, 90.0, "deg")
     check_fibre_angle("alpha_deg", alpha)
     for name, val in (("Ri", Ri), ("wall", wall), ("fibre_layer", fibre_layer)):
-        _check(name, val, 0.0, math.inf, "mm", lo_inclusive=False)
-    _check("fibre_density", fibre_density, 0.0, math.inf)
+        check_range(name, val, 0.0, math.inf, "mm", lo_inclusive=False)
+    check_range("fibre_density", fibre_density, 0.0, math.inf)
     elast = get_material(elastomer, law="neo-hookean")
     fib = get_material(fibre, law="linear fibre")
     if mu_kpa is None:
         mu = float(elast.params.mu)
     else:
-        _check("mu_kpa", mu_kpa, 0.0, math.inf, "kPa", lo_inclusive=False)
+        check_range("mu_kpa", mu_kpa, 0.0, math.inf, "kPa", lo_inclusive=False)
         mu = float(units.kpa_to_mpa(mu_kpa))
     if E_mpa is None:
         E = float(fib.params.E)
     else:
-        _check("E_mpa", E_mpa, 0.0, math.inf, "MPa", lo_inclusive=False)
+        check_range("E_mpa", E_mpa, 0.0, math.inf, "MPa", lo_inclusive=False)
         E = float(E_mpa)
     if fibre_radius is None:
         r_f = float(fib.params.radius)
     else:
-        _check("fibre_radius", fibre_radius, 0.0, math.inf, "mm", lo_inclusive=False)
+        check_range("fibre_radius", fibre_radius, 0.0, math.inf, "mm", lo_inclusive=False)
         r_f = float(fibre_radius)
     return TubeParams(float(Ri), float(wall), float(fibre_layer), mu, E, r_f, float(fibre_density),
                       jnp.asarray(units.deg_to_rad(alpha)))
@@ -226,9 +216,9 @@ ramp_with_limit_jit = jax.jit(ramp_with_limit, static_argnames=("mode", "check_l
 
 def _validate_params(params: TubeParams):
     for name in ("Ri", "wall", "fibre_layer", "mu", "E", "r_f"):
-        _check(f"params.{name}", getattr(params, name), 0.0, math.inf, lo_inclusive=False)
-    _check("params.density", params.density, 0.0, math.inf)
-    _check("params.alpha", params.alpha, -math.pi / 2, math.pi / 2, "rad")
+        check_range(f"params.{name}", getattr(params, name), 0.0, math.inf, lo_inclusive=False)
+    check_range("params.density", params.density, 0.0, math.inf)
+    check_range("params.alpha", params.alpha, -math.pi / 2, math.pi / 2, "rad")
 
 
 def state(params: TubeParams, pressure_kpa, mode="free", constraint=None, n_ramp=8) -> TubeResult:
@@ -243,19 +233,19 @@ def state(params: TubeParams, pressure_kpa, mode="free", constraint=None, n_ramp
     if mode not in MODES:
         raise ValueError(f"mode = {mode!r} is not one of {MODES}")
     _validate_params(params)
-    _check("pressure_kpa", pressure_kpa, 0.0, math.inf, "kPa")
+    check_range("pressure_kpa", pressure_kpa, 0.0, math.inf, "kPa")
     c = None
     if mode == "blocked_extension":
         if constraint is None:
             raise ValueError("constraint (the blocked lambda_z) is required for mode 'blocked_extension'; "
                              "allowed range (0, inf)")
-        _check("constraint", constraint, 0.0, math.inf, "(lambda_z)", lo_inclusive=False)
+        check_range("constraint", constraint, 0.0, math.inf, "(lambda_z)", lo_inclusive=False)
         c = float(constraint)
     elif mode == "blocked_twist":
         if constraint is None:
             raise ValueError("constraint (the blocked twist, deg/mm) is required for mode 'blocked_twist'; "
                              "allowed range (-inf, inf) deg/mm")
-        _check("constraint", constraint, -math.inf, math.inf, "deg/mm")
+        check_range("constraint", constraint, -math.inf, math.inf, "deg/mm")
         c = float(units.deg_to_rad(constraint))
     elif constraint is not None:
         raise ValueError(f"constraint = {constraint!r} given for mode 'free', which takes none")
