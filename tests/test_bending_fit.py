@@ -1,0 +1,42 @@
+"""Fit of mu_bar and phi_bar through the forward bending model: recovery from noisy synthetic data, and
+malformed data."""
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from softjax import bending as b
+from softjax.bending_fit import fit_modulus
+
+
+def test_fit_recovers_mu_and_phi_bar_from_noisy_synthetic_data():
+    true = b.make_params(mu_kpa=90.0, phi_bar_deg=40.0)
+    P = np.tile(np.linspace(10.0, 80.0, 8), 3)
+    A = np.repeat([5.0, 30.0, 60.0], 8)
+    sb = b.solve_batch(true._replace(alpha=jnp.deg2rad(jnp.stack([A, -A], axis=1))), P / 1000.0)
+    assert bool(jnp.all(sb.converged))
+    K = np.asarray(sb.kappa) * (1.0 + 1e-3 * np.random.default_rng(1).standard_normal(P.size))
+    fit = fit_modulus(P, K, alpha_deg=A, fit_phi_bar=True, mu0_kpa=78.0, phi_bar0_deg=35.0)
+    assert fit.converged
+    np.testing.assert_allclose(fit.mu_kpa, 90.0, rtol=0.01)
+    np.testing.assert_allclose(fit.phi_bar_deg, 40.0, atol=0.5)
+    # residuals are kappa_model - kappa_measured at the fit, of the size of the noise
+    assert fit.residuals.shape == P.shape
+    assert 0.3e-3 < fit.rms / np.sqrt(np.mean(K**2)) < 3e-3
+    km = jax.vmap(lambda p, a: b.solve(fit.params._replace(alpha=jnp.deg2rad(jnp.stack([a, -a]))), p).kappa)(
+        P / 1000.0, A)
+    np.testing.assert_allclose(fit.residuals, np.asarray(km) - K, rtol=1e-8, atol=1e-14)
+
+
+@pytest.mark.parametrize("P, K, kw, match", [
+    ([10.0, 20.0, 30.0], [0.01, 0.02], {}, "equal length"),
+    ([10.0, float("nan"), 30.0], [0.01, 0.02, 0.03], {}, "pressures_kpa"),
+    ([10.0, 20.0, 30.0], [0.01, float("nan"), 0.03], {}, "kappas_rad_per_mm"),
+    ([10.0, -20.0, 30.0], [0.01, 0.02, 0.03], {}, "pressures_kpa"),
+    ([10.0], [0.01], {}, "at least"),
+    ([10.0, 20.0, 30.0], [0.01, 0.02, 0.03], {"alpha_deg": [5.0, 5.0]}, "alpha_deg"),
+])
+def test_malformed_data_raises(P, K, kw, match):
+    with pytest.raises(ValueError, match=match):
+        fit_modulus(P, K, **kw)
