@@ -76,3 +76,26 @@ def test_jit_and_vmap():
 def test_damping_reaches_root_from_far(start):
     sol = solve(residual, jnp.array([start, 0.0]), ARGS)
     assert bool(sol.converged)
+
+
+def test_least_squares_recovers_exponential_fit():
+    from softjax.solver import least_squares
+
+    t = jnp.linspace(0.0, 2.0, 30)
+    data = 2.5 * jnp.exp(-1.3 * t) + 0.4
+
+    def r(x, t, d):
+        return x[0] * jnp.exp(-x[1] * t) + x[2] - d
+
+    res = least_squares(r, jnp.array([1.0, 0.5, 0.0]), (t, data))
+    assert bool(res.converged)
+    np.testing.assert_allclose(res.params, [2.5, 1.3, 0.4], rtol=1e-8)
+    assert float(res.value) < 1e-20
+
+
+def test_minimize_bounded_respects_bounds():
+    from softjax.solver import minimize_bounded
+
+    f = lambda x, a: jnp.sum((x - a) ** 2)
+    res = minimize_bounded(f, jnp.zeros(3), (-jnp.ones(3), 0.5 * jnp.ones(3)), (jnp.array([1.0, 0.2, -3.0]),))
+    np.testing.assert_allclose(res.params, [0.5, 0.2, -1.0], atol=1e-8)
