@@ -116,12 +116,6 @@ class BendSegment(NamedTuple):
 
 
 def _check(name, value, lo, hi, unit, lo_inc=True, hi_inc=True):
-    """check_range, but NaN/inf also reports the allowed range."""
-    arr = np.asarray(value, dtype=float)
-    if not np.all(np.isfinite(arr)):
-        left = "[" if lo_inc and lo > -math.inf else "("
-        iv = f"{left}{lo:g}, {hi:g}{']' if hi_inc and hi < math.inf else ')'}"
-        raise ValueError(f"{name} = {arr} {unit} is not finite; allowed range {iv} {unit}")
     check_range(name, value, lo, hi, unit, lo_inc, hi_inc)
 
 
