@@ -1,0 +1,373 @@
+"""Generic chunked, sharded sweeps of a single-state function over one or two parameters.
+
+The building block is :func:`batch_map`: evaluate a pure, vmappable function of ONE element over a
+flat batch (leading axis ``N``) in fixed-size chunks. Each chunk is a ``jax.jit(jax.vmap(fn))`` whose
+batch axis is split over a 1-D device mesh (``jax.sharding.Mesh`` over ``jax.devices()``, axis name
+``"batch"``, ``NamedSharding(mesh, PartitionSpec("batch"))``); the chunk length is a multiple of the
+device count and the last chunk is padded with copies of the last element, so exactly one executable
+is compiled per (function, chunk shape) and the memory in use is bounded by the chunk, whatever N.
+Results come back as NumPy arrays, written into preallocated host buffers.
+
+On top of it:
+
+* :func:`grid_sweep` - ``point_fn(x_i, y_j, shared) -> dict of scalars`` over the full grid
+  (cold starts; any two parameters);
+* :func:`ramp_sweep` - ``ramp_fn(x_i, ys, shared) -> dict of (ny,)`` vmapped over ``x`` only: the
+  model walks along ``ys`` (pressure) with warm starts inside (``lax.scan``), which is what makes
+  pressure maps fast;
+* :func:`line_sweep` - ``fn(x_i, shared)`` over a 1-D batch (used for limit curves);
+* :func:`finalize` - turns raw outputs + flags + the limit curve into a :class:`SweepResult` whose
+  masked cells hold NaN, never a number.
+
+Determinism: a vmapped Newton ``while_loop`` freezes every element once it is done, so an element's
+result does not depend on which other elements share its chunk or device: 1 and 4 devices agree to
+rounding (tested at 1e-12).
+
+Multi-host (clusters). Run the same script on every host and call, before any other JAX call::
+
+    import jax
+    jax.distributed.initialize()   # or (coordinator_address="host0:1234", num_processes=N, process_id=i)
+    from softjax import maps
+    res = maps.tube_extension_map(...)          # identical call on every process
+
+``jax.devices()`` then lists the devices of all hosts; :func:`make_mesh` spans them. Every process
+holds the same (small) host-side grid; each chunk is placed with ``jax.make_array_from_callback``
+(each process fills only its addressable shards) and gathered back with
+``jax.experimental.multihost_utils.process_allgather``, so every process ends with the full NumPy
+result (write files from ``jax.process_index() == 0`` only).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import sys
+import time
+from collections.abc import Callable
+from typing import Any
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+from jax.sharding import Mesh, NamedSharding, PartitionSpec
+
+__all__ = [
+    "Progress",
+    "SweepResult",
+    "batch_map",
+    "enable_compilation_cache",
+    "finalize",
+    "grid_sweep",
+    "line_sweep",
+    "make_mesh",
+    "ramp_sweep",
+]
+
+DEFAULT_CHUNK = 16384  # states per chunk (grid) / per chunk of ramps (ramp: chunk // ny ramps)
+
+
+def enable_compilation_cache(path: str | None = None) -> str:
+    """Turn on JAX's persistent compilation cache (default ``~/.cache/softjax/jax``).
+
+    The models' jitted solves take tens of seconds to compile on a small CPU; with the cache a fresh
+    process loads the executables instead (the CLI does this unless ``--no-cache``). Process-wide.
+    """
+    import os
+
+    path = os.path.expanduser(path or os.path.join("~", ".cache", "softjax", "jax"))
+    os.makedirs(path, exist_ok=True)
+    jax.config.update("jax_compilation_cache_dir", path)
+    jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.5)
+    return path
+
+
+def make_mesh(devices=None) -> Mesh:
+    """1-D mesh with axis ``"batch"`` over ``devices`` (default: all of ``jax.devices()``)."""
+    devs = list(jax.devices() if devices is None else devices)
+    return Mesh(np.array(devs), ("batch",))
+
+
+# --------------------------------------------------------------------------------------------
+# progress feedback
+# --------------------------------------------------------------------------------------------
+
+
+class Progress:
+    """Progress feedback: silent for the first ``after_s`` seconds, then a line on stderr at most
+    every ``every_s`` seconds (``done/total`` states, elapsed, estimated time left).
+
+    ``callback(done, total, elapsed_s)``, if given, is called after every chunk instead.
+    """
+
+    def __init__(self, label: str = "sweep", after_s: float = 3.0, every_s: float = 2.0,
+                 callback: Callable[[int, int, float], Any] | None = None, stream=None):
+        self.label, self.after_s, self.every_s, self.callback = label, after_s, every_s, callback
+        self.stream = stream
+        self.t0 = time.perf_counter()
+        self._last = -np.inf
+        self.printed = False
+
+    def __call__(self, done: int, total: int):
+        el = time.perf_counter() - self.t0
+        if self.callback is not None:
+            self.callback(done, total, el)
+            return
+        if el < self.after_s or (el - self._last < self.every_s and done < total):
+            return
+        self._last = el
+        left = el / max(done, 1) * (total - done)
+        stream = sys.stderr if self.stream is None else self.stream
+        print(f"softjax {self.label}: {100.0 * done / total:5.1f} % ({done}/{total} states, "
+              f"{el:.1f} s elapsed, ~{left:.0f} s left)", file=stream, flush=True)
+        self.printed = True
+
+
+def _make_progress(progress, label) -> Progress | None:
+    if progress is False:
+        return None
+    if progress is None or progress is True:
+        return Progress(label, after_s=0.0 if progress is True else 3.0)
+    if isinstance(progress, Progress):
+        return progress
+    if callable(progress):
+        return Progress(label, callback=progress)
+    raise ValueError(f"progress must be None, True, False, a Progress or a callable, got {progress!r}")
+
+
+# --------------------------------------------------------------------------------------------
+# the chunked, sharded primitive
+# --------------------------------------------------------------------------------------------
+
+_COMPILED: dict = {}
+
+
+def _compiled(fn, mesh: Mesh):
+    key = (fn, tuple(d.id for d in mesh.devices.flat))
+    f = _COMPILED.get(key)
+    if f is None:
+        batch = NamedSharding(mesh, PartitionSpec("batch"))
+        repl = NamedSharding(mesh, PartitionSpec())
+        f = jax.jit(jax.vmap(fn, in_axes=(0, None)), in_shardings=(batch, repl), out_shardings=batch)
+        _COMPILED[key] = f
+    return f
+
+
+def _put(host: np.ndarray, sharding: NamedSharding):
+    if jax.process_count() == 1:
+        return jax.device_put(host, sharding)
+    return jax.make_array_from_callback(host.shape, sharding, lambda idx: host[idx])
+
+
+def _get(arr) -> np.ndarray:
+    if jax.process_count() == 1 or arr.is_fully_addressable:
+        return np.asarray(arr)
+    from jax.experimental import multihost_utils
+
+    return np.asarray(multihost_utils.process_allgather(arr, tiled=True))
+
+
+def batch_map(fn: Callable, batch, shared=None, *, chunk_size: int = DEFAULT_CHUNK, mesh: Mesh | None = None,
+              progress=None, label: str = "sweep", weight: int = 1):
+    """``fn(element, shared)`` for every element of ``batch`` -> NumPy pytree with leading axis N.
+
+    batch: pytree of arrays with a common leading axis N (host data; float64); shared: pytree
+    passed unbatched (replicated on every device); fn: pure and vmappable, returning a pytree of
+    arrays; chunk_size: elements per chunk (rounded up to a multiple of the device count; capped at
+    N rounded up); mesh: from :func:`make_mesh` (default: all devices); progress: None (auto: stderr
+    after 3 s), True (always), False (silent), a :class:`Progress` or ``callback(done, total, s)``;
+    weight: states per element, for progress counts (a ramp over ny pressures has weight ny).
+
+    Pass a module-level ``fn`` (not a fresh lambda) to reuse the compiled chunk across calls.
+    """
+    mesh = make_mesh() if mesh is None else mesh
+    nd = mesh.devices.size
+    leaves, treedef = jax.tree_util.tree_flatten(batch)
+    leaves = [np.asarray(v) for v in leaves]
+    n = leaves[0].shape[0]
+    if any(v.shape[0] != n for v in leaves):
+        raise ValueError("batch: every leaf needs the same leading length")
+    if n == 0:
+        raise ValueError("batch: empty")
+    c = max(1, min(int(chunk_size), n))
+    c = -(-c // nd) * nd
+    f = _compiled(fn, mesh)
+    bsh = NamedSharding(mesh, PartitionSpec("batch"))
+    shared_dev = jax.device_put(shared, NamedSharding(mesh, PartitionSpec())) if shared is not None else None
+    prog = _make_progress(progress, label)
+    out_host = None
+    out_tree = None
+    for start in range(0, n, c):
+        stop = min(start + c, n)
+        idx = np.arange(start, start + c)
+        idx = np.minimum(idx, n - 1)  # pad with copies of the last element (valid input)
+        chunk = [_put(v[idx], bsh) for v in leaves]
+        res = f(jax.tree_util.tree_unflatten(treedef, chunk), shared_dev)
+        res_leaves, out_tree_ = jax.tree_util.tree_flatten(res)
+        res_np = [_get(r) for r in res_leaves]
+        if out_host is None:
+            out_tree = out_tree_
+            out_host = [np.empty((n,) + r.shape[1:], r.dtype) for r in res_np]
+        for h, r in zip(out_host, res_np):
+            h[start:stop] = r[: stop - start]
+        if prog is not None:
+            prog(stop * weight, n * weight)
+    return jax.tree_util.tree_unflatten(out_tree, out_host)
+
+
+# --------------------------------------------------------------------------------------------
+# grids
+# --------------------------------------------------------------------------------------------
+
+
+def _as_grid_axis(name, v):
+    v = np.atleast_1d(np.asarray(v, dtype=float))
+    if v.ndim != 1 or v.size == 0:
+        raise ValueError(f"{name} must be a non-empty 1-D array of grid values, got shape {v.shape}")
+    if not np.all(np.isfinite(v)):
+        raise ValueError(f"{name} must be finite, got {v}")
+    return v
+
+
+def grid_sweep(point_fn: Callable, x, y, shared=None, **kw) -> dict:
+    """``point_fn(x_i, y_j, shared) -> dict of scalars`` on the grid x (nx,) x y (ny,).
+
+    Each state is solved on its own (no warm start across cells); returns the output pytree with
+    NumPy leaves of shape (nx, ny, ...) (``out[k][i, j]`` at ``x[i], y[j]``). Keyword arguments go
+    to :func:`batch_map`.
+    """
+    x, y = _as_grid_axis("x", x), _as_grid_axis("y", y)
+    X, Y = np.meshgrid(x, y, indexing="ij")
+    out = batch_map(_GridPoint(point_fn), (X.ravel(), Y.ravel()), shared, **kw)
+    return jax.tree_util.tree_map(lambda v: np.asarray(v).reshape(x.size, y.size, *np.shape(v)[1:]), out)
+
+
+class _GridPoint:
+    """Hashable adapter (x, y), shared -> point_fn(x, y, shared); equal for equal point_fn (jit cache)."""
+
+    def __init__(self, fn):
+        self.fn = fn
+
+    def __call__(self, xy, shared):
+        return self.fn(xy[0], xy[1], shared)
+
+    def __hash__(self):
+        return hash((_GridPoint, self.fn))
+
+    def __eq__(self, other):
+        return isinstance(other, _GridPoint) and other.fn == self.fn
+
+
+class _Ramp:
+    def __init__(self, fn):
+        self.fn = fn
+
+    def __call__(self, x, shared):
+        ys, sh = shared
+        return self.fn(x, ys, sh)
+
+    def __hash__(self):
+        return hash((_Ramp, self.fn))
+
+    def __eq__(self, other):
+        return isinstance(other, _Ramp) and other.fn == self.fn
+
+
+def ramp_sweep(ramp_fn: Callable, x, y, shared=None, *, chunk_size: int = DEFAULT_CHUNK, **kw) -> dict:
+    """``ramp_fn(x_i, ys, shared) -> dict of (ny,)`` vmapped over x (nx,): warm-started along ``y``.
+
+    ``chunk_size`` counts states: a chunk holds ``max(1, chunk_size // ny)`` ramps. Returns a dict of
+    the output pytree with NumPy leaves of leading shape (nx, ...): (nx, ny) for per-pressure
+    outputs, (nx,) for per-ramp scalars (e.g. a limit pressure).
+    """
+    x, y = _as_grid_axis("x", x), _as_grid_axis("y", y)
+    per = max(1, int(chunk_size) // y.size)
+    return batch_map(_Ramp(ramp_fn), x, (jnp.asarray(y), shared), chunk_size=per, weight=y.size, **kw)
+
+
+def line_sweep(fn: Callable, x, shared=None, **kw):
+    """``fn(x_i, shared)`` over x (nx,) -> NumPy pytree with leading (nx,)."""
+    return batch_map(fn, _as_grid_axis("x", x), shared, **kw)
+
+
+# --------------------------------------------------------------------------------------------
+# result
+# --------------------------------------------------------------------------------------------
+
+
+@dataclasses.dataclass
+class SweepResult:
+    """A map: outputs over x (nx,) x y (ny,), in user units, with masks and the limit curve.
+
+    outputs[name]: (nx, ny) float array, NaN wherever ``mask`` is True;
+    not_converged: (nx, ny) bool, the solve failed below the limit (no trustworthy state);
+    beyond_limit: (nx, ny) bool, past the limit point (no equilibrium on the loaded branch);
+    limit_curve: (nx,) critical value of y (e.g. pressure, kPa) per x, NaN where no limit lies
+    below the largest sampled y (the loaded branch continues past the range) - or None;
+    critical: (nx, ny) critical pressure per cell when neither axis is the pressure (the limit
+    "curve" is then the contour critical == pressure), else None;
+    units / labels: per output and axis; meta: model, fixed parameters, timing, device count.
+    """
+
+    x_name: str
+    y_name: str
+    x: np.ndarray
+    y: np.ndarray
+    outputs: dict
+    not_converged: np.ndarray
+    beyond_limit: np.ndarray
+    limit_curve: np.ndarray | None = None
+    critical: np.ndarray | None = None
+    units: dict = dataclasses.field(default_factory=dict)
+    labels: dict = dataclasses.field(default_factory=dict)
+    meta: dict = dataclasses.field(default_factory=dict)
+
+    @property
+    def mask(self) -> np.ndarray:
+        """(nx, ny) True where a cell holds no state (either reason)."""
+        return self.not_converged | self.beyond_limit
+
+    @property
+    def shape(self):
+        return (self.x.size, self.y.size)
+
+    def to_npz_dict(self) -> dict:
+        d = {self.x_name: self.x, self.y_name: self.y, "not_converged": self.not_converged,
+             "beyond_limit": self.beyond_limit}
+        d.update({k: v for k, v in self.outputs.items()})
+        if self.limit_curve is not None:
+            d["limit_curve"] = self.limit_curve
+        if self.critical is not None:
+            d["critical"] = self.critical
+        return d
+
+
+def finalize(x_name, y_name, x, y, outputs: dict, has_state, *, limit_curve=None, critical=None,
+             y_is_load=True, load_value=None, units=None, labels=None, meta=None) -> SweepResult:
+    """Masks + NaNs: the single place where raw sweep outputs become a :class:`SweepResult`.
+
+    has_state: (nx, ny) bool from the solver (converged and on the loaded branch); limit_curve:
+    (nx,) critical y per x (NaN = none in range) used when ``y_is_load``: a cell with
+    ``y > limit_curve`` is beyond the limit; critical: (nx, ny) critical load per cell, used with the
+    scalar ``load_value`` when the load is fixed: a cell with ``load_value > critical`` is beyond.
+    Every masked cell's outputs are set to NaN.
+    """
+    x, y = np.asarray(x, float), np.asarray(y, float)
+    shape = (x.size, y.size)
+    has_state = np.broadcast_to(np.asarray(has_state, bool), shape)
+    beyond = np.zeros(shape, bool)
+    if limit_curve is not None and y_is_load:
+        lc = np.asarray(limit_curve, float)
+        beyond = np.where(np.isfinite(lc)[:, None], y[None, :] > lc[:, None], False)
+    if critical is not None and load_value is not None:
+        cr = np.asarray(critical, float)
+        beyond = beyond | (np.isfinite(cr) & (float(load_value) > cr))
+    not_conv = ~has_state & ~beyond
+    mask = beyond | not_conv
+    outs = {}
+    for k, v in outputs.items():
+        v = np.array(np.broadcast_to(v, shape), dtype=float)
+        v[mask] = np.nan
+        outs[k] = v
+    return SweepResult(x_name, y_name, x, y, outs, not_conv, beyond,
+                       None if limit_curve is None else np.asarray(limit_curve, float),
+                       None if critical is None else np.asarray(critical, float),
+                       dict(units or {}), dict(labels or {}), dict(meta or {}))
