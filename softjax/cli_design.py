@@ -1,0 +1,155 @@
+"""``softjax design FILE --out DIR``: design a multi-segment elastomer actuator from a TOML design file.
+
+Writes DIR/recipe.json (schema in softjax/design/recipe.py and the README) and DIR/configurations_3d.png,
+DIR/configurations_2d.png, DIR/errors.png. Prints the optimiser's progress per iteration.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("file", help="design file (TOML), e.g. designs/index_finger.toml")
+    parser.add_argument("--out", required=True, help="output folder for recipe.json and the PNGs")
+    parser.add_argument(
+        "--targets",
+        default="default",
+        help="target set: 'default' ([targets]) or a name under [target_sets] (e.g. grasp)",
+    )
+    parser.add_argument(
+        "--follow",
+        choices=("top", "bottom"),
+        default=None,
+        help="line that follows the motion (overrides the file; bottom = glove-mounted)",
+    )
+    parser.add_argument(
+        "--objective",
+        choices=("links", "source"),
+        default=None,
+        help="objective (overrides the file): weighted link/angle errors, or the source's 4.13",
+    )
+    parser.add_argument("--method", choices=("lm", "lbfgsb", "adam"), default=None, help="optimiser")
+    parser.add_argument(
+        "--starts", type=int, default=None, help="number of starts (the source's guess first)"
+    )
+    parser.add_argument("--max-iter", type=int, default=None, help="iteration limit")
+    parser.add_argument("--no-plots", action="store_true", help="write recipe.json only")
+    parser.add_argument("--quiet", action="store_true", help="no per-iteration progress")
+
+
+def design(
+    df,
+    models,
+    targets="default",
+    follow=None,
+    objective=None,
+    method=None,
+    starts=None,
+    max_iter=None,
+    verbose=print,
+):
+    """Run one design; returns (problem, evaluation, simulation, OptimiseResult). Eager."""
+    import jax
+    import jax.numpy as jnp
+    import numpy as np
+
+    from .design.optimise import optimise
+    from .design.transforms import random_starts, to_bounded
+
+    pb = df.problem(models, targets, follow, objective)
+    n_starts = starts or df.starts
+    u0 = pb.u_from_x(pb.x0_source())
+    U0 = np.vstack([u0, random_starts(pb.variables, n_starts - 1, df.seed)]) if n_starts > 1 else u0[None]
+    res = optimise(pb, U0, method or df.method, max_iter=max_iter or df.max_iter, verbose=verbose)
+    x = to_bounded(pb.variables, jnp.asarray(res.u[res.best]))
+    ev = jax.tree_util.tree_map(np.asarray, jax.jit(pb.evaluate)(x))
+    return pb, ev, simulation_of(pb, ev), res
+
+
+def simulation_of(pb, ev):
+    """:class:`~softjax.design.targets.Simulation` of an Evaluation (no further equilibrium solves)."""
+    import jax
+    import numpy as np
+
+    from .design.chain import forward
+    from .design.targets import Simulation
+
+    pose = jax.tree_util.tree_map(
+        np.asarray, jax.jit(jax.vmap(lambda e, p, t: forward(pb.actuator, e, p, t)))(ev.ell, ev.psi, ev.theta)
+    )
+    d = np.rad2deg
+    return Simulation(
+        ev.links,
+        d(ev.bends),
+        d(ev.twists),
+        ev.ell,
+        d(ev.psi),
+        d(ev.theta),
+        ev.feasible,
+        pose,
+        ev.pressures * 1000.0,
+    )
+
+
+def run(args) -> int:
+    t0 = time.perf_counter()
+    from . import __version__
+    from .design import designfile, recipe
+    from .design.segments import ElastomerModels
+
+    df = designfile.load(args.file)
+    models = ElastomerModels(df.actuator.materials)
+    say = None if args.quiet else print
+    print(
+        f"softjax design: {df.name} ({args.file}), targets '{args.targets}', follow "
+        f"{args.follow or df.actuator.follow}; compiling the objective and its Jacobian ..."
+    )
+    pb, ev, sim, res = design(
+        df,
+        models,
+        args.targets,
+        args.follow,
+        args.objective,
+        args.method,
+        args.starts,
+        args.max_iter,
+        verbose=say,
+    )
+    total = time.perf_counter() - t0
+    rec = recipe.build(pb, df, ev, sim, res, args.targets, __version__, total)
+    out = Path(args.out)
+    path = recipe.write_json(rec, out)
+    pngs = [] if args.no_plots else recipe.plot(pb, sim, out)
+    mx = rec["max_abs_error"]
+    print(
+        f"objective {rec['objective']['value']:.4e} (best of {len(res.value)} starts, start {res.best}); "
+        f"max |error|: links {mx['link_mm']:.3f} mm, bends {mx['bend_deg']:.3f} deg"
+        + (f", twists {mx['twist_deg']:.3f} deg" if "twist_deg" in mx else "")
+    )
+    print(f"{'segment':8s} {'type':10s} {'l0 mm':>8s} {'alpha deg':>9s}   published")
+    for s in rec["segments"]:
+        pub = s["published"]
+        ptxt = f"{pub['length_mm']:6.2f} mm {pub['alpha_deg']:6.2f} deg" if pub else "-"
+        print(
+            f"{s['name']:8s} {s['type']:10s} {s['initial_length_mm']:8.2f} "
+            f"{s['fibre_angles_deg'][0]:9.2f}   {ptxt}"
+        )
+    print("pressures kPa: " + ", ".join(f"{c['pressure_kpa']:.2f}" for c in rec["configurations"]))
+    print(
+        f"wrote {path}" + "".join(f", {p.name}" for p in pngs) + f" ({time.perf_counter() - t0:.1f} s in all)"
+    )
+    return 0
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m softjax.cli_design")
+    add_arguments(parser)
+    return run(parser.parse_args(argv))
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,28 @@
+"""Trajectory-matching design of multi-segment elastomer actuators (MODELS.md section 5).
+
+Modules: :mod:`.segments` (segments, actuators, the model dispatch), :mod:`.chain` (3-D forward
+kinematics and joint measures), :mod:`.transforms` (bounded <-> unconstrained variables),
+:mod:`.problem` (targets, bounds, objectives), :mod:`.optimise` (batched optimisers),
+:mod:`.designfile` (TOML), :mod:`.targets` (forward simulation, target generation), :mod:`.recipe`
+(recipe.json, plots), :mod:`.pipe_crawler` (the chapter-3 pipe crawler).
+"""
+
+from .chain import Measures, Pose, forward, link_matrix, measures
+from .problem import Bounds, Problem, Targets, Weights
+from .segments import Actuator, ElastomerModels, Materials, SegmentSpec
+
+__all__ = [
+    "Actuator",
+    "Bounds",
+    "ElastomerModels",
+    "Materials",
+    "Measures",
+    "Pose",
+    "Problem",
+    "SegmentSpec",
+    "Targets",
+    "Weights",
+    "forward",
+    "link_matrix",
+    "measures",
+]

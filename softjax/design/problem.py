@@ -1,0 +1,307 @@
+"""The design problem: targets, bounds, design variables and the objectives (MODELS.md section 5).
+
+Design variables (in :func:`variables`, mapped to unconstrained space by :mod:`.transforms` only):
+the fibre angle of every segment, the initial length of every bending and twisting segment, and the
+pressure of every configuration. The initial lengths of extending / expanding segments *follow from
+the link lengths* (section 5): for fixed other variables, the link lengths are affine in them, so
+each link's extending lengths are the (ridge-regularised) least-squares fit of that link's target
+lengths over the N configurations, a closed-form differentiable function of the other variables
+(variable projection).
+
+Objectives (``objective=``):
+
+* ``"links"`` (default): residuals ``w_L (L - L*)`` (mm) for every link, ``w_b (psi - psi*)`` and
+  ``w_t (theta - theta*)`` (degrees) for every joint, in every configuration at its pressure;
+  f = sum of squares.
+* ``"source"`` (thesis eq. 4.13 / A.36): ``sqrt(c1) (twist - target)`` (rad), ``(extending length
+  - required)`` (mm) per link, ``sqrt(c2) (P(kappa*) - P_config)`` (MPa) per bending segment with
+  c1 = 100, c2 = 1000; the bend is matched through the explicit inverse model P(kappa), the required
+  extension is the target link length minus the bending segments' line lengths at the target bend.
+  The source's units are not stated; internal units (mm, rad, MPa) are our reading.
+
+Infeasibility: a segment without a converged loaded-branch equilibrium at a configuration pressure
+(a limit point) makes that configuration infeasible. Its responses are replaced (``jnp.where``, before
+anything else uses them) by the unloaded state, and every residual of the configuration by the
+penalty ``PENALTY * (1 + P / P_hi)``: finite, larger than any feasible residual, increasing with the
+pressure. Derivatives are taken in forward mode (``jax.jacfwd``: 10-20 variables), where the
+``where`` also removes the non-converged branch's tangents, so no NaN reaches the optimiser.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import NamedTuple
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from .chain import link_matrix, measures, twist_matrix
+from .segments import Actuator, Response, lines, responses
+from .transforms import Var, to_bounded, to_unconstrained
+
+PENALTY = 1.0e3
+C1_SOURCE, C2_SOURCE = 100.0, 1000.0
+
+
+@dataclass(frozen=True)
+class Targets:
+    """N target configurations (user units). links_mm (N, n_links); bends_deg (N, n_joints);
+    twists_deg (N, n_joints) or None (not matched); pressures_kpa (N,) the pressures that generated
+    them (provenance / reference only); name; provenance (free text)."""
+
+    links_mm: tuple
+    bends_deg: tuple
+    twists_deg: tuple | None = None
+    pressures_kpa: tuple | None = None
+    name: str = "targets"
+    provenance: str = ""
+
+    @property
+    def n(self) -> int:
+        return len(self.links_mm)
+
+
+@dataclass(frozen=True)
+class Bounds:
+    """Bounds (user units), the source's by default (section 5)."""
+
+    alpha_deg: tuple[float, float] = (5.0, 50.0)
+    bending_length_mm: tuple[float, float] = (10.0, 30.0)
+    twisting_length_mm: tuple[float, float] = (10.0, 40.0)
+    pressure_kpa: tuple[float, float] = (0.0, 80.0)
+
+
+@dataclass(frozen=True)
+class Weights:
+    """Objective weights: per mm of link error and per degree of bend / twist error."""
+
+    link_mm: float = 1.0
+    bend_deg: float = 1.0
+    twist_deg: float = 1.0
+
+
+@dataclass(frozen=True)
+class Problem:
+    """A complete design problem. ``models``: an object with ``respond``, ``line_length`` and
+    ``bend_pressure`` (see :mod:`.segments`); ``objective``: ``"links"`` or ``"source"``."""
+
+    actuator: Actuator
+    targets: Targets
+    bounds: Bounds = field(default_factory=Bounds)
+    weights: Weights = field(default_factory=Weights)
+    objective: str = "links"
+    models: object = None
+    ridge: float = 1e-12
+
+    def __post_init__(self):
+        if self.objective not in ("links", "source"):
+            raise ValueError(f"objective = {self.objective!r}; allowed: 'links', 'source'")
+        A = link_matrix(self.actuator)
+        L = np.asarray(self.targets.links_mm, float)
+        B = np.asarray(self.targets.bends_deg, float)
+        nj = len(self.actuator.joints)
+        if L.ndim != 2 or L.shape[1] != A.shape[0]:
+            raise ValueError(
+                f"targets: link lengths must be (N, {A.shape[0]}) for this layout, got {L.shape}"
+            )
+        if B.shape != (L.shape[0], nj):
+            raise ValueError(f"targets: bend angles must be ({L.shape[0]}, {nj}), got {B.shape}")
+        if self.targets.twists_deg is not None and np.shape(self.targets.twists_deg) != B.shape:
+            raise ValueError(
+                f"targets: twist angles must be {B.shape}, got {np.shape(self.targets.twists_deg)}"
+            )
+        for i, k in enumerate(self.actuator.kinds):
+            if k in ("extending", "expanding") and not np.any(A[:, i] == 1.0):
+                raise ValueError(
+                    f"segment {self.actuator.segments[i].name!r} ({k}) lies in no link: "
+                    "its length cannot follow from the link lengths"
+                )
+
+    # ---- variables -------------------------------------------------------------------------
+    @property
+    def variables(self) -> tuple[Var, ...]:
+        return variables(self)
+
+    def free_length(self, i: int) -> bool:
+        return self.actuator.kinds[i] in ("bending", "twisting")
+
+    def x0_source(self) -> np.ndarray:
+        """The source's initial guess (internal units): every alpha = 5 deg (the file's alpha_deg),
+        every bending / twisting length its file value (10 mm), pressures equally spaced in (0, P_hi]."""
+        x = []
+        for v in self.variables:
+            s = self.actuator.segments[v.segment] if v.segment >= 0 else None
+            if v.kind == "alpha":
+                x.append(np.deg2rad(s.alpha_deg))
+            elif v.kind == "length":
+                x.append(s.length_mm)
+            else:
+                hi = self.bounds.pressure_kpa[1]
+                x.append(hi * (v.config + 1) / self.targets.n / 1000.0)
+        return np.array(x)
+
+    def u_from_x(self, x, margin: float = 1e-2) -> np.ndarray:
+        """Unconstrained vector of the bounded values x (moved ``margin`` inside bounds)."""
+        return to_unconstrained(self.variables, x, margin)
+
+    # ---- evaluation ------------------------------------------------------------------------
+    def split(self, x):
+        """Bounded vector x -> (alpha (n_seg,) rad, l0 (n_seg,) mm with 0 for projected lengths,
+        pressures (N,) MPa)."""
+        n = len(self.actuator.kinds)
+        alpha, l0, P = [None] * n, [jnp.zeros(())] * n, []
+        for j, v in enumerate(self.variables):
+            if v.kind == "alpha":
+                alpha[v.segment] = x[j]
+            elif v.kind == "length":
+                l0[v.segment] = x[j]
+            else:
+                P.append(x[j])
+        return jnp.stack(alpha), jnp.stack(l0), jnp.stack(P)
+
+    def evaluate(self, x) -> Evaluation:
+        """Forward model of the design ``x`` (bounded, internal units) at every configuration."""
+        return evaluate(self, x)
+
+    def residuals(self, u):
+        """Residual vector (m,) of the chosen objective at unconstrained ``u`` (n,). Pure JAX."""
+        x = to_bounded(self.variables, u)
+        if self.objective == "source":
+            return source_residuals(self, x)
+        return self.evaluate(x).residuals
+
+    def value(self, u):
+        r = self.residuals(u)
+        return jnp.sum(r * r)
+
+
+def variables(problem: Problem) -> tuple[Var, ...]:
+    b, out = problem.bounds, []
+    for i, s in enumerate(problem.actuator.segments):
+        lo, hi = s.alpha_bounds_deg or b.alpha_deg
+        out.append(
+            Var(
+                f"alpha[{s.name}]",
+                "alpha",
+                float(np.deg2rad(lo)),
+                float(np.deg2rad(hi)),
+                "logsine",
+                segment=i,
+            )
+        )
+        if problem.free_length(i):
+            default = b.bending_length_mm if s.kind == "bending" else b.twisting_length_mm
+            lo, hi = s.length_bounds_mm or default
+            out.append(Var(f"length[{s.name}]", "length", float(lo), float(hi), "logsine", segment=i))
+    lo, hi = b.pressure_kpa
+    for c in range(problem.targets.n):
+        out.append(Var(f"pressure[{c + 1}]", "pressure", lo / 1000.0, hi / 1000.0, "sine", config=c))
+    return tuple(out)
+
+
+class Evaluation(NamedTuple):
+    """Forward model of one design at N configurations (internal units, mm / rad / MPa).
+
+    alpha (n_seg,), l0 (n_seg,) initial lengths incl. projected ones, pressures (N,), ell / psi /
+    theta (N, n_seg) per-segment line length, bend, end twist; links (N, n_links), bends (N, nj),
+    twists (N, nj); feasible (N, n_seg); residuals (m,) of the "links" objective.
+    """
+
+    alpha: jnp.ndarray
+    l0: jnp.ndarray
+    pressures: jnp.ndarray
+    ell: jnp.ndarray
+    psi: jnp.ndarray
+    theta: jnp.ndarray
+    links: jnp.ndarray
+    bends: jnp.ndarray
+    twists: jnp.ndarray
+    feasible: jnp.ndarray
+    residuals: jnp.ndarray
+
+
+def _safe_responses(problem: Problem, alpha, P):
+    act, models = problem.actuator, problem.models
+    resp = jax.vmap(lambda p: responses(models, act, alpha, p))(P)  # fields (N, n_seg)
+    ok = resp.feasible
+    safe = Response(
+        jnp.where(ok, resp.lambda_z, 1.0), jnp.where(ok, resp.tau, 0.0), jnp.where(ok, resp.kappa, 0.0), ok
+    )
+    return safe, jnp.all(ok, axis=1)
+
+
+def _project_lengths(problem: Problem, alpha, l0, lam, ell_fixed, L_req):
+    """Fill the extending / expanding lengths of l0 by the per-link least-squares fit.
+
+    lam (N, n_seg) axial stretches; ell_fixed (N, n_seg) line lengths of the other segments (0 for
+    projected ones); L_req (N, n_links) the lengths the links must reach."""
+    A = link_matrix(problem.actuator)
+    l0 = list(l0)
+    for k in range(A.shape[0]):
+        E = [i for i in range(A.shape[1]) if A[k, i] == 1.0 and not problem.free_length(i)]
+        if not E:
+            continue
+        b = L_req[:, k] - ell_fixed @ jnp.asarray(A[k])
+        M = lam[:, E]  # (N, m)
+        G = M.T @ M
+        G = G + problem.ridge * (jnp.trace(G) + 1.0) * jnp.eye(len(E))
+        sol = jnp.linalg.solve(G, M.T @ b)
+        for j, i in enumerate(E):
+            l0[i] = jnp.maximum(sol[j], 1.0)
+    return jnp.stack(l0)
+
+
+def evaluate(problem: Problem, x) -> Evaluation:
+    act, models, t, w = problem.actuator, problem.models, problem.targets, problem.weights
+    alpha, l0, P = problem.split(x)
+    resp, ok_cfg = _safe_responses(problem, alpha, P)
+    L_t = jnp.asarray(t.links_mm, float)
+    fixed = jax.vmap(lambda r: lines(models, act, alpha, r, l0)[0])(resp)
+    proj = jnp.array([not problem.free_length(i) for i in range(len(act.kinds))])
+    l0 = _project_lengths(problem, alpha, l0, resp.lambda_z, jnp.where(proj, 0.0, fixed), L_t)
+    ell, psi, theta = jax.vmap(lambda r: lines(models, act, alpha, r, l0))(resp)
+    m = jax.vmap(lambda e, p, th: measures(act, e, p, th))(ell, psi, theta)
+    parts = [w.link_mm * (m.links - L_t), w.bend_deg * (jnp.rad2deg(m.bends) - jnp.asarray(t.bends_deg))]
+    if t.twists_deg is not None:
+        parts.append(w.twist_deg * (jnp.rad2deg(m.twists) - jnp.asarray(t.twists_deg)))
+    r = jnp.concatenate(parts, axis=1)  # (N, per-config residuals)
+    pen = PENALTY * (1.0 + P / problem.bounds.pressure_kpa[1] * 1000.0)
+    r = jnp.where(ok_cfg[:, None], r, pen[:, None])
+    return Evaluation(alpha, l0, P, ell, psi, theta, m.links, m.bends, m.twists, resp.feasible, r.ravel())
+
+
+def source_residuals(problem: Problem, x):
+    """Residuals of the source's objective (4.13 / A.36), see module docstring. Pure JAX."""
+    act, models, t = problem.actuator, problem.models, problem.targets
+    alpha, l0, P = problem.split(x)
+    n = len(act.kinds)
+    joints = act.joints
+    tube_idx = [i for i, k in enumerate(act.kinds) if k != "bending"]
+    # tube segments at the configuration pressures; bending segments are never solved here
+    resp, ok_cfg = _safe_responses(problem, alpha, P)  # bending responses computed but unused
+    psi_t = jnp.deg2rad(jnp.asarray(t.bends_deg, float))  # (N, nj)
+    kappa_t = jnp.zeros((t.n, n))
+    for j, i in enumerate(joints):
+        kappa_t = kappa_t.at[:, i].set(psi_t[:, j] / l0[i])
+    tgt = Response(resp.lambda_z, resp.tau, kappa_t, resp.feasible)
+    tgt = tgt._replace(lambda_z=jnp.where(jnp.array([k == "bending" for k in act.kinds]), 1.0, tgt.lambda_z))
+    fixed = jax.vmap(lambda r: lines(models, act, alpha, r, l0)[0])(tgt)
+    proj = np.array([not problem.free_length(i) for i in range(n)])
+    L_t = jnp.asarray(t.links_mm, float)
+    l0p = _project_lengths(problem, alpha, l0, resp.lambda_z, jnp.where(proj, 0.0, fixed), L_t)
+    ell, _, theta = jax.vmap(lambda r: lines(models, act, alpha, r, l0p))(tgt)
+    A = link_matrix(act)
+    has_ext = [k for k in range(A.shape[0]) if any(A[k, i] == 1.0 and proj[i] for i in range(n))]
+    r_ext = (ell @ A.T - L_t)[:, has_ext]
+    parts = [r_ext]
+    if t.twists_deg is not None and tube_idx:
+        tw = theta @ jnp.asarray(twist_matrix(act)).T
+        parts.append(jnp.sqrt(C1_SOURCE) * (tw - jnp.deg2rad(jnp.asarray(t.twists_deg))))
+    pb = jnp.stack(
+        [jax.vmap(lambda k, a=alpha[i]: models.bend_pressure(a, k))(kappa_t[:, i]) for i in joints], axis=1
+    )
+    parts.append(jnp.sqrt(C2_SOURCE) * (pb - P[:, None]))
+    r = jnp.concatenate(parts, axis=1)
+    pen = PENALTY * (1.0 + P / problem.bounds.pressure_kpa[1] * 1000.0)
+    return jnp.where(ok_cfg[:, None], r, pen[:, None]).ravel()

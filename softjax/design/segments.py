@@ -1,0 +1,233 @@
+"""Segments and actuators, and the one function that asks a physical model for a segment's state.
+
+An actuator is an ordered list of segments fed by one pressure (MODELS.md section 5). Each segment
+is extending (tube, fibres at +-alpha), twisting (tube, one family at +alpha), expanding (tube,
++-alpha, kept for completeness; axially it behaves like an extending segment) or bending (the
+bending model of section 3, fibres at +-alpha).
+
+Per configuration pressure a segment is summarised by three numbers that the 3-D chain needs:
+
+* ``line`` - length of the line that follows the motion (mm): ``lambda_z * l0`` for tube segments;
+  for a bending segment ``l0 + Ri psi (cos phi_bar + 1)`` on the top line (phi = pi, rho = Ri) and
+  ``l0 - Ri psi (1 - cos phi_bar)`` on the bottom line (phi = 0), psi = kappa * l0 (section 3, A.5.2);
+* ``psi`` - bend angle (rad), ``kappa * l0`` for bending segments, 0 otherwise;
+* ``theta`` - end twist (rad), ``tau * lambda_z * l0`` for tube segments (tau per deformed length), 0
+  for bending segments (no twist, section 3).
+
+plus ``feasible``: the segment has a converged equilibrium on the loaded branch at that pressure.
+
+The physics is reached only through :class:`ElastomerModels` (softjax.tube / softjax.bending); tests
+may pass any object with the same three methods (``respond``, ``line_length``, ``bend_pressure``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import NamedTuple
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+KINDS = ("extending", "twisting", "bending", "expanding")
+TUBE_KINDS = ("extending", "twisting", "expanding")
+FOLLOW = ("top", "bottom")
+
+
+@dataclass(frozen=True)
+class SegmentSpec:
+    """One segment of an actuator (user units: mm, degrees).
+
+    kind: one of :data:`KINDS`; name: label (e.g. ``"bend1"``); alpha_deg / length_mm: starting
+    values for the design (the length of an extending segment is derived from the link lengths);
+    alpha_bounds_deg / length_bounds_mm: bounds (None = the actuator-wide defaults);
+    published_alpha_deg / published_length_mm: a reference design, reported next to the result.
+    """
+
+    kind: str
+    name: str
+    alpha_deg: float = 5.0
+    length_mm: float = 10.0
+    alpha_bounds_deg: tuple[float, float] | None = None
+    length_bounds_mm: tuple[float, float] | None = None
+    published_alpha_deg: float | None = None
+    published_length_mm: float | None = None
+
+    @property
+    def families(self) -> int:
+        return 1 if self.kind == "twisting" else 2
+
+
+@dataclass(frozen=True)
+class Materials:
+    """Materials and cross-section shared by the segments (user units).
+
+    Tube segments: ``elastomer`` (neo-Hookean wall), ``fibre``, inner radius ``Ri_mm``, wall
+    ``wall_mm``, effective fibre layer ``fibre_layer_mm``, ``fibre_density`` (fibres per family per
+    sin|alpha|). Bending segments: the fitted effective modulus ``bending_mu_kpa`` (section 3),
+    outer radius ``Ri_mm + wall_mm``, neutral-axis angle ``phi_bar_deg``.
+    """
+
+    elastomer: str = "Dragon Skin 10"
+    fibre: str = "Kevlar fibre"
+    Ri_mm: float = 6.35
+    wall_mm: float = 2.0
+    fibre_layer_mm: float = 8.89e-4
+    fibre_density: float = 13.0
+    bending_mu_kpa: float = 78.0
+    phi_bar_deg: float = 35.0
+
+
+@dataclass(frozen=True)
+class Actuator:
+    """An ordered list of segments with its materials and the line that follows the motion.
+
+    follow: ``"top"`` (finger on top of the actuator, the source's designs) or ``"bottom"``
+    (glove-mounted); first_link: ``"base"`` (first link from the actuator's base) or
+    ``"first_joint"`` (links start at the middle of the first bending segment, as for the thumb).
+    """
+
+    segments: tuple[SegmentSpec, ...]
+    materials: Materials = field(default_factory=Materials)
+    follow: str = "top"
+    first_link: str = "base"
+
+    def __post_init__(self):
+        if self.follow not in FOLLOW:
+            raise ValueError(f"follow = {self.follow!r}; allowed: {FOLLOW}")
+        if self.first_link not in ("base", "first_joint"):
+            raise ValueError(f"first_link = {self.first_link!r}; allowed: 'base', 'first_joint'")
+        for s in self.segments:
+            if s.kind not in KINDS:
+                raise ValueError(f"segment {s.name!r}: kind = {s.kind!r}; allowed: {KINDS}")
+        if not any(s.kind == "bending" for s in self.segments):
+            raise ValueError("an actuator needs at least one bending segment (a joint)")
+
+    @property
+    def kinds(self) -> tuple[str, ...]:
+        return tuple(s.kind for s in self.segments)
+
+    @property
+    def joints(self) -> tuple[int, ...]:
+        """Segment indices of the bending segments (one joint at the middle of each)."""
+        return tuple(i for i, k in enumerate(self.kinds) if k == "bending")
+
+    def with_follow(self, follow: str) -> Actuator:
+        return Actuator(self.segments, self.materials, follow, self.first_link)
+
+
+class Response(NamedTuple):
+    """Equilibrium of one segment at one pressure (internal units): lambda_z (-), tau (rad/mm of
+    deformed length), kappa (rad/mm), feasible (bool: converged, on the loaded branch)."""
+
+    lambda_z: jnp.ndarray
+    tau: jnp.ndarray
+    kappa: jnp.ndarray
+    feasible: jnp.ndarray
+
+
+class ElastomerModels:
+    """Dispatch to softjax.tube (extending, twisting, expanding) and softjax.bending (bending).
+
+    Base parameters are built once, eagerly and validated, from :class:`Materials`; the fibre angle
+    is swapped in under tracing (``params._replace(alpha=...)``) so the response is differentiable
+    in alpha and pressure by implicit differentiation through softjax.solver.solve.
+    """
+
+    def __init__(self, materials: Materials = Materials()):
+        from .. import bending, tube  # imported here: the chain and its tests do not need them
+
+        self._tube, self._bending = tube, bending
+        m = materials
+        self.Ri = float(m.Ri_mm)
+        self.phi_bar = float(jnp.deg2rad(m.phi_bar_deg))
+        self.tube_params = tube.make_params(
+            alpha_deg=(40.0, -40.0),
+            Ri=m.Ri_mm,
+            wall=m.wall_mm,
+            fibre_layer=m.fibre_layer_mm,
+            elastomer=m.elastomer,
+            fibre=m.fibre,
+            fibre_density=m.fibre_density,
+        )
+        self.twist_params = tube.make_params(
+            alpha_deg=(5.0,),
+            Ri=m.Ri_mm,
+            wall=m.wall_mm,
+            fibre_layer=m.fibre_layer_mm,
+            elastomer=m.elastomer,
+            fibre=m.fibre,
+            fibre_density=m.fibre_density,
+        )
+        self.bend_params = bending.make_params(
+            alpha_deg=(5.0, -5.0),
+            Ri=m.Ri_mm,
+            Ro=m.Ri_mm + m.wall_mm,
+            fibre_layer=m.fibre_layer_mm,
+            mu_kpa=m.bending_mu_kpa,
+            phi_bar_deg=m.phi_bar_deg,
+        )
+
+    def _params(self, kind, alpha):
+        if kind == "twisting":
+            return self.twist_params._replace(alpha=jnp.reshape(alpha, (1,)))
+        if kind == "bending":
+            return self.bend_params._replace(alpha=jnp.stack([alpha, -alpha]))
+        return self.tube_params._replace(alpha=jnp.stack([alpha, -alpha]))
+
+    def respond(self, kind: str, alpha, pressure) -> Response:
+        """State of a ``kind`` segment with fibre angle ``alpha`` (rad) at ``pressure`` (MPa).
+        Jittable, vmappable; assumes valid input."""
+        p = self._params(kind, alpha)
+        if kind == "bending":
+            st = self._bending.solve(p, pressure)
+            one = jnp.ones_like(st.kappa)
+            return Response(one, 0.0 * one, st.kappa, st.converged)
+        st = self._tube.solve(p, pressure)
+        ok = st.converged & st.on_loaded_branch
+        return Response(st.lambda_z, st.tau, 0.0 * st.lambda_z, ok)
+
+    def line_length(self, kind: str, alpha, resp: Response, l0, follow: str):
+        """Length (mm) of the following line of a segment of initial length ``l0`` (mm)."""
+        if kind != "bending":
+            return resp.lambda_z * l0
+        p = self._params(kind, alpha)
+        if follow == "top":
+            return self._bending.top_line_length(p, resp.kappa, l0)
+        return self._bending.bottom_line_length(p, resp.kappa, l0)
+
+    def bend_pressure(self, alpha, kappa):
+        """Pressure (MPa) at which a bending segment reaches curvature ``kappa`` (rad/mm):
+        the explicit inverse model of section 3."""
+        return self._bending.pressure_of_curvature(self._params("bending", alpha), kappa)
+
+
+def responses(models, actuator: Actuator, alpha, pressure) -> Response:
+    """Equilibrium of every segment at one pressure: alpha (n_seg,) rad, pressure () MPa ->
+    :class:`Response` with fields (n_seg,). Pure JAX; vmap over pressure for configurations.
+
+    Segments of the same kind go through one vmapped solve (one traced solve per kind keeps the
+    compiled program small)."""
+    kinds = actuator.kinds
+    out = [None] * len(kinds)
+    for kind in dict.fromkeys(kinds):
+        idx = [i for i, k in enumerate(kinds) if k == kind]
+        r = jax.vmap(lambda a, k=kind: models.respond(k, a, pressure))(alpha[np.array(idx)])
+        for j, i in enumerate(idx):
+            out[i] = Response(*(jnp.asarray(f[j]) for f in r))
+    return Response(
+        *(jnp.stack([jnp.asarray(o[f], float) for o in out]) for f in range(3)),
+        jnp.stack([jnp.asarray(o.feasible) for o in out]),
+    )
+
+
+def lines(models, actuator: Actuator, alpha, resp: Response, l0):
+    """Following-line length (mm), bend psi (rad) and end twist theta (rad) of every segment,
+    each (n_seg,), from the responses (fields (n_seg,)) and initial lengths l0 (n_seg,) mm."""
+    ell = jnp.stack(
+        [
+            models.line_length(k, alpha[i], Response(*(f[i] for f in resp)), l0[i], actuator.follow)
+            for i, k in enumerate(actuator.kinds)
+        ]
+    )
+    return ell, resp.kappa * l0, resp.tau * resp.lambda_z * l0

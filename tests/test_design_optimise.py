@@ -1,0 +1,62 @@
+"""Index-finger design through the real tube and bending models: exact gradients and recovery of the
+published design from the source's initial guess (MODELS.md section 5).
+
+One compiled function (residuals + forward-mode Jacobian, batched over 2 points) serves every check.
+"""
+
+from pathlib import Path
+
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from softjax.design import designfile
+from softjax.design.optimise import _res_and_jac, levenberg_marquardt
+from softjax.design.segments import ElastomerModels
+from softjax.design.transforms import random_starts, to_bounded
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="module")
+def index():
+    df = designfile.load(ROOT / "designs" / "index_finger.toml")
+    pb = df.problem(ElastomerModels(df.actuator.materials))
+    return df, pb, _res_and_jac(pb)
+
+
+def test_gradient_implicit_vs_central_differences(index):
+    _, pb, fun = index
+    u = random_starts(pb.variables, 1, seed=7)[0]
+    J, r = (np.asarray(a) for a in fun(jnp.asarray(np.stack([u, u]))))
+    g = 2.0 * J[0].T @ r[0]  # d(sum r^2)/du through the implicit solves
+    h = 1e-5
+    fd = []
+    for e in np.eye(len(u)):
+        _, rr = fun(jnp.asarray(np.stack([u + h * e, u - h * e])))
+        f = np.sum(np.asarray(rr) ** 2, axis=1)
+        fd.append((f[0] - f[1]) / (2 * h))
+    assert np.all(np.isfinite(g)) and np.all(np.abs(g) > 0)
+    np.testing.assert_allclose(g, fd, rtol=1e-6)
+
+
+def test_recovers_the_published_index_finger_from_the_source_guess(index):
+    df, pb, fun = index
+    u0 = pb.u_from_x(pb.x0_source())
+    U0 = np.stack([u0, random_starts(pb.variables, 1, seed=1)[0]])
+    res = levenberg_marquardt(pb, U0, max_iter=60, verbose=None, fun=fun)
+    _, r = fun(jnp.asarray(res.u))
+    r0 = np.asarray(r)[0].reshape(pb.targets.n, -1)  # start 0 = the source's guess; weights are 1/mm, 1/deg
+    assert np.max(np.abs(r0[:, :4])) < 0.5  # link lengths, mm
+    assert np.max(np.abs(r0[:, 4:])) < 0.5  # bend angles, deg
+    x = np.asarray(to_bounded(pb.variables, jnp.asarray(res.u[0])))
+    act = pb.actuator
+    pub_a = {f"alpha[{s.name}]": s.published_alpha_deg for s in act.segments}
+    pub_l = {f"length[{s.name}]": s.published_length_mm for s in act.segments}
+    for v, xv in zip(pb.variables, x):
+        if v.kind == "alpha":
+            assert abs(np.rad2deg(xv) - pub_a[v.name]) < 0.5, v.name
+        elif v.kind == "length":
+            assert abs(xv - pub_l[v.name]) < 0.5, v.name
+        else:
+            assert abs(xv * 1000.0 - pb.targets.pressures_kpa[v.config]) < 0.5, v.name
