@@ -190,29 +190,24 @@ def least_squares(residual_fun: Callable, x0, args=(), maxiter: int = 100, tol: 
     step solves ``(J^T J + lam diag(J^T J)) dx = -J^T r`` with ``J = dr/dx`` (``jax.jacfwd``, so
     residuals that go through :func:`solve` are differentiated implicitly). Converged when the
     scaled gradient ``||J^T r||_inf <= tol * max(1, 0.5||r||^2)`` or the step is below
-    ``tol * (1 + ||x||)`` after a successful step.
+    ``tol * (1 + ||x||)`` after a successful step. ``grad_norm`` is that of the last Jacobian formed.
     """
     x0 = jnp.asarray(x0, dtype=float)
     fun = lambda x: residual_fun(x, *args)
-    jac = jax.jacfwd(fun)
+    jac = jax.jacfwd(fun)  # traced once, at the top of the loop body (keeps compile time small)
 
     def cost(r):
         return 0.5 * jnp.sum(r * r)
 
-    def stats(x):
-        r = fun(x)
-        J = jac(x)
-        return r, J, J.T @ r
-
-    def done(c, g):
-        return jnp.max(jnp.abs(g)) <= tol * jnp.maximum(1.0, cost(c))
-
     def cond(c):
-        x, r, J, g, lam, it, small = c
-        return (it < maxiter) & ~done(r, g) & ~small & jnp.isfinite(cost(r))
+        x, r, g, lam, it, stop = c
+        return (it < maxiter) & ~stop & jnp.isfinite(cost(r))
 
     def body(c):
-        x, r, J, g, lam, it, _ = c
+        x, r, _, lam, it, _ = c
+        J = jac(x)
+        g = J.T @ r
+        grad_ok = jnp.max(jnp.abs(g)) <= tol * jnp.maximum(1.0, cost(r))
         A = J.T @ J
         D = jnp.maximum(jnp.diag(A), 1e-12 * jnp.max(jnp.diag(A)) + 1e-300)
         dx = -jnp.linalg.solve(A + lam * jnp.diag(D), g)
@@ -221,16 +216,16 @@ def least_squares(residual_fun: Callable, x0, args=(), maxiter: int = 100, tol: 
         actual = cost(r) - cost(r_new)
         predicted = -(g @ dx) - 0.5 * dx @ (A @ dx)
         rho = actual / jnp.maximum(predicted, 1e-300)
-        ok = jnp.isfinite(cost(r_new)) & (actual > 0)
+        ok = jnp.isfinite(cost(r_new)) & (actual > 0) & ~grad_ok
         lam_new = jnp.where(ok, lam * jnp.maximum(1.0 / 3.0, 1.0 - (2.0 * rho - 1.0) ** 3), lam * 4.0)
-        r_acc, J_acc, g_acc = jax.lax.cond(ok, lambda: stats(x_new), lambda: (r, J, g))
-        x_acc = jnp.where(ok, x_new, x)
         small = ok & (jnp.sqrt(jnp.sum(dx * dx)) <= tol * (1.0 + jnp.sqrt(jnp.sum(x * x))))
-        return x_acc, r_acc, J_acc, g_acc, lam_new, it + 1, small
+        x_acc = jnp.where(ok, x_new, x)
+        r_acc = jnp.where(ok, r_new, r)
+        return x_acc, r_acc, g, lam_new, it + 1, grad_ok | small
 
-    r0, J0, g0 = stats(x0)
-    init = (x0, r0, J0, g0, jnp.asarray(1e-3, x0.dtype), 0, jnp.asarray(False))
-    x, r, J, g, lam, it, small = jax.lax.while_loop(cond, body, init)
+    r0 = fun(x0)
+    init = (x0, r0, jnp.full(x0.shape, jnp.inf), jnp.asarray(1e-3, x0.dtype), 0, jnp.asarray(False))
+    x, r, g, lam, it, stop = jax.lax.while_loop(cond, body, init)
     value = cost(r)
-    converged = jnp.isfinite(value) & (done(r, g) | small)
+    converged = jnp.isfinite(value) & stop
     return OptResult(x, value, jnp.sqrt(jnp.sum(g * g)), it, converged)
