@@ -1,16 +1,11 @@
 """Model maps: every value equals the single-state solve; masks are exactly the cells without a state."""
 
-import os
-
 import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
 
 from softjax import bending, maps, textile, tube
-
-# the slow checks compile the models' own eager API once more (~20-90 s each on 2 shared cores)
-slow = pytest.mark.skipif(not os.environ.get("SOFTJAX_SLOW_TESTS"), reason="set SOFTJAX_SLOW_TESTS=1")
 
 ALPHA = np.array([10.0, 30.0, 60.0])
 P = np.linspace(0.0, 60.0, 7)
@@ -62,7 +57,6 @@ def test_twist_map_masks_follow_the_limit_curve(twist):
     assert not good.any()
 
 
-@slow
 def test_limit_curve_is_the_models_limit_pressure(twist):
     lp = jax.jit(tube.limit_pressure)(maps.set_param("tube", tube.make_params((40.0,)), "alpha", 30.0))
     assert bool(lp.found)
@@ -82,7 +76,6 @@ def test_bending_map_equals_single_solves_and_has_no_mask():
     assert np.all(np.diff(res.outputs["kappa"][:, -1]) < 0)  # and less with steeper fibres
 
 
-@slow
 def test_textile_map_ballooning_mask():
     w, p = np.array([12.0, 20.0]), np.array([0.0, 60.0, 120.0, 240.0])
     res = maps.textile_map(w, p, progress=False)

@@ -1,18 +1,26 @@
-"""The pipe crawler of the source's chapter 3: four fibre-reinforced segments pressurised one at a time.
+"""The pipe crawler of the source's chapter 3: fibre-reinforced segments pressurised one at a time.
 
-Roles (each segment designed on its own, at its own pressure, by the same exact-gradient machinery:
-residuals through :func:`softjax.tube.solve` with implicit derivatives, trust-region LM):
+Roles (each segment designed on its own, at its own operating pressure P, by the same exact-gradient
+machinery: residuals through :func:`softjax.solver.solve` / :func:`softjax.tube.solve` with implicit
+derivatives, trust-region LM of :mod:`.optimise`, variables mapped by :mod:`.transforms`):
 
-* ``anchor``: must press on the pipe wall, outer radius ro = D_pipe / 2 at its pressure, while
-  extending as little as possible: residuals ``(ro - D/2) / 0.01 mm`` and ``(lambda_z - 1) / 1 %``;
-* ``extender``: the largest stroke ``(lambda_z - 1) l0`` at its pressure while staying clear of the wall
-  (ro <= D/2 - clearance): residuals ``10 mm / stroke`` and a one-sided wall penalty;
+* ``anchor``: must press on the pipe wall (inner radius R = D/2) with at least the contact pressure
+  p_c while changing its length as little as possible. The *touch state* is the free-tube equilibrium
+  whose outer radius is exactly R: unknowns (lambda_z, ri, tau, P_touch), equations R1 = R2 = R3 = 0
+  (MODELS.md section 2) and ro(lambda_z, ri) = R. Above P_touch the wall holds ro = R; with the
+  contact sticking (lambda_z, tau held), the deformation stays the touch state's, so radial
+  equilibrium gives the contact pressure p_wall = P - P_touch exactly. Requirement P_touch <= P - p_c,
+  objective (lambda_z - 1)^2 at the touch state. Residuals ``max(0, P_touch - (P - p_c)) / 1e-5 kPa``
+  (a one-sided penalty: active at the optimum, where reaching the wall costs length) and
+  ``(lambda_z - 1) / 1 %``;
+* ``extender``: the largest stroke ``(lambda_z - 1) l0`` at P while staying clear of the wall
+  (ro <= R - clearance): residuals ``10 mm / stroke`` and ``max(0, ro - (R - clearance)) / 0.01 mm``;
 * ``rotator`` (front segment, one fibre family): extends and twists, turning the two prongs by
   ``twist_deg``: residual ``(tau lambda_z l0 - twist) / 0.1 deg``.
 
-Variables: the fibre angle (and, with ``wall_bounds_mm``, the wall thickness) in the transforms of
-:mod:`.transforms`. A state off the loaded branch (a limit point) is replaced by a large penalty; the
-result reports the limit pressure (:func:`softjax.tube.limit_pressure`) so "below the limit" is checked.
+Every segment's P must lie below its limit pressure (:func:`softjax.tube.limit_pressure`); a state
+off the loaded branch is replaced by a large penalty. :func:`check` turns the results into
+requirement failures (segment, what was needed, what was achieved) that the CLI reports.
 """
 
 from __future__ import annotations
@@ -24,17 +32,21 @@ import jax.numpy as jnp
 import numpy as np
 
 from ..errors import DesignFileError
+from ..tube_model import radii
 from .designfile import check_keys, read_toml
-from .optimise import levenberg_marquardt
-from .transforms import Var, to_bounded, to_unconstrained
+from .optimise import _res_and_jac, levenberg_marquardt
+from .transforms import Var, random_starts, to_bounded, to_unconstrained
 
+KIND = "pipe_crawler"
 ROLES = ("anchor", "extender", "rotator")
 PENALTY = 1.0e3
+P_SCALE_KPA = 1e-5  # anchor contact penalty scale (kPa): the requirement holds to ~1e-7 kPa
+FIBRE_LAYER = 8.89e-4  # mm, MODELS.md section 2
 
 
 @dataclass(frozen=True)
 class CrawlerSegment:
-    """One crawler segment (user units)."""
+    """One crawler segment (user units: kPa, mm, deg)."""
 
     name: str
     role: str
@@ -44,12 +56,14 @@ class CrawlerSegment:
     alpha_bounds_deg: tuple[float, float]
     wall_bounds_mm: tuple[float, float] | None = None
     twist_deg: float | None = None
+    contact_pressure_kpa: float | None = None
 
 
 @dataclass(frozen=True)
 class Crawler:
     path: str
     name: str
+    description: str
     pipe_diameter_mm: float
     clearance_mm: float
     Ri_mm: float
@@ -57,18 +71,24 @@ class Crawler:
     elastomer: str
     fibre: str
     segments: tuple[CrawlerSegment, ...]
+    max_iter: int = 60
+    starts: int = 3
+    seed: int = 0
 
 
 TOP = {
+    "kind": ("str", True),
     "schema": ("str", False),
     "name": ("str", True),
     "description": ("str", False),
     "pipe_diameter_mm": ("num", True),
     "clearance_mm": ("num", False),
     "materials": ("table", True),
+    "optimiser": ("table", False),
     "segments": ("array", True),
 }
 MATS = {"elastomer": ("str", True), "fibre": ("str", True), "Ri_mm": ("num", True), "wall_mm": ("num", True)}
+OPT = {"starts": ("int", False), "max_iter": ("int", False), "seed": ("int", False)}
 SEG = {
     "name": ("str", True),
     "role": ("str", True),
@@ -78,26 +98,85 @@ SEG = {
     "alpha_bounds_deg": ("pair", True),
     "wall_bounds_mm": ("pair", False),
     "twist_deg": ("num", False),
+    "contact_pressure_kpa": ("num", False),
 }
+ONLY = {"twist_deg": "rotator", "contact_pressure_kpa": "anchor"}
+
+
+def _err(path, key, msg):
+    raise DesignFileError(f"{path}: key '{key}' {msg}")
 
 
 def load(path) -> Crawler:
-    """Parse and validate designs/pipe_crawler.toml-style files (DesignFileError naming file and key)."""
+    """Parse and validate a pipe-crawler file (``kind = "pipe_crawler"``); DesignFileError naming
+    the file and the key for unknown / missing keys, wrong units, bad values, a tube that does not
+    fit into the pipe at rest."""
     d = read_toml(path)
     path = str(path)
     check_keys(path, "", d, TOP)
+    if d["kind"] != KIND:
+        _err(path, "kind", f"= {d['kind']!r}; a pipe-crawler file has kind = {KIND!r}")
     check_keys(path, "materials", d["materials"], MATS)
-    segs = []
+    m = d["materials"]
+    from ..materials import get_material
+
+    for k, law in (("elastomer", "neo-hookean"), ("fibre", "linear fibre")):
+        try:
+            get_material(m[k], law=law)
+        except ValueError as exc:
+            raise DesignFileError(f"{path}: key 'materials.{k}': {exc}") from exc
+    R = 0.5 * float(d["pipe_diameter_mm"])
+    if R <= 0:
+        _err(path, "pipe_diameter_mm", f"= {d['pipe_diameter_mm']} must be > 0")
+    for k in ("Ri_mm", "wall_mm"):
+        if m[k] <= 0:
+            _err(path, f"materials.{k}", f"= {m[k]} must be > 0")
+    clearance = float(d.get("clearance_mm", 0.5))
+    if not 0 <= clearance < R:
+        _err(path, "clearance_mm", f"= {clearance} must lie in [0, {R:g}) mm")
+    op = d.get("optimiser", {})
+    check_keys(path, "optimiser", op, OPT)
+    for k in ("starts", "max_iter"):
+        if k in op and op[k] < 1:
+            _err(path, f"optimiser.{k}", f"= {op[k]} must be >= 1")
+    segs, names = [], set()
     for i, s in enumerate(d["segments"]):
         key = f"segments[{i}]"
         check_keys(path, key, s, SEG)
         if s["role"] not in ROLES:
-            raise DesignFileError(f"{path}: key '{key}.role' = {s['role']!r}; allowed: {', '.join(ROLES)}")
+            _err(path, f"{key}.role", f"= {s['role']!r}; allowed: {', '.join(ROLES)}")
+        if s["name"] in names:
+            _err(path, f"{key}.name", f"= {s['name']!r} is used twice")
+        names.add(s["name"])
         if s["role"] == "rotator" and "twist_deg" not in s:
             raise DesignFileError(f"{path}: missing key '{key}.twist_deg' (a rotator turns the prongs by it)")
+        for k, role in ONLY.items():
+            if k in s and s["role"] != role:
+                _err(path, f"{key}.{k}", f"applies to a {role} only (this segment is a {s['role']})")
+        for k in ("pressure_kpa", "length_mm"):
+            if s[k] <= 0:
+                _err(path, f"{key}.{k}", f"= {s[k]} must be > 0")
         lo, hi = s["alpha_bounds_deg"]
+        if lo <= 0 or hi > 90:
+            _err(path, f"{key}.alpha_bounds_deg", f"= {[lo, hi]} must lie in (0, 90] deg")
         if not lo <= s["alpha_deg"] <= hi:
-            raise DesignFileError(f"{path}: key '{key}.alpha_deg' = {s['alpha_deg']} is outside [{lo}, {hi}]")
+            _err(path, f"{key}.alpha_deg", f"= {s['alpha_deg']} is outside [{lo}, {hi}]")
+        walls = s.get("wall_bounds_mm", [m["wall_mm"], m["wall_mm"]])
+        if walls[0] <= 0 or m["Ri_mm"] + walls[1] + FIBRE_LAYER >= R:
+            k = f"{key}.wall_bounds_mm" if "wall_bounds_mm" in s else "materials.wall_mm"
+            _err(
+                path,
+                k,
+                f"= {walls}: needs 0 < wall and the tube (Ri {m['Ri_mm']:g} mm + wall) to fit into "
+                f"the pipe at rest (outer radius < {R:g} mm)",
+            )
+        pc = s.get("contact_pressure_kpa", 5.0 if s["role"] == "anchor" else None)
+        if pc is not None and not 0 <= pc < s["pressure_kpa"]:
+            _err(
+                path,
+                f"{key}.contact_pressure_kpa",
+                f"= {pc} must lie in [0, pressure_kpa = {s['pressure_kpa']})",
+            )
         segs.append(
             CrawlerSegment(
                 s["name"],
@@ -105,23 +184,43 @@ def load(path) -> Crawler:
                 float(s["pressure_kpa"]),
                 float(s["length_mm"]),
                 float(s["alpha_deg"]),
-                tuple(s["alpha_bounds_deg"]),
-                tuple(s["wall_bounds_mm"]) if "wall_bounds_mm" in s else None,
-                s.get("twist_deg"),
+                tuple(map(float, s["alpha_bounds_deg"])),
+                tuple(map(float, s["wall_bounds_mm"])) if "wall_bounds_mm" in s else None,
+                None if s.get("twist_deg") is None else float(s["twist_deg"]),
+                None if pc is None else float(pc),
             )
         )
-    m = d["materials"]
     return Crawler(
         path,
         d["name"],
-        float(d["pipe_diameter_mm"]),
-        float(d.get("clearance_mm", 0.5)),
+        d.get("description", ""),
+        2.0 * R,
+        clearance,
         float(m["Ri_mm"]),
         float(m["wall_mm"]),
         m["elastomer"],
         m["fibre"],
         tuple(segs),
+        op.get("max_iter", 60),
+        op.get("starts", 3),
+        op.get("seed", 0),
     )
+
+
+def touch_state(params, R, y0):
+    """Free-tube equilibrium with outer radius ro = R (mm): Solution of the scaled unknowns
+    v = (lambda_z, ri/Ri, tau Ri, P/mu) (4,) from ``y0`` (4,). Internal units; no validation.
+    Equations: R1, R2, R3 (:func:`softjax.tube_model.equations`) and (ro - R)/Ri = 0."""
+    from ..solver import solve
+    from ..tube_model import current_radius, equations, physical, radii
+
+    def residual(v, args):
+        p, Rw = args
+        lam, ri, _, _ = physical(v, p)
+        ro = current_radius(radii(p)[2], lam, ri, p.Ri)
+        return jnp.concatenate([equations(v, p), jnp.atleast_1d((ro - Rw) / p.Ri)])
+
+    return solve(residual, y0, (params, R))
 
 
 class SegmentProblem:
@@ -152,23 +251,50 @@ class SegmentProblem:
         return p._replace(wall=x[1]) if len(x) > 1 else p
 
     def state(self, x):
+        """Free equilibrium at the operating pressure (TubeState)."""
         return self.tube.solve(self.params(x), self.s.pressure_kpa / 1000.0)
 
+    def touch(self, x, st=None):
+        """(touch Solution, v (4,) physical (lambda_z, ri, tau, P MPa), ok) of an anchor."""
+        from ..tube_model import is_stable, physical, scaled
+
+        p = self.params(x)
+        st = self.state(x) if st is None else st
+        y0 = jax.lax.stop_gradient(scaled(st.lambda_z, st.ri, st.tau, self.s.pressure_kpa / 1000.0, p))
+        sol = touch_state(p, 0.5 * self.c.pipe_diameter_mm, y0)
+        ok = sol.converged & is_stable(sol.y, p, "free") & (sol.y[3] > 0) & (sol.y[0] > 0.2)
+        return sol, jnp.stack(physical(sol.y, p)), ok
+
     def residuals(self, u):
-        x = to_bounded(self.variables, u)
+        return self.residuals_of_x(to_bounded(self.variables, u))
+
+    def residuals_of_x(self, x):
+        """Residuals at the bounded design x (alpha rad[, wall mm])."""
         st = self.state(x)
         R = 0.5 * self.c.pipe_diameter_mm
         s = self.s
+        relu = jax.nn.relu
+        ok = st.on_loaded_branch
         if s.role == "anchor":
-            r = jnp.stack([(st.ro - R) / 0.01, (st.lambda_z - 1.0) / 1e-2])
-        elif s.role == "extender":
+            _, v, ok_t = self.touch(x, st)
+            allow = s.pressure_kpa - s.contact_pressure_kpa
+            r_t = jnp.stack([relu(v[3] * 1000.0 - allow) / P_SCALE_KPA, (v[0] - 1.0) / 1e-2])
+            # cannot reach the wall on this branch: larger than any touching design, pushes ro out
+            r_far = jnp.stack([1e9 * (1.0 + relu(R - st.ro) / R), 0.0 * st.ro])
+            r = jnp.where(ok_t, r_t, r_far)
+            return jnp.where(ok, r, 1e10 * (1.0 + 0.0 * r))
+        if s.role == "extender":
             stroke = (st.lambda_z - 1.0) * s.length_mm
-            wall = jax.nn.softplus((st.ro - (R - self.c.clearance_mm)) / 0.01) * 10.0
+            wall = relu(st.ro - (R - self.c.clearance_mm)) / 0.01
             r = jnp.stack([10.0 / jnp.maximum(stroke, 1e-3), wall])
         else:
             r = jnp.atleast_1d((jnp.rad2deg(st.tau * st.lambda_z * s.length_mm) - s.twist_deg) / 0.1)
-        ok = st.on_loaded_branch
         return jnp.where(ok, r, PENALTY * (1.0 + 0.0 * r))
+
+    def value_of_x(self, x):
+        """Objective sum r^2 at the bounded design x (differentiable w.r.t. x, also on a bound)."""
+        r = self.residuals_of_x(x)
+        return jnp.sum(r * r)
 
     def x0(self):
         x = [np.deg2rad(self.s.alpha_deg)]
@@ -177,42 +303,154 @@ class SegmentProblem:
         return np.array(x)
 
 
-def design(crawler: Crawler, max_iter: int = 60, starts: int = 3, verbose=None) -> list[dict]:
-    """Design every segment; returns one dict per segment (user units) with the state and limit."""
-    from .transforms import random_starts
+def stroke_of_x(sp: SegmentProblem, x):
+    """Extender stroke (lambda_z - 1) l0, mm, at the bounded design x (for KKT checks)."""
+    return (sp.state(x).lambda_z - 1.0) * sp.s.length_mm
 
+
+def design_segment(crawler: Crawler, seg: CrawlerSegment, max_iter=None, starts=None, verbose=None) -> dict:
+    """Design one segment; returns its result dict (user units, see :func:`design`)."""
+    sp = SegmentProblem(crawler, seg)
+    n = starts or crawler.starts
+    u0 = to_unconstrained(sp.variables, sp.x0(), margin=0.02)
+    U0 = np.vstack([u0, random_starts(sp.variables, n - 1, seed=crawler.seed)]) if n > 1 else u0[None]
+    mi = max_iter or crawler.max_iter
+    fun = _res_and_jac(sp)
+    res = levenberg_marquardt(sp, U0, max_iter=mi, verbose=verbose, fun=fun)
+    xb = to_bounded(sp.variables, jnp.asarray(res.u[res.best]))
+    x = np.asarray(xb)
+    st = jax.jit(sp.state)(xb)
+    lp = jax.jit(sp.tube.limit_pressure)(sp.params(xb))
+    limit = float(lp.load) * 1000.0 if bool(lp.found) else None
+    P = seg.pressure_kpa
+    lam, tau = float(st.lambda_z), float(st.tau)
+    out = {
+        "name": seg.name,
+        "role": seg.role,
+        "pressure_kpa": P,
+        "length_mm": seg.length_mm,
+        "alpha_deg": float(np.rad2deg(x[0])),
+        "alpha_bounds_deg": list(seg.alpha_bounds_deg),
+        "fibre_angles_deg": (
+            [float(np.rad2deg(x[0]))]
+            if seg.role == "rotator"
+            else [float(np.rad2deg(x[0])), -float(np.rad2deg(x[0]))]
+        ),
+        "wall_mm": float(x[1]) if len(x) > 1 else crawler.wall_mm,
+        "wall_bounds_mm": list(seg.wall_bounds_mm) if seg.wall_bounds_mm else None,
+        "outer_radius_rest_mm": float(radii(sp.params(xb))[2]),
+        "lambda_z": lam,
+        "ro_mm": float(st.ro),
+        "extension_mm": (lam - 1.0) * seg.length_mm,
+        "twist_deg": float(np.rad2deg(tau * lam * seg.length_mm)),
+        "on_loaded_branch": bool(st.on_loaded_branch),
+        "limit_pressure_kpa": limit,
+        "limit_searched_to_kpa": float(lp.load) * 1000.0,
+        "below_limit": bool(st.on_loaded_branch) and P < float(lp.load) * 1000.0,
+        "objective": float(res.value[res.best]),
+        "solver": {
+            "method": "lm",
+            "starts": int(len(res.value)),
+            "best_start": int(res.best),
+            "values_per_start": [float(v) for v in res.value],
+            "iterations": int(res.iterations),
+            "max_iter": int(mi),
+            "evaluations": int(res.evaluations),
+            "grad_norm_u": float(res.grad_norm[res.best]),
+            "wall_s": float(res.wall_s),
+        },
+    }
+    g = np.asarray(jax.jit(jax.grad(sp.value_of_x))(xb))
+    out["solver"]["projected_gradient"] = _projected(sp.variables, x, g).tolist()
+    if seg.role == "anchor":
+        sol, v, ok_t = jax.jit(sp.touch)(xb)
+        Pt = float(v[3]) * 1000.0
+        out.update(
+            touches_wall=bool(ok_t),
+            touch_pressure_kpa=Pt if bool(ok_t) else None,
+            contact_pressure_kpa=P - Pt if bool(ok_t) else None,
+            required_contact_pressure_kpa=seg.contact_pressure_kpa,
+            lambda_z_at_touch=float(v[0]) if bool(ok_t) else None,
+            extension_at_touch_mm=(float(v[0]) - 1.0) * seg.length_mm if bool(ok_t) else None,
+            wall_gap_mm=0.5 * crawler.pipe_diameter_mm - float(st.ro),
+        )
+    elif seg.role == "extender":
+        out.update(
+            stroke_mm=(lam - 1.0) * seg.length_mm, wall_gap_mm=0.5 * crawler.pipe_diameter_mm - float(st.ro)
+        )
+    else:
+        out.update(target_twist_deg=seg.twist_deg, prong_rotation_deg=out["twist_deg"])
+    out["failures"] = check(crawler, seg, out)
+    out["requirements_met"] = not out["failures"]
+    out["converged"] = out["requirements_met"] and res.iterations < mi
+    return out
+
+
+def _projected(V, x, g, rel=1e-6):
+    """Projected gradient: components at a bound whose gradient points out of the box are zeroed."""
+    pg = np.array(g, float)
+    for i, v in enumerate(V):
+        tol = rel * (v.hi - v.lo)
+        if (x[i] - v.lo <= tol and g[i] > 0) or (v.hi - x[i] <= tol and g[i] < 0):
+            pg[i] = 0.0
+    return pg
+
+
+def check(crawler: Crawler, seg: CrawlerSegment, r: dict) -> list[str]:
+    """Requirement failures of one designed segment: each names the segment, what was needed and what
+    was achieved (empty list: every requirement met)."""
+    f, P, R = [], seg.pressure_kpa, 0.5 * crawler.pipe_diameter_mm
+    who = f"segment '{seg.name}' ({seg.role})"
+    design_txt = f"alpha {r['alpha_deg']:.3f} deg in {list(seg.alpha_bounds_deg)}, wall {r['wall_mm']:.3f} mm"
+    if not r["below_limit"]:
+        lim = r["limit_pressure_kpa"]
+        f.append(
+            f"{who}: needs its operating pressure {P:g} kPa below the limit pressure; achieved: "
+            + (f"limit {lim:.4g} kPa" if lim is not None else "no loaded-branch equilibrium")
+            + f" ({design_txt})"
+        )
+    if seg.role == "anchor":
+        need = P - seg.contact_pressure_kpa
+        if not r["touches_wall"]:
+            f.append(
+                f"{who}: needs to touch the pipe wall (outer radius {R:g} mm) at <= {need:g} kPa "
+                f"({P:g} kPa operating - {seg.contact_pressure_kpa:g} kPa contact); achieved: no touching "
+                f"state on the loaded branch, outer radius {r['ro_mm']:.3f} mm at {P:g} kPa ({design_txt})"
+            )
+        elif r["contact_pressure_kpa"] < seg.contact_pressure_kpa - 1e-4:
+            f.append(
+                f"{who}: needs to touch the pipe wall (outer radius {R:g} mm) at <= {need:g} kPa "
+                f"(contact pressure >= {seg.contact_pressure_kpa:g} kPa at {P:g} kPa); achieved: touches at "
+                f"{r['touch_pressure_kpa']:.4g} kPa, contact pressure {r['contact_pressure_kpa']:.4g} kPa, "
+                f"outer radius {r['ro_mm']:.3f} mm at {P:g} kPa without the pipe ({design_txt})"
+            )
+    elif seg.role == "extender":
+        if r["ro_mm"] > R - crawler.clearance_mm + 1e-6:
+            f.append(
+                f"{who}: needs outer radius <= {R - crawler.clearance_mm:g} mm (clearance "
+                f"{crawler.clearance_mm:g} mm); achieved {r['ro_mm']:.3f} mm ({design_txt})"
+            )
+        if r["stroke_mm"] <= 0:
+            f.append(f"{who}: needs a positive stroke; achieved {r['stroke_mm']:.3f} mm ({design_txt})")
+    elif abs(r["twist_deg"] - seg.twist_deg) > 1e-6:
+        f.append(
+            f"{who}: needs a prong rotation of {seg.twist_deg:g} deg; achieved "
+            f"{r['twist_deg']:.6f} deg ({design_txt})"
+        )
+    return f
+
+
+def design(crawler: Crawler, max_iter=None, starts=None, verbose=None) -> list[dict]:
+    """Design every segment; one dict per segment (user units): name, role, pressure_kpa, length_mm,
+    alpha_deg, fibre_angles_deg, wall_mm, lambda_z, ro_mm (free, at the operating pressure),
+    extension_mm, twist_deg, limit_pressure_kpa (None: no limit up to limit_searched_to_kpa),
+    below_limit, objective, solver {...}, failures (list of messages), requirements_met, converged;
+    anchors add touches_wall, touch_pressure_kpa, contact_pressure_kpa, lambda_z_at_touch,
+    extension_at_touch_mm, wall_gap_mm; extenders stroke_mm, wall_gap_mm; rotators target_twist_deg,
+    prong_rotation_deg."""
     out = []
     for seg in crawler.segments:
-        sp = SegmentProblem(crawler, seg)
-        u0 = to_unconstrained(sp.variables, sp.x0(), margin=0.02)
-        U0 = np.vstack([u0, random_starts(sp.variables, starts - 1, seed=0)])
-        res = levenberg_marquardt(sp, U0, max_iter=max_iter, verbose=verbose)
-        x = np.asarray(to_bounded(sp.variables, jnp.asarray(res.u[res.best])))
-        st = jax.jit(sp.state)(jnp.asarray(x))
-        lp = jax.jit(sp.tube.limit_pressure)(sp.params(jnp.asarray(x)))
-        limit = float(lp.load) * 1000.0 if bool(lp.found) else None
-        out.append(
-            {
-                "name": seg.name,
-                "role": seg.role,
-                "pressure_kpa": seg.pressure_kpa,
-                "length_mm": seg.length_mm,
-                "alpha_deg": float(np.rad2deg(x[0])),
-                "fibre_angles_deg": (
-                    [float(np.rad2deg(x[0]))]
-                    if seg.role == "rotator"
-                    else [float(np.rad2deg(x[0])), -float(np.rad2deg(x[0]))]
-                ),
-                "wall_mm": float(x[1]) if len(x) > 1 else crawler.wall_mm,
-                "lambda_z": float(st.lambda_z),
-                "ro_mm": float(st.ro),
-                "stroke_mm": float((st.lambda_z - 1.0) * seg.length_mm),
-                "twist_deg": float(np.rad2deg(st.tau * st.lambda_z * seg.length_mm)),
-                "on_loaded_branch": bool(st.on_loaded_branch),
-                "limit_pressure_kpa": limit,
-                "below_limit": limit is None or seg.pressure_kpa < limit,
-                "objective": float(res.value[res.best]),
-                "iterations": int(res.iterations),
-            }
-        )
+        if verbose is not None:
+            verbose(f"segment {seg.name} ({seg.role}) at {seg.pressure_kpa:g} kPa:")
+        out.append(design_segment(crawler, seg, max_iter, starts, verbose))
     return out
