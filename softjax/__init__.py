@@ -14,7 +14,10 @@ from . import (
     bending,
     bending_fit,
     continuation,
+    design,
     errors,
+    glove,
+    glove_file,
     kinematics,
     maps,
     materials,
@@ -31,6 +34,8 @@ from . import (
 from .bending import BendingParams, BendState
 from .bending_fit import BendFit, fit_modulus
 from .errors import ConvergenceError, DesignFileError, LimitPointError
+from .glove import GloveDesignError, design_glove
+from .glove_file import load as load_glove
 from .maps import bending_map, extension_map, standard_map, sweep_map, textile_map, twist_map
 from .materials import HGO, LIBRARY, LinearFibre, Material, NeoHookean, get_material, material_names
 from .plots import plot_map, save_map
@@ -50,6 +55,7 @@ __all__ = [
     "BendingParams",
     "ConvergenceError",
     "DesignFileError",
+    "GloveDesignError",
     "HGOFit",
     "LimitPointError",
     "LinearFibre",
@@ -69,12 +75,17 @@ __all__ = [
     "bending_fit",
     "bending_map",
     "continuation",
+    "design",
+    "design_glove",
     "errors",
     "extension_map",
     "fit_hgo",
     "fit_modulus",
     "get_material",
+    "glove",
+    "glove_file",
     "kinematics",
+    "load_glove",
     "maps",
     "material_names",
     "materials",
