@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
 
 COMMANDS = {
@@ -45,6 +46,9 @@ def build_parser() -> argparse.ArgumentParser:
         p = sub.add_parser(name, help=help_, description=help_ + ". Units: mm, kPa, degrees.")
         mod = importlib.import_module(module)
         mod.add_arguments(p)
+        p.add_argument("--no-cache", action="store_true",
+                       help="do not use JAX's persistent compilation cache (~/.cache/softjax/jax, "
+                       "or $SOFTJAX_CACHE_DIR); with it a second run skips most compilation")
         p.set_defaults(_run=mod.run)
     return parser
 
@@ -56,6 +60,10 @@ def main(argv: list[str] | None = None) -> int:
     if not getattr(args, "command", None):
         parser.print_help()
         return 2
+    if not args.no_cache:
+        from .sweeps import enable_compilation_cache
+
+        enable_compilation_cache(os.environ.get("SOFTJAX_CACHE_DIR"))
     try:
         return int(args._run(args) or 0)
     except (ValueError, FileNotFoundError) as exc:  # bad input: a clear message, no traceback

@@ -73,8 +73,6 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     o.add_argument("--title", help="figure title")
     o.add_argument("--chunk", type=int, default=16384, help="states per chunk (bounds memory)")
     o.add_argument("--quiet", action="store_true", help="no progress messages")
-    o.add_argument("--no-cache", action="store_true",
-                   help="do not use the persistent compilation cache (~/.cache/softjax/jax)")
 
 
 def _axis(spec, default):
@@ -109,10 +107,6 @@ def run(args) -> int:
     from . import maps, plots
 
     plots.use_agg()
-    if not args.no_cache:
-        from .sweeps import enable_compilation_cache
-
-        enable_compilation_cache()
     name = args.map
     if name == "custom":
         if not args.model or not args.xparam:

@@ -25,6 +25,7 @@ requirement failures (segment, what was needed, what was achieved) that the CLI 
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import jax
@@ -42,6 +43,8 @@ ROLES = ("anchor", "extender", "rotator")
 PENALTY = 1.0e3
 P_SCALE_KPA = 1e-5  # anchor contact penalty scale (kPa): the requirement holds to ~1e-7 kPa
 FIBRE_LAYER = 8.89e-4  # mm, MODELS.md section 2
+_COMPILED: dict = {}
+_LIMIT = None
 
 
 @dataclass(frozen=True)
@@ -310,17 +313,30 @@ def stroke_of_x(sp: SegmentProblem, x):
 
 def design_segment(crawler: Crawler, seg: CrawlerSegment, max_iter=None, starts=None, verbose=None) -> dict:
     """Design one segment; returns its result dict (user units, see :func:`design`)."""
+    global _LIMIT
     sp = SegmentProblem(crawler, seg)
+    _LIMIT = _LIMIT or jax.jit(sp.tube.limit_pressure)
     n = starts or crawler.starts
     u0 = to_unconstrained(sp.variables, sp.x0(), margin=0.02)
     U0 = np.vstack([u0, random_starts(sp.variables, n - 1, seed=crawler.seed)]) if n > 1 else u0[None]
     mi = max_iter or crawler.max_iter
-    fun = _res_and_jac(sp)
+    key = (
+        dataclasses.replace(crawler, path="", name="", description="", segments=()),
+        dataclasses.replace(seg, name=""),
+    )
+    if key not in _COMPILED:  # identical segments (the two anchors) share one compiled Jacobian
+        _COMPILED[key] = (
+            _res_and_jac(sp),
+            jax.jit(sp.state),
+            jax.jit(sp.touch),
+            jax.jit(jax.grad(sp.value_of_x)),
+        )
+    fun, state_j, touch_j, grad_j = _COMPILED[key]
     res = levenberg_marquardt(sp, U0, max_iter=mi, verbose=verbose, fun=fun)
     xb = to_bounded(sp.variables, jnp.asarray(res.u[res.best]))
     x = np.asarray(xb)
-    st = jax.jit(sp.state)(xb)
-    lp = jax.jit(sp.tube.limit_pressure)(sp.params(xb))
+    st = state_j(xb)
+    lp = _LIMIT(sp.params(xb))
     limit = float(lp.load) * 1000.0 if bool(lp.found) else None
     P = seg.pressure_kpa
     lam, tau = float(st.lambda_z), float(st.tau)
@@ -360,10 +376,10 @@ def design_segment(crawler: Crawler, seg: CrawlerSegment, max_iter=None, starts=
             "wall_s": float(res.wall_s),
         },
     }
-    g = np.asarray(jax.jit(jax.grad(sp.value_of_x))(xb))
+    g = np.asarray(grad_j(xb))
     out["solver"]["projected_gradient"] = _projected(sp.variables, x, g).tolist()
     if seg.role == "anchor":
-        sol, v, ok_t = jax.jit(sp.touch)(xb)
+        sol, v, ok_t = touch_j(xb)
         Pt = float(v[3]) * 1000.0
         out.update(
             touches_wall=bool(ok_t),
@@ -382,7 +398,10 @@ def design_segment(crawler: Crawler, seg: CrawlerSegment, max_iter=None, starts=
         out.update(target_twist_deg=seg.twist_deg, prong_rotation_deg=out["twist_deg"])
     out["failures"] = check(crawler, seg, out)
     out["requirements_met"] = not out["failures"]
-    out["converged"] = out["requirements_met"] and res.iterations < mi
+    pg = np.linalg.norm(out["solver"]["projected_gradient"])
+    out["solver"]["stopped_by"] = "max_iter" if res.iterations >= mi else "tolerance"
+    # converged: a KKT point (projected gradient ~ 0, bounds active with the gradient pointing out)
+    out["converged"] = bool(res.iterations < mi or pg <= 1e-6 * (1.0 + out["objective"]))
     return out
 
 
