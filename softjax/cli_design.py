@@ -1,7 +1,12 @@
 """``softjax design FILE --out DIR``: design a multi-segment elastomer actuator from a TOML design file.
 
-Writes DIR/recipe.json (schema in softjax/design/recipe.py and the README) and DIR/configurations_3d.png,
-DIR/configurations_2d.png, DIR/errors.png. Prints the optimiser's progress per iteration.
+The file's ``kind`` key selects the job: ``"actuator"`` (default; designs/index_finger.toml) writes
+DIR/recipe.json (schema ``softjax.recipe/1``, softjax/design/recipe.py) and DIR/configurations_3d.png,
+DIR/configurations_2d.png, DIR/errors.png; ``"pipe_crawler"`` (designs/pipe_crawler.toml) designs every
+crawler segment on its own and writes DIR/recipe.json (schema ``softjax.pipe_crawler/1``,
+softjax/design/pipe_crawler_report.py) and DIR/crawler.png. Prints the optimiser's progress per
+iteration. A pipe crawler whose segments miss a requirement is reported (segment, needed, achieved),
+written with ``requirements_met = false``, and the command exits with status 1.
 """
 
 from __future__ import annotations
@@ -96,6 +101,76 @@ def simulation_of(pb, ev):
 
 
 def run(args) -> int:
+    from .design.designfile import read_toml
+    from .errors import DesignFileError
+
+    kind = read_toml(args.file).get("kind", "actuator")
+    if kind == "pipe_crawler":
+        return run_crawler(args)
+    if kind != "actuator":
+        raise DesignFileError(f"{args.file}: key 'kind' = {kind!r}; allowed: actuator, pipe_crawler")
+    return run_actuator(args)
+
+
+def run_crawler(args) -> int:
+    """The pipe-crawler job (see module docstring)."""
+    t0 = time.perf_counter()
+    from . import __version__
+    from .design import pipe_crawler, pipe_crawler_report
+
+    c = pipe_crawler.load(args.file)
+    other = [
+        f"--{k.replace('_', '-')}"
+        for k in ("follow", "objective", "method")
+        if getattr(args, k, None) is not None
+    ] + (["--targets"] if args.targets != "default" else [])
+    if other:
+        print(f"softjax design: {', '.join(other)} apply to actuator files; ignored for a pipe crawler")
+    say = None if args.quiet else print
+    print(f"softjax design: {c.name} ({args.file}), pipe crawler, {len(c.segments)} segments")
+    res = pipe_crawler.design(c, max_iter=args.max_iter, starts=args.starts, verbose=say)
+    rec = pipe_crawler_report.build(c, res, __version__, time.perf_counter() - t0)
+    out = Path(args.out)
+    path = pipe_crawler_report.write_json(rec, out)
+    pngs = [] if args.no_plots else pipe_crawler_report.plot(c, res, out)
+    print(
+        f"{'segment':13s} {'role':9s} {'P kPa':>6s} {'limit kPa':>10s} {'alpha deg':>9s} "
+        f"{'wall mm':>7s}  result"
+    )
+    for r in res:
+        lim = (
+            f"{r['limit_pressure_kpa']:.1f}"
+            if r["limit_pressure_kpa"]
+            else f">{r['limit_searched_to_kpa']:.0f}"
+        )
+        if r["role"] == "anchor":
+            txt = (
+                f"touches the {0.5 * c.pipe_diameter_mm:g} mm wall at {r['touch_pressure_kpa']:.2f} kPa "
+                f"(contact {r['contact_pressure_kpa']:.2f} kPa), length change "
+                f"{r['extension_at_touch_mm']:.3f} mm"
+                if r["touches_wall"]
+                else f"does not reach the wall (ro {r['ro_mm']:.3f} mm)"
+            )
+        elif r["role"] == "extender":
+            txt = f"stroke {r['stroke_mm']:.3f} mm, wall gap {r['wall_gap_mm']:.3f} mm"
+        else:
+            txt = f"prong rotation {r['prong_rotation_deg']:.6f} deg, extension {r['extension_mm']:.3f} mm"
+        print(
+            f"{r['name']:13s} {r['role']:9s} {r['pressure_kpa']:6.1f} {lim:>10s} {r['alpha_deg']:9.3f} "
+            f"{r['wall_mm']:7.3f}  {txt}" + ("" if r["converged"] else "  (optimiser not converged)")
+        )
+    print(
+        f"wrote {path}" + "".join(f", {p.name}" for p in pngs) + f" ({time.perf_counter() - t0:.1f} s in all)"
+    )
+    if rec["failures"]:
+        print("DESIGN FAILS ITS REQUIREMENTS (recipe.json has requirements_met = false):", file=sys.stderr)
+        for f in rec["failures"]:
+            print(f"  {f}", file=sys.stderr)
+        return 1
+    return 0
+
+
+def run_actuator(args) -> int:
     t0 = time.perf_counter()
     from . import __version__
     from .design import designfile, recipe

@@ -1,16 +1,47 @@
-"""Pipe crawler (source ch. 3): design file validation and a segment designed by exact gradients."""
+"""Pipe crawler (source ch. 3): file validation, the CLI job (recipe.json + PNG) and the physics of every
+segment: anchors press on the 13 mm pipe below their limit pressure, the extender's stroke is a KKT
+maximum, the rotator turns the prongs by the requested angle."""
 
 import dataclasses
+import json
 from pathlib import Path
 
+import jax
+import jax.numpy as jnp
 import numpy as np
 import pytest
 
+from softjax import tube
+from softjax.cli_design import main
+from softjax.design import designfile
 from softjax.design import pipe_crawler as pc
 from softjax.errors import DesignFileError
 
 ROOT = Path(__file__).resolve().parents[1]
 FILE = ROOT / "designs" / "pipe_crawler.toml"
+KEYS = {
+    "name",
+    "role",
+    "material",
+    "length_mm",
+    "fibre_angles_deg",
+    "wall_mm",
+    "operating_pressure_kpa",
+    "limit_pressure_kpa",
+    "below_limit",
+    "predicted",
+    "target",
+    "objective",
+    "converged",
+    "solver",
+}
+
+
+@pytest.fixture(scope="module")
+def run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("crawler")
+    rc = main([str(FILE), "--out", str(out), "--quiet"])
+    return rc, json.loads((out / "recipe.json").read_text()), out, pc.load(FILE)
 
 
 def test_file_parses_and_errors_name_the_key(tmp_path):
@@ -18,22 +49,96 @@ def test_file_parses_and_errors_name_the_key(tmp_path):
     assert [s.role for s in c.segments] == ["anchor", "extender", "anchor", "rotator"]
     assert c.pipe_diameter_mm == 13.0
     bad = tmp_path / "bad.toml"
-    bad.write_text(FILE.read_text().replace('role = "rotator"', 'role = "spinner"'))
-    with pytest.raises(DesignFileError, match=r"bad.toml: key 'segments\[3\].role'"):
-        pc.load(bad)
-    bad.write_text(FILE.read_text().replace("twist_deg = -45.0", ""))
-    with pytest.raises(DesignFileError, match=r"missing key 'segments\[3\].twist_deg'"):
-        pc.load(bad)
-    bad.write_text(FILE.read_text().replace("pipe_diameter_mm = 13.0", "pipe_diameter_in = 0.5"))
-    with pytest.raises(DesignFileError, match=r"wrong unit 'in'"):
-        pc.load(bad)
+    text = FILE.read_text()
+    cases = [
+        (('role = "rotator"', 'role = "spinner"'), r"bad.toml: key 'segments\[3\].role'"),
+        (("twist_deg = -45.0", ""), r"missing key 'segments\[3\].twist_deg'"),
+        (("pipe_diameter_mm = 13.0", "pipe_diameter_in = 0.5"), r"wrong unit 'in'"),
+        (('kind = "pipe_crawler"', ""), r"bad.toml: missing key 'kind'"),
+        (('kind = "pipe_crawler"', 'kind = "pipe_crawler"\ncolour = "red"'), r"unknown key 'colour'"),
+        (("wall_bounds_mm = [0.5, 2.5]", "wall_bounds_mm = [0.5, 3.6]"), r"segments\[0\].wall_bounds_mm"),
+        (("contact_pressure_kpa = 10.0", "contact_pressure_kpa = 120.0"), r"segments\[0\].contact_pressure"),
+    ]
+    for (a, b), msg in cases:
+        bad.write_text(text.replace(a, b, 1))
+        with pytest.raises(DesignFileError, match=msg):
+            pc.load(bad)
+    bad.write_text(text)  # an actuator loader refuses a crawler file by its kind
+    with pytest.raises(DesignFileError, match=r"key 'kind' = 'pipe_crawler'"):
+        designfile.load(bad)
 
 
-def test_rotator_turns_the_prongs_by_the_target_angle_below_its_limit():
+def test_cli_writes_the_recipe_and_the_png(run):
+    rc, rec, out, c = run
+    assert rc == 0 and rec["requirements_met"] and rec["failures"] == []
+    assert rec["schema"] == "softjax.pipe_crawler/1" and rec["softjax_version"]
+    assert [s["role"] for s in rec["segments"]] == ["anchor", "extender", "anchor", "rotator"]
+    for s in rec["segments"]:
+        assert KEYS <= set(s) and s["converged"] and s["below_limit"]
+        assert s["operating_pressure_kpa"] < (s["limit_pressure_kpa"] or s["limit_searched_to_kpa"])
+    png = out / "crawler.png"
+    assert png.stat().st_size > 10_000 and png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_anchors_press_on_the_pipe_wall_below_their_limit_pressure(run):
+    _, rec, _, c = run
+    R = 0.5 * c.pipe_diameter_mm
+    solve = jax.jit(tube.solve)
+    lim = jax.jit(tube.limit_pressure)
+    for s, seg in zip(rec["segments"], c.segments):
+        if s["role"] != "anchor":
+            continue
+        a = s["fibre_angles_deg"][0]
+        p = tube.make_params(alpha_deg=(a, -a), Ri=c.Ri_mm, wall=s["wall_mm"], elastomer=c.elastomer)
+        assert c.Ri_mm + s["wall_mm"] < R  # fits into the pipe at rest
+        lp = lim(p)  # the limit from tube.limit_pressure (none found: no maximum up to lp.load)
+        assert seg.pressure_kpa < float(lp.load) * 1000.0
+        pr = s["predicted"]
+        # the free tube reaches the wall at the touch pressure (independent pressure-controlled solve)
+        st = solve(p, pr["touch_pressure_kpa"] / 1000.0)
+        assert bool(st.on_loaded_branch)
+        np.testing.assert_allclose(float(st.ro), R, atol=1e-8)
+        np.testing.assert_allclose(float(st.lambda_z), pr["lambda_z_at_touch"], rtol=1e-9)
+        # and would pass it at the operating pressure: the wall carries P - P_touch >= the required contact
+        assert float(solve(p, seg.pressure_kpa / 1000.0).ro) > R == s["target"]["outer_radius_mm"]
+        assert pr["contact_pressure_kpa"] >= seg.contact_pressure_kpa - 1e-4
+        assert abs(pr["extension_at_touch_mm"]) < 0.05 * seg.length_mm  # little length change
+        # KKT: every variable on a bound with the objective's gradient pointing out of the box
+        assert np.all(np.asarray(s["solver"]["projected_gradient"]) == 0.0)
+
+
+def test_extender_stroke_is_a_kkt_maximum(run):
+    _, rec, _, c = run
+    (s,) = [s for s in rec["segments"] if s["role"] == "extender"]
+    seg = [g for g in c.segments if g.role == "extender"][0]
+    sp = pc.SegmentProblem(c, seg)
+    a = np.deg2rad(s["fibre_angles_deg"][0])
+    dS = float(jax.jit(jax.grad(lambda x: pc.stroke_of_x(sp, x)))(jnp.array([a]))[0])  # mm / rad
+    lo, hi = np.deg2rad(seg.alpha_bounds_deg)
+    span = hi - lo
+    interior = lo + 1e-6 * span < a < hi - 1e-6 * span
+    if interior:
+        assert abs(dS) < 1e-6 * abs(s["predicted"]["stroke_mm"])
+    else:  # on a bound the stroke's gradient points out of the box
+        assert (a <= lo + 1e-6 * span and dS < 0) or (a >= hi - 1e-6 * span and dS > 0)
+    assert s["predicted"]["stroke_mm"] > 0 and s["predicted"]["wall_gap_mm"] >= c.clearance_mm
+
+
+def test_rotator_turns_the_prongs_by_the_target_angle(run):
+    _, rec, _, c = run
+    (s,) = [s for s in rec["segments"] if s["role"] == "rotator"]
+    assert len(s["fibre_angles_deg"]) == 1
+    assert abs(s["predicted"]["prong_rotation_deg"] - s["target"]["prong_rotation_deg"]) < 1e-6
+    p = tube.make_params(alpha_deg=s["fibre_angles_deg"], Ri=c.Ri_mm, wall=s["wall_mm"])
+    st = jax.jit(tube.solve)(p, s["operating_pressure_kpa"] / 1000.0)  # independent check
+    turn = np.rad2deg(float(st.tau * st.lambda_z)) * s["length_mm"]
+    assert abs(turn - (-45.0)) < 1e-6 and float(st.lambda_z) > 1.0  # it extends while it twists
+
+
+def test_a_missed_requirement_names_segment_need_and_achievement():
     c = pc.load(FILE)
-    c = dataclasses.replace(c, segments=(c.segments[3],))
-    (r,) = pc.design(c, starts=2)
-    assert r["on_loaded_branch"] and r["below_limit"]
-    np.testing.assert_allclose(r["twist_deg"], -45.0, atol=1e-3)
-    assert r["stroke_mm"] > 0  # it extends while it twists
-    assert len(r["fibre_angles_deg"]) == 1
+    seg = dataclasses.replace(c.segments[0], alpha_bounds_deg=(20.0, 30.0), alpha_deg=30.0)
+    r = {"below_limit": True, "touches_wall": False, "ro_mm": 4.5, "alpha_deg": 30.0, "wall_mm": 2.5}
+    (msg,) = pc.check(c, seg, r)
+    assert "segment 'rear_anchor' (anchor)" in msg and "6.5 mm" in msg and "90 kPa" in msg
+    assert "achieved" in msg and "4.500 mm" in msg

@@ -41,6 +41,7 @@ NUM = (int, float)
 
 # key -> (type, required); "num" number, "pair" [lo, hi], "str", "int", "bool", "matrix"
 TOP = {
+    "kind": ("str", False),  # "actuator" (default); pipe-crawler files: softjax.design.pipe_crawler
     "schema": ("str", False),
     "name": ("str", True),
     "description": ("str", False),
@@ -267,6 +268,11 @@ def load(path) -> DesignFile:
     """Parse and validate a design file; raises DesignFileError naming the file and the key."""
     d = read_toml(path)
     path = str(path)
+    if d.get("kind", "actuator") != "actuator":
+        raise DesignFileError(
+            f"{path}: key 'kind' = {d['kind']!r}; an actuator design file has kind = 'actuator' "
+            "(pipe-crawler files: kind = 'pipe_crawler')"
+        )
     check_keys(path, "", d, TOP)
     if d["follow"] not in FOLLOW:
         raise DesignFileError(f"{path}: key 'follow' = {d['follow']!r}; allowed: {', '.join(FOLLOW)}")

@@ -357,6 +357,7 @@ def design_segment(crawler: Crawler, seg: CrawlerSegment, max_iter=None, starts=
         "outer_radius_rest_mm": float(radii(sp.params(xb))[2]),
         "lambda_z": lam,
         "ro_mm": float(st.ro),
+        "ri_mm": float(st.ri),
         "extension_mm": (lam - 1.0) * seg.length_mm,
         "twist_deg": float(np.rad2deg(tau * lam * seg.length_mm)),
         "on_loaded_branch": bool(st.on_loaded_branch),
@@ -387,6 +388,7 @@ def design_segment(crawler: Crawler, seg: CrawlerSegment, max_iter=None, starts=
             contact_pressure_kpa=P - Pt if bool(ok_t) else None,
             required_contact_pressure_kpa=seg.contact_pressure_kpa,
             lambda_z_at_touch=float(v[0]) if bool(ok_t) else None,
+            ri_at_touch_mm=float(v[1]) if bool(ok_t) else None,
             extension_at_touch_mm=(float(v[0]) - 1.0) * seg.length_mm if bool(ok_t) else None,
             wall_gap_mm=0.5 * crawler.pipe_diameter_mm - float(st.ro),
         )

@@ -1,0 +1,195 @@
+"""recipe.json and the PNG of a designed pipe crawler (:mod:`.pipe_crawler`).
+
+recipe.json, schema ``softjax.pipe_crawler/1`` (user units mm, kPa, degrees): ``schema``, ``kind``,
+``softjax_version``, ``design_file``, ``name``, ``pipe_diameter_mm``, ``pipe_inner_radius_mm``,
+``clearance_mm``, ``tube`` {Ri_mm, wall_mm, material}, ``segments`` (per segment, in the file's order:
+``name``, ``role``, ``material``, ``length_mm``, ``fibre_angles_deg``, ``alpha_bounds_deg``, ``wall_mm``,
+``wall_bounds_mm``, ``outer_radius_rest_mm``, ``operating_pressure_kpa``, ``limit_pressure_kpa`` (null: none
+found up to ``limit_searched_to_kpa``), ``below_limit``, ``predicted`` {lambda_z, outer_radius_mm (free tube
+at the operating pressure), extension_mm, twist_deg; anchors: touches_wall, touch_pressure_kpa,
+contact_pressure_kpa, lambda_z_at_touch, extension_at_touch_mm, wall_gap_mm; extender: stroke_mm,
+wall_gap_mm; rotator: prong_rotation_deg}, ``target`` (the requirement), ``objective``, ``converged``,
+``requirements_met``, ``failures``, ``solver`` {...}), ``requirements_met``, ``failures``, ``total_s``.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+SCHEMA = "softjax.pipe_crawler/1"
+PRED = {
+    "anchor": (
+        "touches_wall",
+        "touch_pressure_kpa",
+        "contact_pressure_kpa",
+        "lambda_z_at_touch",
+        "extension_at_touch_mm",
+        "wall_gap_mm",
+    ),
+    "extender": ("stroke_mm", "wall_gap_mm"),
+    "rotator": ("prong_rotation_deg",),
+}
+
+
+def _target(crawler, seg):
+    R = 0.5 * crawler.pipe_diameter_mm
+    if seg.role == "anchor":
+        return {
+            "outer_radius_mm": R,
+            "touch_pressure_at_most_kpa": seg.pressure_kpa - seg.contact_pressure_kpa,
+            "contact_pressure_at_least_kpa": seg.contact_pressure_kpa,
+            "objective": "least |lambda_z - 1| at the touch state",
+        }
+    if seg.role == "extender":
+        return {"outer_radius_at_most_mm": R - crawler.clearance_mm, "objective": "largest stroke"}
+    return {"prong_rotation_deg": seg.twist_deg}
+
+
+def build(crawler, results, version: str, total_s: float) -> dict:
+    segs = []
+    for seg, r in zip(crawler.segments, results):
+        pred = {
+            "lambda_z": r["lambda_z"],
+            "outer_radius_mm": r["ro_mm"],
+            "extension_mm": r["extension_mm"],
+            "twist_deg": r["twist_deg"],
+        }
+        pred.update({k: r[k] for k in PRED[seg.role]})
+        segs.append(
+            {
+                "name": seg.name,
+                "role": seg.role,
+                "material": f"{crawler.elastomer}; {crawler.fibre}",
+                "length_mm": seg.length_mm,
+                "fibre_angles_deg": r["fibre_angles_deg"],
+                "alpha_bounds_deg": r["alpha_bounds_deg"],
+                "wall_mm": r["wall_mm"],
+                "wall_bounds_mm": r["wall_bounds_mm"],
+                "outer_radius_rest_mm": r["outer_radius_rest_mm"],
+                "operating_pressure_kpa": seg.pressure_kpa,
+                "limit_pressure_kpa": r["limit_pressure_kpa"],
+                "limit_searched_to_kpa": r["limit_searched_to_kpa"],
+                "below_limit": r["below_limit"],
+                "on_loaded_branch": r["on_loaded_branch"],
+                "predicted": pred,
+                "target": _target(crawler, seg),
+                "objective": r["objective"],
+                "converged": r["converged"],
+                "requirements_met": r["requirements_met"],
+                "failures": r["failures"],
+                "solver": r["solver"],
+            }
+        )
+    fails = [f for r in results for f in r["failures"]]
+    return {
+        "schema": SCHEMA,
+        "kind": "pipe_crawler",
+        "softjax_version": version,
+        "design_file": str(crawler.path),
+        "name": crawler.name,
+        "pipe_diameter_mm": crawler.pipe_diameter_mm,
+        "pipe_inner_radius_mm": 0.5 * crawler.pipe_diameter_mm,
+        "clearance_mm": crawler.clearance_mm,
+        "tube": {"Ri_mm": crawler.Ri_mm, "wall_mm": crawler.wall_mm, "material": f"{crawler.elastomer}"},
+        "segments": segs,
+        "requirements_met": not fails,
+        "failures": fails,
+        "total_s": float(total_s),
+    }
+
+
+def write_json(recipe: dict, out: Path) -> Path:
+    out.mkdir(parents=True, exist_ok=True)
+    path = out / "recipe.json"
+    path.write_text(json.dumps(recipe, indent=2))
+    return path
+
+
+def plot(crawler, results, out: Path) -> list[Path]:
+    """crawler.png: (top) every segment's half-section in the pipe, mm axes, at rest (dashed) and at its
+    own operating pressure (filled; an anchor is drawn held by the wall at its touch length), with
+    its requirement; (bottom) operating, touch and limit pressures per segment."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    out.mkdir(parents=True, exist_ok=True)
+    R = 0.5 * crawler.pipe_diameter_mm
+    col = {"anchor": "tab:blue", "extender": "tab:green", "rotator": "tab:orange"}
+    fig, (ax, bx) = plt.subplots(2, 1, figsize=(12, 7.5), gridspec_kw={"height_ratios": [1.5, 1]})
+    z = 0.0
+    gap = 6.0
+    for r in results:
+        ro0, l0 = r["outer_radius_rest_mm"], r["length_mm"]
+        ri0 = crawler.Ri_mm
+        if r["role"] == "anchor" and r["touches_wall"]:
+            lam, ro, ri = r["lambda_z_at_touch"], R, r["ri_at_touch_mm"]  # held by the wall from then on
+        else:
+            lam, ro, ri = r["lambda_z"], r["ro_mm"], r["ri_mm"]
+        ll = lam * l0
+        c = col[r["role"]]
+        for s in (1, -1):
+            ax.fill_between([z, z + ll], s * ro, s * ri, color=c, alpha=0.45, lw=0)
+            ax.plot([z, z + l0, z + l0, z, z], s * np.array([ro0, ro0, ri0, ri0, ro0]), "k--", lw=0.8)
+        txt = (
+            f"{r['name']}\n{r['role']}, {r['pressure_kpa']:g} kPa\nalpha "
+            + "/".join(f"{a:.1f}" for a in r["fibre_angles_deg"])
+            + f" deg, wall {r['wall_mm']:.2f} mm\n"
+        )
+        if r["role"] == "anchor":
+            txt += (
+                f"touches at {r['touch_pressure_kpa']:.1f} kPa\ncontact {r['contact_pressure_kpa']:.1f} kPa, "
+                f"dl {r['extension_at_touch_mm']:.2f} mm"
+                if r["touches_wall"]
+                else f"NO CONTACT: ro {r['ro_mm']:.2f} mm"
+            )
+        elif r["role"] == "extender":
+            txt += f"stroke {r['stroke_mm']:.2f} mm\nwall gap {r['wall_gap_mm']:.2f} mm"
+        else:
+            txt += f"prongs turn {r['prong_rotation_deg']:.3f} deg\n(target {r['target_twist_deg']:g}), dl "
+            txt += f"{r['extension_mm']:.2f} mm"
+        if r["failures"]:
+            txt += "\nFAILS its requirement"
+        ax.text(z, -R - 1.0, txt, fontsize=7.5, va="top", color="k" if not r["failures"] else "red")
+        z += max(ll, l0) + gap
+    ax.axhline(R, color="0.3", lw=2.5)
+    ax.axhline(-R, color="0.3", lw=2.5)
+    ax.text(0, R + 0.3, f"pipe wall, inner radius {R:g} mm", fontsize=8)
+    ax.set_xlim(-2, z)
+    ax.set_ylim(-R - 9.5, R + 1.5)
+    ax.set_aspect("equal")
+    ax.set_xlabel("axial position (mm), segments side by side, each pressurised alone")
+    ax.set_ylabel("radius (mm)")
+    ax.set_title(
+        "pipe crawler half-sections: at rest (dashed) and at the segment's operating pressure (filled)",
+        fontsize=10,
+    )
+    x = np.arange(len(results))
+    w = 0.27
+    P = [r["pressure_kpa"] for r in results]
+    lim = [r["limit_pressure_kpa"] or r["limit_searched_to_kpa"] for r in results]
+    tch = [r.get("touch_pressure_kpa") or 0.0 for r in results]
+    bx.bar(x - w, P, w, label="operating pressure", color="tab:purple")
+    bx.bar(x, tch, w, label="anchor touches the wall", color="tab:blue")
+    bx.bar(
+        x + w,
+        lim,
+        w,
+        label="limit pressure (hatched: none found up to this pressure)",
+        color="tab:red",
+        alpha=0.6,
+        hatch=["" if r["limit_pressure_kpa"] else "//" for r in results],
+    )
+    bx.set_xticks(x, [f"{r['name']}\n({r['role']})" for r in results])
+    bx.set_ylabel("pressure (kPa)")
+    bx.legend(fontsize=8)
+    bx.grid(axis="y", alpha=0.3)
+    fig.tight_layout()
+    p = out / "crawler.png"
+    fig.savefig(p, dpi=110)
+    plt.close(fig)
+    return [p]
