@@ -1,0 +1,223 @@
+# %% [markdown]
+# # 4 · Designing the index-finger and thumb actuators
+#
+# A soft robotic finger is one elastomer tube made of **segments** — extending, twisting and bending —
+# fed by a single pressure. Choosing each segment's fibre angle and length so that the actuator follows a
+# finger's motion is the design problem of Connolly's chapter 4.3. softjax solves it with **gradients
+# through the equilibrium solves** (implicit differentiation of the tube and bending models) instead of the
+# source's finite differences. This notebook designs both published actuators from their design files
+# `designs/index_finger.toml` and `designs/thumb.toml` and plots the 3-D configurations.
+#
+# **Units:** mm, kPa, degrees (fibre angle from the hoop direction).
+#
+# ## The problem (MODELS.md §5, Connolly 2018, ch. 4.3 / A.5)
+#
+# Each segment $i$ at pressure $P$ responds by the tube model of notebook 1 (extending: $\lambda_z$;
+# twisting: a single family, end rotation $\tau\lambda_z l_{0,i}$) or the bending model of notebook 2
+# (bend $\psi_i = \kappa(P)\, l_{0,i}$). The line that follows the motion (the top line, finger on top) has
+# length $\lambda_z l_0$ in a tube segment and $l_0 + R_i\psi(\cos\bar\varphi + 1)$ in a bending segment. A
+# **link** spans half of each bending segment at its ends plus the extending segments between; the joints
+# sit at the middles of the bending segments. Targets are $N = 4$ configurations, each a set of link
+# lengths $L_{cj}$, bend angles $\psi_{cj}$ (and, for the thumb, twist angles). Variables: every fibre
+# angle, the lengths of bending and twisting segments (extending lengths follow from the link lengths) and
+# the pressure of each configuration $P_c$, within the source's bounds
+# $5° \le \alpha \le 50°$, $10 \le l_\text{bend} \le 30$ mm, $0 \le P \le 80$ kPa. The objective (file key
+# `objective.kind = "links"`) is the weighted least-squares misfit
+#
+# $$ f = \sum_c \Bigl[ \sum_j w_L^2 (L_{cj}^\text{model} - L_{cj})^2 + \sum_j w_\psi^2 (\psi_{cj}^\text{model}
+#   - \psi_{cj})^2 + \sum_j w_\theta^2 (\theta_{cj}^\text{model} - \theta_{cj})^2 \Bigr], $$
+#
+# solved by a bounded Levenberg–Marquardt whose Jacobian comes from `jax.jacfwd` through the solves,
+# started from the source's initial guess (every α = 5°, every bending length 10 mm, pressures equally
+# spaced in (0, 80] kPa).
+#
+# The recorded finger trajectories of the source are not public: the design files' targets were generated
+# by softjax's forward model from the **published designs**, so a successful design recovers them.
+
+# %%
+import time
+from pathlib import Path
+
+import matplotlib.pyplot as plt
+import numpy as np
+
+import softjax  # noqa: F401  (enables float64)
+from softjax import cli_design
+from softjax.design import chain, designfile, recipe, targets
+from softjax.design.segments import ElastomerModels
+
+t_start = time.perf_counter()
+plt.rcParams.update({"figure.dpi": 110})
+DESIGNS = next(p for p in (Path("designs"), Path("../designs")) if p.is_dir())
+
+# %% [markdown]
+# ## 1. The index finger: the design file
+
+# %%
+index = designfile.load(DESIGNS / "index_finger.toml")
+print(f"{index.name}: {index.description}\n")
+for s in index.actuator.segments:
+    print(f"  {s.name:5s} {s.kind:10s} published: ±{s.published_alpha_deg:g}°, {s.published_length_mm:g} mm")
+t = index.targets["default"]
+print(f"\ntargets ({t.n} configurations): link lengths [mm] / bend angles [°]")
+for L, B in zip(t.links_mm, t.bends_deg):
+    print("  " + "  ".join(f"{x:6.2f}" for x in L) + "   |  " + "  ".join(f"{x:6.2f}" for x in B))
+
+# %% [markdown]
+# ## 2. Design it
+#
+# `cli_design.design` is what `softjax design designs/index_finger.toml` runs: it builds the problem from
+# the file, runs the optimiser and evaluates the best design. The file asks for 4 starts and up to 100
+# iterations; to keep this notebook fast (it runs in CI) we use **one start** (the source's guess) and
+# **30 iterations**, which already recovers the published design here. Run the CLI for the full search.
+
+# %%
+models = ElastomerModels(index.actuator.materials)
+t0 = time.perf_counter()
+pb, ev, sim, res = cli_design.design(index, models, starts=1, max_iter=30, verbose=None)
+print(f"designed in {time.perf_counter() - t0:.1f} s (compilation included); objective "
+      f"{float(res.value[res.best]):.3e}")
+rec = recipe.build(pb, index, ev, sim, res, "default", softjax.__version__, 0.0)
+
+
+def print_recipe(rec):
+    print(f"{'segment':8s} {'type':10s} {'l0 [mm]':>8s} {'α [°]':>7s}   published")
+    for s in rec["segments"]:
+        pub = s["published"]
+        print(f"{s['name']:8s} {s['type']:10s} {s['initial_length_mm']:8.2f} "
+              f"{s['fibre_angles_deg'][0]:7.2f}   "
+              + (f"{pub['length_mm']:6.2f} mm, {pub['alpha_deg']:5.2f}°" if pub else "-"))
+    print("pressures [kPa]: " + ", ".join(f"{c['pressure_kpa']:.2f}" for c in rec["configurations"]))
+    print("max |error|: " + ", ".join(f"{k} {v:.3g}" for k, v in rec["max_abs_error"].items()))
+
+
+print_recipe(rec)
+
+# %% [markdown]
+# ## 3. The 3-D configurations
+#
+# The followed line of the designed actuator at each configuration pressure (solid) with its joints at
+# the middles of the bending segments (squares). Since the targets were generated from the published
+# design, the exact target shape is that design's line at the target pressures (`targets.simulate`;
+# dashed, joints as open circles). `chain.polyline` samples a line from the segment lengths and angles.
+
+
+# %%
+def line_of(act, sim, c):
+    return chain.polyline(act, sim.ell_mm[c], np.radians(sim.psi_deg[c]), np.radians(sim.theta_deg[c]))
+
+
+def plot_configurations(design_file, models, pb, sim, title):
+    act, tg = pb.actuator, pb.targets
+    alpha_pub, len_pub = targets.published(design_file.actuator)
+    ref = targets.simulate(models, design_file.actuator, alpha_pub, len_pub, tg.pressures_kpa)
+    colors = plt.cm.viridis(np.linspace(0.0, 0.85, tg.n))
+    curves = [line_of(act, sim, c) for c in range(tg.n)]
+    refs = [line_of(design_file.actuator, ref, c) for c in range(tg.n)]
+    fig = plt.figure(figsize=(14, 4.8), layout="constrained")
+    gs = fig.add_gridspec(1, 3, width_ratios=[1.25, 1, 1])
+    ax3 = fig.add_subplot(gs[0], projection="3d")
+    views = [fig.add_subplot(gs[1]), fig.add_subplot(gs[2])]
+    for c in range(tg.n):
+        lab = f"{sim.pressures_kpa[c]:.1f} kPa (target {tg.pressures_kpa[c]:g})"
+        J, Jr = np.asarray(sim.pose.joints[c]), np.asarray(ref.pose.joints[c])
+        ax3.plot(*curves[c].T, color=colors[c], lw=2.5, label=lab)
+        ax3.plot(*refs[c].T, "--", color="k", lw=0.9)
+        ax3.plot(*J.T, "ks", ms=3)
+        for ax, (i, j) in zip(views, ((0, 2), (0, 1))):
+            ax.plot(curves[c][:, i], curves[c][:, j], color=colors[c], lw=3, alpha=0.8, label=lab)
+            ax.plot(refs[c][:, i], refs[c][:, j], "--", color="k", lw=0.9)
+            ax.plot(J[:, i], J[:, j], "ks", ms=4)
+            ax.plot(Jr[:, i], Jr[:, j], "o", mfc="none", mec="r", ms=8)
+    pts = np.vstack(curves + refs)
+    mid, r = 0.5 * (pts.max(0) + pts.min(0)), 0.5 * np.max(pts.max(0) - pts.min(0))
+    ax3.set(xlim=(mid[0] - r, mid[0] + r), ylim=(mid[1] - r, mid[1] + r), zlim=(mid[2] - r, mid[2] + r),
+            xlabel="x [mm]", ylabel="y [mm]", zlabel="z [mm]")
+    ax3.set_box_aspect((1, 1, 1))
+    ax3.view_init(elev=20, azim=-60)
+    ax3.legend(fontsize=7, loc="upper left")
+    ax3.set_title("3-D: designed line (solid), joints (■); target (dashed)", fontsize=9)
+    for ax, name, yl in zip(views, ("side view (x–z)", "top view (x–y)"), ("z [mm]", "y [mm]")):
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.grid(alpha=0.3)
+        ax.set(xlabel="x [mm]", ylabel=yl, title=name + ": target joints ○")
+    views[0].legend(fontsize=7, loc="lower left")
+    fig.suptitle(title)
+    return fig
+
+
+fig = plot_configurations(index, models, pb, sim,
+                          "Index-finger actuator: top line at the 4 configuration pressures")
+plt.show()
+
+# %% [markdown]
+# The actuator starts along +x and curls towards −z (the finger closes); all motion is in the x–z plane
+# (the top view is a straight line) because the index actuator has no twisting segment. At every pressure
+# the designed line lies on the target line and its joints (■) sit in the target joints (○): the
+# optimiser has recovered the published design (table above) from the source's initial guess.
+#
+# ## 4. The thumb: a twist turns the bending plane
+#
+# The thumb actuator starts with a **twisting** segment (one fibre family at 5°) that rotates the bending
+# plane as pressure rises, so the thumb tip moves out of plane (opposition). Its links are measured from the
+# middle of the first bending segment (`first_link = "first_joint"`), and its targets include twist angles.
+# One start, 40 iterations here (the file asks for more).
+
+# %%
+thumb = designfile.load(DESIGNS / "thumb.toml")
+models_t = ElastomerModels(thumb.actuator.materials)
+t0 = time.perf_counter()
+pb_t, ev_t, sim_t, res_t = cli_design.design(thumb, models_t, starts=1, max_iter=40, verbose=None)
+print(f"designed in {time.perf_counter() - t0:.1f} s (compilation included); objective "
+      f"{float(res_t.value[res_t.best]):.3e}")
+rec_t = recipe.build(pb_t, thumb, ev_t, sim_t, res_t, "default", softjax.__version__, 0.0)
+print_recipe(rec_t)
+
+# %%
+fig = plot_configurations(thumb, models_t, pb_t, sim_t,
+                          "Thumb actuator: top line at the 4 configuration pressures")
+plt.show()
+
+# %% [markdown]
+# The twisting segment at the base turns the whole chain about x as pressure rises, so the later bends
+# leave the x–z plane (top view) — the out-of-plane motion a thumb needs to oppose the fingers. After
+# one start and 40 iterations the optimiser has not fully converged (objective ≈ 3e-3 against 1e-4 for
+# the index): the twisting segment is still ≈ 1 mm short of the published 25 mm, although every link,
+# bend and twist already matches its target to better than 0.03 mm / 0.03°. The full run of the CLI
+# (`softjax design designs/thumb.toml`) goes further.
+#
+# ## 5. How good is the design?
+#
+# Errors per configuration (model − target) of both designs, and a forward check: `targets.simulate` runs
+# the **published** design at the designed pressures; the two agree to the optimiser's tolerance.
+
+# %%
+fig, axs = plt.subplots(1, 3, figsize=(12, 3.4), layout="constrained")
+for ax, (s, p, name) in zip(axs[:2], ((sim, pb, "index"), (sim_t, pb_t, "thumb"))):
+    eL = np.abs(s.links_mm - np.asarray(p.targets.links_mm)).max(axis=1)
+    eB = np.abs(s.bends_deg - np.asarray(p.targets.bends_deg)).max(axis=1)
+    x = np.arange(p.targets.n)
+    ax.bar(x - 0.2, eL, 0.4, label="max |link error| [mm]")
+    ax.bar(x + 0.2, eB, 0.4, label="max |bend error| [°]")
+    if p.targets.twists_deg is not None:
+        eT = np.abs(s.twists_deg - np.asarray(p.targets.twists_deg)).max(axis=1)
+        ax.plot(x, eT, "k^", label="max |twist error| [°]")
+    ax.set_xticks(x, [f"{q:.0f} kPa" for q in s.pressures_kpa])
+    ax.set(title=f"{name}: error per configuration", ylabel="error [mm] or [°]")
+    ax.legend(fontsize=7)
+    ax.grid(axis="y", alpha=0.3)
+
+alpha_pub, len_pub = targets.published(index.actuator)
+check = targets.simulate(models, index.actuator, alpha_pub, len_pub, sim.pressures_kpa)
+axs[2].plot(sim.pressures_kpa, sim.bends_deg, "o-",
+            label=["MCP (designed)", "PIP (designed)", "DIP (designed)"])
+axs[2].set_prop_cycle(None)
+axs[2].plot(sim.pressures_kpa, check.bends_deg, "x--", ms=8)
+axs[2].set(xlabel="pressure P [kPa]", ylabel="bend angle [°]",
+           title="index: designed (o) vs published (x) design")
+axs[2].legend(fontsize=7)
+axs[2].grid(alpha=0.3)
+plt.show()
+
+# %%
+print(f"notebook run time (this kernel): {time.perf_counter() - t_start:.0f} s")
