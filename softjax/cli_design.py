@@ -103,6 +103,9 @@ def simulation_of(pb, ev):
 def run(args) -> int:
     from .design.designfile import read_toml
     from .errors import DesignFileError
+    from .plots import use_agg
+
+    use_agg()
 
     kind = read_toml(args.file).get("kind", "actuator")
     if kind == "pipe_crawler":

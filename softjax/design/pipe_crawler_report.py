@@ -112,10 +112,7 @@ def plot(crawler, results, out: Path) -> list[Path]:
     """crawler.png: (top) every segment's half-section in the pipe, mm axes, at rest (dashed) and at its
     own operating pressure (filled; an anchor is drawn held by the wall at its touch length), with
     its requirement; (bottom) operating, touch and limit pressures per segment."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # the backend is the caller's (the CLI selects Agg)
 
     out.mkdir(parents=True, exist_ok=True)
     R = 0.5 * crawler.pipe_diameter_mm

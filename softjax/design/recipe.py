@@ -152,10 +152,7 @@ def write_json(recipe: dict, out: Path) -> Path:
 
 def plot(problem, sim, out: Path) -> list[Path]:
     """configurations_3d.png, configurations_2d.png (x-z side view and x-y top view) and errors.png."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # the backend is the caller's (the CLI selects Agg)
 
     act, t = problem.actuator, problem.targets
     out.mkdir(parents=True, exist_ok=True)
