@@ -8,7 +8,6 @@ README), DIR/<finger>.png per finger (and thumb.png) and DIR/overview.png.
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 import time
 from pathlib import Path
@@ -26,7 +25,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args) -> int:
-    from . import glove, glove_file
+    from . import _io, glove, glove_file
 
     t0 = time.perf_counter()
     spec = glove_file.load(args.file)
@@ -47,7 +46,7 @@ def run(args) -> int:
     if design.thumb is not None:
         t = design.thumb
         print(f"  thumb    {t.length_mm:g} mm bending, {t.bend_deg:.1f} deg at {t.op.pressure_kpa:.1f} kPa")
-    (out / "glove.json").write_text(json.dumps(glove_file.result_dict(design), indent=2))
+    _io.write_json(glove_file.result_dict(design), out / "glove.json")
     written = ["glove.json"]
     if not args.no_plots:
         from . import glove_plot

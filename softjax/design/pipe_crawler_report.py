@@ -14,10 +14,11 @@ wall_gap_mm; rotator: prong_rotation_deg}, ``target`` (the requirement), ``objec
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import numpy as np
+
+from .. import _io
 
 SCHEMA = "softjax.pipe_crawler/1"
 PRED = {
@@ -102,10 +103,8 @@ def build(crawler, results, version: str, total_s: float) -> dict:
 
 
 def write_json(recipe: dict, out: Path) -> Path:
-    out.mkdir(parents=True, exist_ok=True)
-    path = out / "recipe.json"
-    path.write_text(json.dumps(recipe, indent=2))
-    return path
+    """DIR/recipe.json, written atomically (complete or absent)."""
+    return _io.write_json(recipe, Path(out) / "recipe.json")
 
 
 def plot(crawler, results, out: Path) -> list[Path]:

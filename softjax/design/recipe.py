@@ -13,11 +13,11 @@ iterations, evaluations, grad_norm, wall_s, total_s, history [[iteration, object
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import numpy as np
 
+from .. import _io
 from .chain import BASE_FRAME, _rot_bend, _rot_t, polyline
 
 
@@ -144,10 +144,8 @@ def build(problem, design_file, ev, sim, opt, target_set: str, version: str, tot
 
 
 def write_json(recipe: dict, out: Path) -> Path:
-    out.mkdir(parents=True, exist_ok=True)
-    path = out / "recipe.json"
-    path.write_text(json.dumps(recipe, indent=2))
-    return path
+    """DIR/recipe.json, written atomically (complete or absent)."""
+    return _io.write_json(recipe, Path(out) / "recipe.json")
 
 
 def plot(problem, sim, out: Path) -> list[Path]:
