@@ -44,8 +44,8 @@ def numpy_model(params, alpha):
     return m_mat, lambda P: 2.0 * P * Ri3 * J
 
 
-def brentq_kappa(params, alpha, pressures):
-    m_mat, m_cap = numpy_model(params, alpha)
+def brentq_kappa(model, pressures):
+    m_mat, m_cap = model
     h = 1e-7
     slope = (m_mat(h) - m_mat(-h)) / (2 * h)
     out = np.empty(len(pressures))
@@ -88,8 +88,9 @@ def main():
     n = AA.size
 
     idx = range(0, N_ALPHA, a.subset)
+    models = {i: numpy_model(params, alphas[i]) for i in idx}  # NumPy tables built outside the timing
     t0 = time.perf_counter()
-    ref = {i: brentq_kappa(params, alphas[i], pressures) for i in idx}
+    ref = {i: brentq_kappa(models[i], pressures) for i in idx}
     t_bq = (time.perf_counter() - t0) * N_ALPHA / len(ref)
     kj = np.asarray(st.kappa).reshape(N_ALPHA, N_P)
     diff = max(np.max(np.abs(kj[i] - r)) for i, r in ref.items())
