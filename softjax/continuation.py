@@ -29,20 +29,35 @@ def path(
     set_param: Callable[[Any, jax.Array], Any],
     values,
     opts: SolverOptions = SolverOptions(),
+    predictor: bool = True,
 ) -> Solution:
     """Solutions along ``values`` (m,), warm-started; fields of the result have a leading (m,).
 
+    Each solve starts from a secant predictor through the last two converged states,
+    ``y1 + (y1 - y2) (s - s1) / (s1 - s2)`` (``predictor``, static; else from the last converged
+    state ``y1``), which keeps Newton in its quadratic range on curved paths and close to folds.
     A step that fails to converge does not poison the rest: the next one restarts from the last
-    converged state. Each entry keeps its own ``converged`` flag.
+    converged state(s). Each entry keeps its own ``converged`` flag.
     """
     values = jnp.asarray(values, dtype=float)
+    y0 = jnp.asarray(y0, dtype=float)
 
-    def step(y_prev, s):
-        sol = solve(residual, y_prev, set_param(args, s), opts)
-        y_next = jnp.where(sol.converged, sol.y, y_prev)
-        return y_next, sol
+    def step(carry, s):
+        y1, s1, y2, s2, n_ok = carry
+        guess = y1
+        if predictor:
+            ds = s1 - s2
+            use = (n_ok >= 2) & (ds != 0)
+            extrap = y1 + (y1 - y2) * ((s - s1) / jnp.where(use, ds, 1.0))
+            guess = jnp.where(use & jnp.all(jnp.isfinite(extrap)), extrap, y1)
+        sol = solve(residual, guess, set_param(args, s), opts)
+        ok = sol.converged
+        new = (jnp.where(ok, sol.y, y1), jnp.where(ok, s, s1), jnp.where(ok, y1, y2),
+               jnp.where(ok, s1, s2), n_ok + ok.astype(jnp.int32))
+        return new, sol
 
-    _, sols = jax.lax.scan(step, jnp.asarray(y0, dtype=float), values)
+    init = (y0, values[0], y0, values[0], jnp.asarray(0, jnp.int32))
+    _, sols = jax.lax.scan(step, init, values)
     return sols
 
 

@@ -41,3 +41,18 @@ def test_monotone_path_reports_no_maximum():
     lp = first_maximum(load_of, s, sols.y[:, 0], sols.converged)
     assert not bool(lp.found)
     np.testing.assert_allclose(lp.load, 0.9 * np.exp(-0.9), rtol=1e-12)
+
+
+def test_secant_predictor_tracks_a_fold_closely():
+    # pressure control of load(x) = x exp(-x): the loaded branch x < 1 ends at the fold P_max = 1/e
+    def res(y, p):
+        return jnp.array([y[0] * jnp.exp(-y[0]) - p])
+
+    P = jnp.linspace(0.0, 0.9999 * np.exp(-1.0), 40)
+    with_pred = path(res, jnp.zeros(1), 0.0, lambda a, v: v, P)
+    plain = path(res, jnp.zeros(1), 0.0, lambda a, v: v, P, predictor=False)
+    assert bool(jnp.all(with_pred.converged))
+    x = with_pred.y[:, 0]
+    assert np.all(np.diff(np.asarray(x)) > 0) and float(x[-1]) < 1.0  # stays on the loaded branch
+    np.testing.assert_allclose(x * jnp.exp(-x), P, atol=1e-12)
+    assert int(jnp.sum(with_pred.iterations)) < int(jnp.sum(plain.iterations))
