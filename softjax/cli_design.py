@@ -16,6 +16,8 @@ import sys
 import time
 from pathlib import Path
 
+from .design.run import design, simulation_of  # noqa: F401  (the CLI's job, also public there)
+
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("file", help="design file (TOML), e.g. designs/index_finger.toml")
@@ -44,60 +46,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--max-iter", type=int, default=None, help="iteration limit")
     parser.add_argument("--no-plots", action="store_true", help="write recipe.json only")
     parser.add_argument("--quiet", action="store_true", help="no per-iteration progress")
-
-
-def design(
-    df,
-    models,
-    targets="default",
-    follow=None,
-    objective=None,
-    method=None,
-    starts=None,
-    max_iter=None,
-    verbose=print,
-):
-    """Run one design; returns (problem, evaluation, simulation, OptimiseResult). Eager."""
-    import jax
-    import jax.numpy as jnp
-    import numpy as np
-
-    from .design.optimise import optimise
-    from .design.transforms import random_starts, to_bounded
-
-    pb = df.problem(models, targets, follow, objective)
-    n_starts = starts or df.starts
-    u0 = pb.u_from_x(pb.x0_source())
-    U0 = np.vstack([u0, random_starts(pb.variables, n_starts - 1, df.seed)]) if n_starts > 1 else u0[None]
-    res = optimise(pb, U0, method or df.method, max_iter=max_iter or df.max_iter, verbose=verbose)
-    x = to_bounded(pb.variables, jnp.asarray(res.u[res.best]))
-    ev = jax.tree_util.tree_map(np.asarray, jax.jit(pb.evaluate)(x))
-    return pb, ev, simulation_of(pb, ev), res
-
-
-def simulation_of(pb, ev):
-    """:class:`~softjax.design.targets.Simulation` of an Evaluation (no further equilibrium solves)."""
-    import jax
-    import numpy as np
-
-    from .design.chain import forward
-    from .design.targets import Simulation
-
-    pose = jax.tree_util.tree_map(
-        np.asarray, jax.jit(jax.vmap(lambda e, p, t: forward(pb.actuator, e, p, t)))(ev.ell, ev.psi, ev.theta)
-    )
-    d = np.rad2deg
-    return Simulation(
-        ev.links,
-        d(ev.bends),
-        d(ev.twists),
-        ev.ell,
-        d(ev.psi),
-        d(ev.theta),
-        ev.feasible,
-        pose,
-        ev.pressures * 1000.0,
-    )
 
 
 def run(args) -> int:

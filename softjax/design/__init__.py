@@ -4,11 +4,13 @@ Modules: :mod:`.segments` (segments, actuators, the model dispatch), :mod:`.chai
 kinematics and joint measures), :mod:`.transforms` (bounded <-> unconstrained variables),
 :mod:`.problem` (targets, bounds, objectives), :mod:`.optimise` (batched optimisers),
 :mod:`.designfile` (TOML), :mod:`.targets` (forward simulation, target generation), :mod:`.recipe`
-(recipe.json, plots), :mod:`.pipe_crawler` (the chapter-3 pipe crawler).
+(recipe.json, plots), :mod:`.pipe_crawler` (the chapter-3 pipe crawler), :mod:`.run`
+(:func:`design_file`: load a file and design it).
 """
 
 from .chain import Measures, Pose, forward, link_matrix, measures
 from .problem import Bounds, Problem, Targets, Weights
+from .run import design, design_file
 from .segments import Actuator, ElastomerModels, Materials, SegmentSpec
 
 __all__ = [
@@ -22,6 +24,8 @@ __all__ = [
     "SegmentSpec",
     "Targets",
     "Weights",
+    "design",
+    "design_file",
     "forward",
     "link_matrix",
     "measures",
