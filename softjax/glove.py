@@ -37,7 +37,6 @@ from typing import NamedTuple
 import jax
 import jax.numpy as jnp
 import numpy as np
-from scipy.optimize import brentq
 
 from . import textile as tx
 from . import units
@@ -47,6 +46,29 @@ from .solver import Solution, solve
 from .textile_model import TextileParams, pressure_residual
 
 RAD_PER_DEG = math.pi / 180.0
+
+
+def _bracketed_root(g, a, b, xtol=1e-12, maxiter=100):
+    """Root of a scalar g on [a, b] with g(a) g(b) < 0, by regula falsi with the Illinois
+    modification (superlinear, keeps the bracket). Plain Python: g is an eager, cached function."""
+    fa, fb = g(a), g(b)
+    side = 0
+    for _ in range(maxiter):
+        c = (a * fb - b * fa) / (fb - fa)
+        fc = g(c)
+        if fc == 0.0 or b - a <= xtol:
+            return c
+        if (fc > 0) == (fb > 0):
+            b, fb = c, fc
+            fa = 0.5 * fa if side == 1 else fa
+            side = 1
+        else:
+            a, fa = c, fc
+            fb = 0.5 * fb if side == -1 else fb
+            side = -1
+        if abs(b - a) <= xtol:
+            break
+    return a if abs(fa) < abs(fb) else b
 N_RAMP = 8  # pressure steps from 0 to the first operating pressure (warm start)
 
 
@@ -173,7 +195,7 @@ class TextileDesigner:
             elif g(self.w_hi) >= 0.0:
                 self._kink = self.w_hi
             else:
-                self._kink = brentq(g, self.w_lo, self.w_hi, xtol=1e-12, rtol=1e-14)
+                self._kink = _bracketed_root(g, self.w_lo, self.w_hi, xtol=1e-12)
         return self._kink
 
     def state(self, W, P_mpa, y0=None):
@@ -183,7 +205,8 @@ class TextileDesigner:
         s = _state_jit(self.base._replace(W=jnp.asarray(float(W))), jnp.asarray(float(P_mpa)), self.hoop,
                        jnp.asarray(y0, float))
         if not (bool(s.converged) and bool(s.on_loaded_branch)):
-            raise ConvergenceError(f"textile state at W = {float(W):.4g} mm, P = {1e3 * float(P_mpa):.4g} "
+            p_kpa = float(units.mpa_to_kpa(P_mpa))
+            raise ConvergenceError(f"textile state at W = {float(W):.4g} mm, P = {p_kpa:.4g} "
                                    f"kPa did not converge on the loaded branch (residual "
                                    f"{float(s.residual_norm):.2e})")
         return float(bend_per_length(float(W), s.y)), s
@@ -202,7 +225,8 @@ class TextileDesigner:
         """The operating point at width W (user units)."""
         P = self.operating_mpa(W)
         om, s = self.state(W, P, y0)
-        return OperatingPoint(float(W), 1e3 * P, om / RAD_PER_DEG, 1e3 * self.critical_mpa(W), dW_domega,
+        return OperatingPoint(float(W), float(units.mpa_to_kpa(P)), om / RAD_PER_DEG,
+                              float(units.mpa_to_kpa(self.critical_mpa(W))), dW_domega,
                               dW_dplimit, limited_by, bool(s.stable), bool(s.converged),
                               float(s.residual_norm), np.asarray(s.y))
 
@@ -210,7 +234,7 @@ class TextileDesigner:
         """(omega_max deg/mm, W mm, P kPa): the most bend per unit length in the width range (at the kink)."""
         Wk = self.kink()
         om, _ = self.state(Wk, self.operating_mpa(Wk))
-        return om / RAD_PER_DEG, Wk, 1e3 * self.operating_mpa(Wk)
+        return om / RAD_PER_DEG, Wk, float(units.mpa_to_kpa(self.operating_mpa(Wk)))
 
     def narrowest_width(self, omega_req_deg_per_mm, what="requirement") -> OperatingPoint:
         """Narrowest W in range with omega(W, P_op(W)) >= omega_req; GloveDesignError (via
@@ -242,7 +266,8 @@ class TextileDesigner:
                                                                 np.concatenate([[W], np.asarray(s.y)]))
                 W_star = float(W_star)
                 if bool(sol.converged) and a - 1e-6 <= W_star <= b + 1e-6:
-                    return self.point(W_star, float(g_om) * RAD_PER_DEG, float(g_p) / 1e3, "requirement",
+                    dw_dp_kpa = float(g_p) / units.KPA_PER_MPA  # mm/MPa -> mm/kPa
+                    return self.point(W_star, float(g_om) * RAD_PER_DEG, dw_dp_kpa, "requirement",
                                       y0=sol.y[1:])
                 if b - a <= 1e-10:
                     break
@@ -262,7 +287,8 @@ class TextileDesigner:
             f"{what} needs a bend per unit length of {omega_req_deg_per_mm:.4g} deg/mm, but the most any "
             f"width in [{self.w_lo:g}, {self.w_hi:g}] mm gives below ballooning (margin {self.margin:g}) "
             f"within "
-            f"{1e3 * self.p_limit:g} kPa is {om_max:.4g} deg/mm (W = {Wk:.4g} mm, P = {Pk:.4g} kPa)",
+            f"{float(units.mpa_to_kpa(self.p_limit)):g} kPa is {om_max:.4g} deg/mm "
+            f"(W = {Wk:.4g} mm, P = {Pk:.4g} kPa)",
             needed=float(omega_req_deg_per_mm), achievable=om_max, width_mm=Wk, pressure_kpa=Pk)
 
 

@@ -260,7 +260,7 @@ def state(params: TubeParams, pressure_kpa, mode="free", constraint=None, n_ramp
     if not bool(st.converged):
         hint = "" if (limit_kpa is not None or P <= float(lp.load)) else (
             f"; no limit point was found, but {float(pressure_kpa):g} kPa exceeds the largest pressure "
-            f"on the searched path (ri up to 4 Ri, {float(lp.load) * 1e3:.4g} kPa)")
+            f"on the searched path (ri up to 4 Ri, {float(units.mpa_to_kpa(lp.load)):.4g} kPa)")
         raise ConvergenceError(
             f"tube solve did not converge at P = {float(pressure_kpa):g} kPa (mode {mode!r}): residual "
             f"{float(st.residual_norm):.3g} after {int(st.iterations)} Newton steps{hint}")

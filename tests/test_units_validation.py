@@ -49,3 +49,13 @@ def test_checks_pass_through_valid_and_skip_tracers():
     # under jit the value is a tracer: no check, no error
     f = jax.jit(lambda x: check_positive("x", x) * 2)
     assert float(f(-1.0)) == -2.0
+
+
+def test_concrete_input_stays_concrete_traced_input_is_differentiable():
+    # a static bound converted while a function is traced must stay a plain number
+    f = jax.jit(lambda x: x + float(units.deg_to_rad(180.0)))
+    np.testing.assert_allclose(f(0.0), np.pi, rtol=1e-15)
+    assert isinstance(units.kpa_to_mpa(85.0), np.floating)
+    # traced input goes through jax.numpy: d(MPa)/d(kPa) = 1e-3, d(rad)/d(deg) = pi/180
+    np.testing.assert_allclose(jax.grad(units.kpa_to_mpa)(3.0), 1e-3, rtol=1e-15)
+    np.testing.assert_allclose(jax.grad(units.deg_to_rad)(3.0), np.pi / 180.0, rtol=1e-15)

@@ -32,6 +32,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from .. import units
 from ..errors import DesignFileError
 from ..tube_model import radii
 from .designfile import check_keys, read_toml
@@ -242,7 +243,8 @@ class SegmentProblem:
             fibre=crawler.fibre,
         )
         lo, hi = seg.alpha_bounds_deg
-        v = [Var(f"alpha[{seg.name}]", "alpha", float(np.deg2rad(lo)), float(np.deg2rad(hi)), "logsine")]
+        a_lo, a_hi = float(units.deg_to_rad(lo)), float(units.deg_to_rad(hi))
+        v = [Var(f"alpha[{seg.name}]", "alpha", a_lo, a_hi, "logsine")]
         if seg.wall_bounds_mm is not None:
             v.append(Var(f"wall[{seg.name}]", "length", *map(float, seg.wall_bounds_mm), "logsine"))
         self.variables = tuple(v)
@@ -255,7 +257,7 @@ class SegmentProblem:
 
     def state(self, x):
         """Free equilibrium at the operating pressure (TubeState)."""
-        return self.tube.solve(self.params(x), self.s.pressure_kpa / 1000.0)
+        return self.tube.solve(self.params(x), units.kpa_to_mpa(self.s.pressure_kpa))
 
     def touch(self, x, st=None):
         """(touch Solution, v (4,) physical (lambda_z, ri, tau, P MPa), ok) of an anchor."""
@@ -263,7 +265,8 @@ class SegmentProblem:
 
         p = self.params(x)
         st = self.state(x) if st is None else st
-        y0 = jax.lax.stop_gradient(scaled(st.lambda_z, st.ri, st.tau, self.s.pressure_kpa / 1000.0, p))
+        P = units.kpa_to_mpa(self.s.pressure_kpa)
+        y0 = jax.lax.stop_gradient(scaled(st.lambda_z, st.ri, st.tau, P, p))
         sol = touch_state(p, 0.5 * self.c.pipe_diameter_mm, y0)
         ok = sol.converged & is_stable(sol.y, p, "free") & (sol.y[3] > 0) & (sol.y[0] > 0.2)
         return sol, jnp.stack(physical(sol.y, p)), ok
@@ -281,7 +284,7 @@ class SegmentProblem:
         if s.role == "anchor":
             _, v, ok_t = self.touch(x, st)
             allow = s.pressure_kpa - s.contact_pressure_kpa
-            r_t = jnp.stack([relu(v[3] * 1000.0 - allow) / P_SCALE_KPA, (v[0] - 1.0) / 1e-2])
+            r_t = jnp.stack([relu(units.mpa_to_kpa(v[3]) - allow) / P_SCALE_KPA, (v[0] - 1.0) / 1e-2])
             # cannot reach the wall on this branch: larger than any touching design, pushes ro out
             r_far = jnp.stack([1e9 * (1.0 + relu(R - st.ro) / R), 0.0 * st.ro])
             r = jnp.where(ok_t, r_t, r_far)
@@ -291,7 +294,7 @@ class SegmentProblem:
             wall = relu(st.ro - (R - self.c.clearance_mm)) / 0.01
             r = jnp.stack([10.0 / jnp.maximum(stroke, 1e-3), wall])
         else:
-            r = jnp.atleast_1d((jnp.rad2deg(st.tau * st.lambda_z * s.length_mm) - s.twist_deg) / 0.1)
+            r = jnp.atleast_1d((units.rad_to_deg(st.tau * st.lambda_z * s.length_mm) - s.twist_deg) / 0.1)
         return jnp.where(ok, r, PENALTY * (1.0 + 0.0 * r))
 
     def value_of_x(self, x):
@@ -300,7 +303,7 @@ class SegmentProblem:
         return jnp.sum(r * r)
 
     def x0(self):
-        x = [np.deg2rad(self.s.alpha_deg)]
+        x = [float(units.deg_to_rad(self.s.alpha_deg))]
         if self.s.wall_bounds_mm is not None:
             x.append(self.c.wall_mm)
         return np.array(x)
@@ -337,7 +340,7 @@ def design_segment(crawler: Crawler, seg: CrawlerSegment, max_iter=None, starts=
     x = np.asarray(xb)
     st = state_j(xb)
     lp = _LIMIT(sp.params(xb))
-    limit = float(lp.load) * 1000.0 if bool(lp.found) else None
+    limit = float(units.mpa_to_kpa(lp.load)) if bool(lp.found) else None
     P = seg.pressure_kpa
     lam, tau = float(st.lambda_z), float(st.tau)
     out = {
@@ -345,12 +348,12 @@ def design_segment(crawler: Crawler, seg: CrawlerSegment, max_iter=None, starts=
         "role": seg.role,
         "pressure_kpa": P,
         "length_mm": seg.length_mm,
-        "alpha_deg": float(np.rad2deg(x[0])),
+        "alpha_deg": float(units.rad_to_deg(x[0])),
         "alpha_bounds_deg": list(seg.alpha_bounds_deg),
         "fibre_angles_deg": (
-            [float(np.rad2deg(x[0]))]
+            [float(units.rad_to_deg(x[0]))]
             if seg.role == "rotator"
-            else [float(np.rad2deg(x[0])), -float(np.rad2deg(x[0]))]
+            else [float(units.rad_to_deg(x[0])), -float(units.rad_to_deg(x[0]))]
         ),
         "wall_mm": float(x[1]) if len(x) > 1 else crawler.wall_mm,
         "wall_bounds_mm": list(seg.wall_bounds_mm) if seg.wall_bounds_mm else None,
@@ -359,11 +362,11 @@ def design_segment(crawler: Crawler, seg: CrawlerSegment, max_iter=None, starts=
         "ro_mm": float(st.ro),
         "ri_mm": float(st.ri),
         "extension_mm": (lam - 1.0) * seg.length_mm,
-        "twist_deg": float(np.rad2deg(tau * lam * seg.length_mm)),
+        "twist_deg": float(units.rad_to_deg(tau * lam * seg.length_mm)),
         "on_loaded_branch": bool(st.on_loaded_branch),
         "limit_pressure_kpa": limit,
-        "limit_searched_to_kpa": float(lp.load) * 1000.0,
-        "below_limit": bool(st.on_loaded_branch) and P < float(lp.load) * 1000.0,
+        "limit_searched_to_kpa": float(units.mpa_to_kpa(lp.load)),
+        "below_limit": bool(st.on_loaded_branch) and P < float(units.mpa_to_kpa(lp.load)),
         "objective": float(res.value[res.best]),
         "solver": {
             "method": "lm",
@@ -381,7 +384,7 @@ def design_segment(crawler: Crawler, seg: CrawlerSegment, max_iter=None, starts=
     out["solver"]["projected_gradient"] = _projected(sp.variables, x, g).tolist()
     if seg.role == "anchor":
         sol, v, ok_t = touch_j(xb)
-        Pt = float(v[3]) * 1000.0
+        Pt = float(units.mpa_to_kpa(v[3]))
         out.update(
             touches_wall=bool(ok_t),
             touch_pressure_kpa=Pt if bool(ok_t) else None,

@@ -36,6 +36,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from .. import units
 from .chain import link_matrix, measures, twist_matrix
 from .segments import Actuator, Response, lines, responses
 from .transforms import Var, to_bounded, to_unconstrained
@@ -133,12 +134,12 @@ class Problem:
         for v in self.variables:
             s = self.actuator.segments[v.segment] if v.segment >= 0 else None
             if v.kind == "alpha":
-                x.append(np.deg2rad(s.alpha_deg))
+                x.append(float(units.deg_to_rad(s.alpha_deg)))
             elif v.kind == "length":
                 x.append(s.length_mm)
             else:
                 hi = self.bounds.pressure_kpa[1]
-                x.append(hi * (v.config + 1) / self.targets.n / 1000.0)
+                x.append(float(units.kpa_to_mpa(hi * (v.config + 1) / self.targets.n)))
         return np.array(x)
 
     def u_from_x(self, x, margin: float = 1e-2) -> np.ndarray:
@@ -184,8 +185,8 @@ def variables(problem: Problem) -> tuple[Var, ...]:
             Var(
                 f"alpha[{s.name}]",
                 "alpha",
-                float(np.deg2rad(lo)),
-                float(np.deg2rad(hi)),
+                float(units.deg_to_rad(lo)),
+                float(units.deg_to_rad(hi)),
                 "logsine",
                 segment=i,
             )
@@ -196,7 +197,8 @@ def variables(problem: Problem) -> tuple[Var, ...]:
             out.append(Var(f"length[{s.name}]", "length", float(lo), float(hi), "logsine", segment=i))
     lo, hi = b.pressure_kpa
     for c in range(problem.targets.n):
-        out.append(Var(f"pressure[{c + 1}]", "pressure", lo / 1000.0, hi / 1000.0, "sine", config=c))
+        p_lo, p_hi = float(units.kpa_to_mpa(lo)), float(units.kpa_to_mpa(hi))
+        out.append(Var(f"pressure[{c + 1}]", "pressure", p_lo, p_hi, "sine", config=c))
     return tuple(out)
 
 
@@ -262,11 +264,11 @@ def evaluate(problem: Problem, x) -> Evaluation:
     l0 = _project_lengths(problem, alpha, l0, resp.lambda_z, jnp.where(proj, 0.0, fixed), L_t)
     ell, psi, theta = jax.vmap(lambda r: lines(models, act, alpha, r, l0))(resp)
     m = jax.vmap(lambda e, p, th: measures(act, e, p, th))(ell, psi, theta)
-    parts = [w.link_mm * (m.links - L_t), w.bend_deg * (jnp.rad2deg(m.bends) - jnp.asarray(t.bends_deg))]
+    parts = [w.link_mm * (m.links - L_t), w.bend_deg * (units.rad_to_deg(m.bends) - jnp.asarray(t.bends_deg))]
     if t.twists_deg is not None:
-        parts.append(w.twist_deg * (jnp.rad2deg(m.twists) - jnp.asarray(t.twists_deg)))
+        parts.append(w.twist_deg * (units.rad_to_deg(m.twists) - jnp.asarray(t.twists_deg)))
     r = jnp.concatenate(parts, axis=1)  # (N, per-config residuals)
-    pen = PENALTY * (1.0 + P / problem.bounds.pressure_kpa[1] * 1000.0)
+    pen = PENALTY * (1.0 + P / units.kpa_to_mpa(problem.bounds.pressure_kpa[1]))
     r = jnp.where(ok_cfg[:, None], r, pen[:, None])
     return Evaluation(alpha, l0, P, ell, psi, theta, m.links, m.bends, m.twists, resp.feasible, r.ravel())
 
@@ -280,7 +282,7 @@ def source_residuals(problem: Problem, x):
     tube_idx = [i for i, k in enumerate(act.kinds) if k != "bending"]
     # tube segments at the configuration pressures; bending segments are never solved here
     resp, ok_cfg = _safe_responses(problem, alpha, P)  # bending responses computed but unused
-    psi_t = jnp.deg2rad(jnp.asarray(t.bends_deg, float))  # (N, nj)
+    psi_t = units.deg_to_rad(t.bends_deg)  # (N, nj)
     kappa_t = jnp.zeros((t.n, n))
     for j, i in enumerate(joints):
         kappa_t = kappa_t.at[:, i].set(psi_t[:, j] / l0[i])
@@ -297,11 +299,11 @@ def source_residuals(problem: Problem, x):
     parts = [r_ext]
     if t.twists_deg is not None and tube_idx:
         tw = theta @ jnp.asarray(twist_matrix(act)).T
-        parts.append(jnp.sqrt(C1_SOURCE) * (tw - jnp.deg2rad(jnp.asarray(t.twists_deg))))
+        parts.append(jnp.sqrt(C1_SOURCE) * (tw - units.deg_to_rad(t.twists_deg)))
     pb = jnp.stack(
         [jax.vmap(lambda k, a=alpha[i]: models.bend_pressure(a, k))(kappa_t[:, i]) for i in joints], axis=1
     )
     parts.append(jnp.sqrt(C2_SOURCE) * (pb - P[:, None]))
     r = jnp.concatenate(parts, axis=1)
-    pen = PENALTY * (1.0 + P / problem.bounds.pressure_kpa[1] * 1000.0)
+    pen = PENALTY * (1.0 + P / units.kpa_to_mpa(problem.bounds.pressure_kpa[1]))
     return jnp.where(ok_cfg[:, None], r, pen[:, None]).ravel()

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import _io
+from .. import _io, units
 from .chain import BASE_FRAME, _rot_bend, _rot_t, polyline
 
 
@@ -51,7 +51,7 @@ def build(problem, design_file, ev, sim, opt, target_set: str, version: str, tot
     mats = act.materials
     segs = []
     for i, s in enumerate(act.segments):
-        a = float(np.rad2deg(ev.alpha[i]))
+        a = float(units.rad_to_deg(ev.alpha[i]))
         fam = [a] if s.kind == "twisting" else [a, -a]
         mat = (
             f"bending model, effective modulus {mats.bending_mu_kpa:g} kPa; {mats.fibre}"
@@ -95,7 +95,7 @@ def build(problem, design_file, ev, sim, opt, target_set: str, version: str, tot
             err["twist_angles_deg"] = (sim.twists_deg[c] - tw_t[c]).tolist()
         cfgs.append(
             {
-                "pressure_kpa": float(ev.pressures[c] * 1000.0),
+                "pressure_kpa": float(units.mpa_to_kpa(ev.pressures[c])),
                 "feasible": bool(np.all(sim.feasible[c])),
                 "target": tgt,
                 "predicted": pred,

@@ -59,13 +59,14 @@ def simulation_of(pb, ev):
     import jax
     import numpy as np
 
+    from .. import units
     from .chain import forward
     from .targets import Simulation
 
     pose = jax.tree_util.tree_map(
         np.asarray, jax.jit(jax.vmap(lambda e, p, t: forward(pb.actuator, e, p, t)))(ev.ell, ev.psi, ev.theta)
     )
-    d = np.rad2deg
+    d = lambda a: np.asarray(units.rad_to_deg(a))  # noqa: E731
     return Simulation(
         ev.links,
         d(ev.bends),
@@ -75,7 +76,7 @@ def simulation_of(pb, ev):
         d(ev.theta),
         ev.feasible,
         pose,
-        ev.pressures * 1000.0,
+        np.asarray(units.mpa_to_kpa(ev.pressures)),
     )
 
 

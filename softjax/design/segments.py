@@ -29,6 +29,8 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from .. import units
+
 KINDS = ("extending", "twisting", "bending", "expanding")
 TUBE_KINDS = ("extending", "twisting", "expanding")
 FOLLOW = ("top", "bottom")
@@ -140,7 +142,7 @@ class ElastomerModels:
         self._tube, self._bending = tube, bending
         m = materials
         self.Ri = float(m.Ri_mm)
-        self.phi_bar = float(jnp.deg2rad(m.phi_bar_deg))
+        self.phi_bar = float(units.deg_to_rad(m.phi_bar_deg))
         self.tube_params = tube.make_params(
             alpha_deg=(40.0, -40.0),
             Ri=m.Ri_mm,

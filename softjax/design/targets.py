@@ -12,6 +12,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from .. import units
 from .chain import Pose, forward, measures
 from .segments import Actuator, lines, responses
 
@@ -47,11 +48,11 @@ def simulate_internal(models, actuator: Actuator, alpha, l0, pressures):
 def simulate(models, actuator: Actuator, alpha_deg, length_mm, pressures_kpa) -> Simulation:
     """Eager forward model of one design (user units) at the given pressures."""
     m, ell, psi, th, ok, pose = jax.jit(lambda a, l, p: simulate_internal(models, actuator, a, l, p))(
-        jnp.deg2rad(jnp.asarray(alpha_deg, float)),
+        units.deg_to_rad(alpha_deg),
         jnp.asarray(length_mm, float),
-        jnp.asarray(pressures_kpa, float) / 1000.0,
+        units.kpa_to_mpa(pressures_kpa),
     )
-    d = np.rad2deg
+    d = lambda a: np.asarray(units.rad_to_deg(a))  # noqa: E731
     return Simulation(
         np.asarray(m.links),
         d(np.asarray(m.bends)),
