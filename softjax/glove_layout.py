@@ -32,6 +32,8 @@ from typing import NamedTuple
 
 import numpy as np
 
+from . import units
+
 SIGN = -1.0  # flexion turns clockwise in the drawings
 
 
@@ -126,7 +128,7 @@ def headings(segments):
     h, out = 0.0, []
     for s in segments:
         out.append(h)
-        h += SIGN * np.deg2rad(s.bend_deg)
+        h += SIGN * units.deg_to_rad(s.bend_deg)
     return np.array(out), h
 
 
@@ -141,7 +143,7 @@ def actuator_curve(segments, n_arc: int = 48):
             p = p + s.length_mm * np.exp(1j * h)
             pts.append(p)
             continue
-        kappa = SIGN * np.deg2rad(s.bend_deg) / s.length_mm  # signed curvature 1/mm
+        kappa = SIGN * units.deg_to_rad(s.bend_deg) / s.length_mm  # signed curvature 1/mm
         t = np.linspace(0.0, s.length_mm, n_arc + 1)[1:]
         arc = p + (np.exp(1j * (h + kappa * t)) - np.exp(1j * h)) / (1j * kappa)
         pts.extend(arc)
@@ -162,7 +164,7 @@ def skeleton_points(links_mm, angles_deg):
         p = p + L * np.exp(1j * h)
         pts.append(p)
         if i < len(angles_deg):
-            h += SIGN * np.deg2rad(angles_deg[i])
+            h += SIGN * units.deg_to_rad(angles_deg[i])
     z = np.asarray(pts)
     return np.stack([z.real, z.imag], axis=1)
 
@@ -191,6 +193,6 @@ def layout(links_mm, angles_deg, joint_names, omega_deg_per_mm, min_straight_mm)
 def corner_offset(lengths_mm, angles_deg, headings_mid):
     """Predicted tip offset (2,) of section-6 arcs against point joints (no drops): sum over joints of
     L_B (sinc(psi/2) - cos(psi/2)) along the joint's mid-heading (rad)."""
-    x = 0.5 * np.deg2rad(np.asarray(angles_deg, float))
+    x = 0.5 * units.deg_to_rad(np.asarray(angles_deg, float))
     mag = np.asarray(lengths_mm, float) * (np.sin(x) / x - np.cos(x))
     return np.stack([np.sum(mag * np.cos(headings_mid)), np.sum(mag * np.sin(headings_mid))])

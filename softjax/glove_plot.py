@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from . import units
 from .glove_layout import SIGN, actuator_curve, skeleton_points
 
 C_STRAIGHT, C_BEND, C_SKEL = "#1f4e9c", "#e07b00", "#9a9a9a"
@@ -62,7 +63,7 @@ def plot_finger(finger):
     ax.plot(sk[:, 0], sk[:, 1], color=C_SKEL, lw=7, alpha=0.45, solid_capstyle="round",
             label="target skeleton (Table B.1)", zorder=1)
     ax.plot(sk[1:-1, 0], sk[1:-1, 1], "o", color="#555555", ms=6, zorder=2)
-    h = SIGN * np.deg2rad(np.concatenate([[0.0], np.cumsum(spec.joint_angles_deg)]))
+    h = SIGN * units.deg_to_rad(np.concatenate([[0.0], np.cumsum(spec.joint_angles_deg)]))
     for j, (p, name, a) in enumerate(zip(sk[1:-1], spec.joint_names, spec.joint_angles_deg)):
         hm = 0.5 * (h[j] + h[j + 1])  # bisector; its right normal points into the curl
         q = p + 11.0 * np.array([np.sin(hm), -np.cos(hm)])

@@ -37,9 +37,9 @@ def skeleton(links, bends_deg, twists_deg, first_link: str) -> np.ndarray:
         p = p + L * R[:, 0]
         pts.append(p)
         if k < len(bends_deg):
-            R = R @ np.asarray(_rot_t(np.deg2rad(twists_deg[k] - tw_prev)))
+            R = R @ np.asarray(_rot_t(units.deg_to_rad(twists_deg[k] - tw_prev)))
             tw_prev = twists_deg[k]
-            R = R @ np.asarray(_rot_bend(np.deg2rad(bends_deg[k])))
+            R = R @ np.asarray(_rot_bend(units.deg_to_rad(bends_deg[k])))
     pts = np.array(pts)
     return pts[1:] if first_link == "first_joint" else pts
 
@@ -158,7 +158,8 @@ def plot(problem, sim, out: Path) -> list[Path]:
     colors = plt.cm.viridis(np.linspace(0.0, 0.85, t.n))
     curves, tsk, ask = [], [], []
     for c in range(t.n):
-        curves.append(polyline(act, sim.ell_mm[c], np.deg2rad(sim.psi_deg[c]), np.deg2rad(sim.theta_deg[c])))
+        psi, theta = units.deg_to_rad(sim.psi_deg[c]), units.deg_to_rad(sim.theta_deg[c])
+        curves.append(polyline(act, sim.ell_mm[c], psi, theta))
         tsk.append(skeleton(t.links_mm[c], t.bends_deg[c], tw_t[c], act.first_link))
         ask.append(skeleton(sim.links_mm[c], sim.bends_deg[c], sim.twists_deg[c], act.first_link))
     if act.first_link == "first_joint":  # align the skeletons with the curve at the first joint
