@@ -569,8 +569,14 @@ def bottom_line_length(params: BendingParams, kappa, l0, *, opts: Options = OPTI
 # eager, validated user-unit API (kPa, degrees, mm)
 # --------------------------------------------------------------------------------------------
 
-_SOLVE_JIT = jax.jit(solve, static_argnames="opts")
-_LIMIT_JIT = jax.jit(limit_pressure, static_argnames="opts")
+# Each function of the contract is jitted as a whole (``opts`` static): called eagerly (a notebook,
+# a script) it is one compiled program per (opts, shapes), reused for every new parameter value,
+# never op-by-op dispatch; inside other jitted code it simply inlines.
+solve = jax.jit(solve, static_argnames=("opts",))
+ramp = jax.jit(ramp, static_argnames=("opts",))
+limit_pressure = jax.jit(limit_pressure, static_argnames=("opts",))
+
+_SOLVE_JIT, _LIMIT_JIT = solve, limit_pressure
 _BOUNDS_JIT = jax.jit(lambda p, opts: (max_curvature(p), admissible_curvature(p, opts=opts)),
                       static_argnames="opts")
 _p_of_k_many = jax.jit(lambda p, k, opts: jax.vmap(lambda kk: inverse_pressure(p, kk, opts=opts))(k),

@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import argparse
 import importlib
-import os
 import sys
 
 COMMANDS = {
@@ -69,10 +68,10 @@ def main(argv: list[str] | None = None) -> int:
     from softjax.io.outputs import install_interrupt_handler
 
     install_interrupt_handler(f"softjax {args.command}: interrupted (Ctrl-C); outputs left as they were")
-    if not args.no_cache:
-        from softjax.maps.sweeps import enable_compilation_cache
+    if args.no_cache:
+        from softjax.core.cache import compilation_cache
 
-        enable_compilation_cache(os.environ.get("SOFTJAX_CACHE_DIR"))
+        compilation_cache(None)
     from softjax.core.errors import SoftjaxError
 
     try:

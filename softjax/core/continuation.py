@@ -81,6 +81,7 @@ def first_maximum(
     loads,
     ok,
     n_bisect: int = 40,
+    attach: Callable[[jax.Array, jax.Array], tuple[jax.Array, jax.Array]] | None = None,
 ) -> LimitPoint:
     """Refine the first local maximum of ``loads`` (m,) sampled at ``controls`` (m,).
 
@@ -88,7 +89,12 @@ def first_maximum(
     differentiable in ``s`` (it is: it goes through :func:`solve`). ``ok`` (m,) marks converged
     samples; the path is considered only up to the first unconverged one. The maximum is bracketed
     by the samples around the first decrease and refined by bisection on the sign of
-    d(load)/ds. Jittable and vmappable.
+    d(load)/ds (forward mode), n_bisect trips, then one more that evaluates the state at the final
+    midpoint. Without ``attach`` the derivatives of the result flow through the loop; with
+    ``attach(s, y) -> (load, y)`` (the state ``y`` at ``s`` with implicit derivatives attached, e.g.
+    via :func:`softjax.core.solver.attach`) the loop is run without them and only the final state
+    carries them: dP_max/dtheta = dP/dtheta at fixed s* (d(load)/ds = 0 there). Jittable and
+    vmappable.
     """
     controls = jnp.asarray(controls, float)
     loads = jnp.asarray(loads, float)
@@ -101,17 +107,32 @@ def first_maximum(
     lo = controls[jnp.maximum(i_dec - 1, 0)]
     hi = controls[jnp.minimum(i_dec + 1, m - 1)]
 
-    dload = jax.grad(lambda s: load_of_control(s)[0])
+    if attach is not None:  # the loop carries no derivatives: they are attached at the end
+        lo, hi = jax.lax.stop_gradient(lo), jax.lax.stop_gradient(hi)
 
-    def bis(_, br):
-        a, b = br
+    def at(c):
+        # the state at c and d(load)/ds there from one forward-mode pass (a JVP through the
+        # implicit solve: its primal is the state, so every bisection trip solves once)
+        (load, y, conv), (dload, _, _) = jax.jvp(load_of_control, (c,), (jnp.ones_like(c),))
+        if attach is not None:
+            load, y = jax.lax.stop_gradient(load), jax.lax.stop_gradient(y)
+        return load, y, conv, dload
+
+    def bis(i, br):
+        a, b, _, _, _ = br
         c = 0.5 * (a + b)
-        rising = dload(c) > 0
-        return jnp.where(rising, c, a), jnp.where(rising, b, c)
+        load, y, conv, dload = at(c)
+        rising = dload > 0
+        # trip n_bisect (the last) only evaluates the state at the final midpoint
+        last = i == n_bisect
+        return (jnp.where(last | ~rising, a, c), jnp.where(last | rising, b, c), load, y, conv)
 
-    a, b = jax.lax.fori_loop(0, n_bisect, bis, (lo, hi))
+    y_like = jax.eval_shape(load_of_control, lo)[1]
+    init = (lo, hi, jnp.zeros((), float), jnp.zeros(y_like.shape, y_like.dtype), jnp.asarray(False))
+    a, b, load_star, y_star, conv = jax.lax.fori_loop(0, n_bisect + 1, bis, init)
     s_star = 0.5 * (a + b)
-    load_star, y_star, conv = load_of_control(s_star)
+    if attach is not None:
+        load_star, y_star = attach(s_star, y_star)
     last_valid = jnp.max(jnp.where(valid, idx, 0))
     found = has_dec & conv
     load_out = jnp.where(found, load_star, jnp.max(jnp.where(valid, loads, -jnp.inf)))

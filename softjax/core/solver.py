@@ -12,7 +12,8 @@ Implicit differentiation lives here and only here. At a root ``F(y*(theta), thet
     (dF/dy)^T  w        = v ,   vjp(v) = - w^T dF/dtheta                  (reverse, VJP)
 
 ``jax.lax.custom_root`` builds both from ``tangent_solve``, which solves the linear system with
-the Jacobian ``J = dF/dy`` at the root (a dense ``jnp.linalg.solve``: the models have 1-6 unknowns).
+the Jacobian ``J = dF/dy`` at the root (:func:`linear_solve`: closed form for n <= 3, LU above;
+the models have 1-6 unknowns).
 The Newton iterations themselves are never differentiated, so gradients cost one linear solve.
 
 Optimisers (least squares, bounded minimisation) live in :mod:`softjax.core.optim`.
@@ -51,62 +52,102 @@ class SolverOptions(NamedTuple):
     max_halvings: int = 12
 
 
-def _jac(f, y):
-    return jax.jacfwd(f)(y)
+def linear_solve(A, b):
+    """x with A x = b for a small dense (n, n) system, shape (n,) (or (n, k) for a matrix b).
+
+    n <= 3 by Cramer's rule in closed form (under ``vmap`` one fused expression per batch instead of
+    one LAPACK call per matrix, ~10x faster at the batch sizes of a map); larger n by LU
+    (``jnp.linalg.solve``). A singular A gives non-finite entries, which callers check.
+    """
+    n = A.shape[-1]
+    if n == 1:
+        return b / A[0, 0]
+    if n == 2:
+        det = A[0, 0] * A[1, 1] - A[0, 1] * A[1, 0]
+        inv = jnp.array([[A[1, 1], -A[0, 1]], [-A[1, 0], A[0, 0]]]) / det
+        return inv @ b
+    if n == 3:
+        c00 = A[1, 1] * A[2, 2] - A[1, 2] * A[2, 1]
+        c01 = A[1, 2] * A[2, 0] - A[1, 0] * A[2, 2]
+        c02 = A[1, 0] * A[2, 1] - A[1, 1] * A[2, 0]
+        det = A[0, 0] * c00 + A[0, 1] * c01 + A[0, 2] * c02
+        adj = jnp.array([
+            [c00, A[0, 2] * A[2, 1] - A[0, 1] * A[2, 2], A[0, 1] * A[1, 2] - A[0, 2] * A[1, 1]],
+            [c01, A[0, 0] * A[2, 2] - A[0, 2] * A[2, 0], A[0, 2] * A[1, 0] - A[0, 0] * A[1, 2]],
+            [c02, A[0, 1] * A[2, 0] - A[0, 0] * A[2, 1], A[0, 0] * A[1, 1] - A[0, 1] * A[1, 0]]])
+        return (adj @ b) / det
+    return jnp.linalg.solve(A, b)
+
+
+def _value_and_jacobian(f, y):
+    """(f(y), df/dy) from one forward-mode pass: the primal is the JVPs' shared primal."""
+    def twice(x):
+        r = f(x)
+        return r, r
+
+    J, r = jax.jacfwd(twice, has_aux=True)(y)
+    return r, J
+
+
+def _norm(r):
+    return jnp.sqrt(jnp.sum(r * r))
+
+
+class _Newton(NamedTuple):
+    y: jax.Array       # the accepted iterate
+    r: jax.Array       # residual there
+    rn: jax.Array      # its 2-norm (inf before the first evaluation)
+    dy: jax.Array      # Newton direction from y (zero where not finite)
+    t: jax.Array       # step length being tried
+    k: jax.Array       # halvings of the current step so far
+    it: jax.Array      # Newton steps accepted
+    phase: jax.Array   # 0: start, 1: Newton, 2: polishing step pending, 3: done
 
 
 def _newton(f, y0, opts: SolverOptions):
-    """Damped Newton: full step, halved until ||r|| decreases (Armijo, 1e-4), up to max_halvings."""
+    """Damped Newton with one evaluation of (residual, Jacobian) per loop trip.
 
-    def norm(r):
-        return jnp.sqrt(jnp.sum(r * r))
+    Every trip evaluates ``r, J`` at the trial point ``y + t dy`` (one forward-mode pass, so the
+    residual is traced once per solve). A trial is accepted when ``||r||`` decreases enough
+    (Armijo, 1e-4) or the step has been halved ``max_halvings`` times; otherwise ``t`` halves. After
+    convergence (``||r|| <= tol``) one polishing Newton step is tried and kept only if it lowers the
+    residual (it brings the residual close to machine precision); it is skipped when no Newton step
+    was taken.
+    """
+    n = y0.shape[0]
+    z = jnp.zeros((), y0.dtype)
+    s0 = _Newton(y0, jnp.zeros(n, y0.dtype), z + jnp.inf, jnp.zeros_like(y0), z + 1.0,
+                 jnp.zeros((), jnp.int32), jnp.zeros((), jnp.int32), jnp.zeros((), jnp.int32))
 
-    r0 = f(y0)
-    J0 = jnp.zeros((y0.shape[0], y0.shape[0]), y0.dtype) + jnp.eye(y0.shape[0], dtype=y0.dtype)
-
-    def cond(c):
-        y, r, it, _ = c
-        rn = norm(r)
-        return (rn > opts.tol) & (it < opts.max_iter) & jnp.isfinite(rn)
-
-    def body(c):
-        y, r, it, _ = c
-        J = _jac(f, y)
-        dy = -jnp.linalg.solve(J, r)
+    def body(s):
+        y_try = s.y + s.t * s.dy
+        r_try, J = _value_and_jacobian(f, y_try)
+        rn_try = _norm(r_try)
+        fin = jnp.isfinite(rn_try)
+        start, polish = s.phase == 0, s.phase == 2
+        armijo = fin & (rn_try <= (1.0 - 1e-4 * s.t) * s.rn)
+        accept = jnp.where(start, True, jnp.where(polish, fin & (rn_try < s.rn),
+                                                 armijo | (s.k >= opts.max_halvings)))
+        dy = -linear_solve(J, r_try)
         dy = jnp.where(jnp.all(jnp.isfinite(dy)), dy, jnp.zeros_like(dy))
-        rn = norm(r)
+        it = jnp.where(accept & (s.phase == 1), s.it + 1, s.it)
+        rn = jnp.where(accept, rn_try, s.rn)
+        more = (rn > opts.tol) & (it < opts.max_iter) & jnp.isfinite(rn)
+        # after an accepted trial: keep iterating, or polish once (if a step was taken), or stop
+        after = jnp.where(more, 1, jnp.where((it > 0) & jnp.isfinite(rn), 2, 3))
+        phase = jnp.where(polish, 3, jnp.where(accept, after, s.phase))
+        return _Newton(jnp.where(accept, y_try, s.y), jnp.where(accept, r_try, s.r), rn,
+                       jnp.where(accept, dy, s.dy), jnp.where(accept, 1.0, 0.5 * s.t),
+                       jnp.where(accept, 0, s.k + 1), it, phase.astype(jnp.int32))
 
-        def ls_cond(s):
-            t, r_new, k = s
-            bad = ~jnp.isfinite(norm(r_new)) | (norm(r_new) > (1.0 - 1e-4 * t) * rn)
-            return bad & (k < opts.max_halvings)
-
-        def ls_body(s):
-            t, _, k = s
-            t = 0.5 * t
-            return t, f(y + t * dy), k + 1
-
-        t, r_new, _ = jax.lax.while_loop(ls_cond, ls_body, (1.0, f(y + dy), 0))
-        return y + t * dy, r_new, it + 1, J
-
-    y, r, it, J = jax.lax.while_loop(cond, body, (y0, r0, 0, J0))
-    # one polishing (chord) step past the tolerance with the last Jacobian (no new Jacobian is
-    # formed; near the root it brings the residual close to machine precision), kept only if it
-    # lowers the residual
-    y_p = y - jnp.linalg.solve(J, r)
-    r_p = f(y_p)
-    # (skipped when no Newton step was taken: J is then only the identity placeholder)
-    better = (it > 0) & jnp.isfinite(norm(r_p)) & (norm(r_p) < norm(r))
-    y = jnp.where(better, y_p, y)
-    r = jnp.where(better, r_p, r)
-    rn = norm(r)
-    return y, (rn <= opts.tol) & jnp.isfinite(rn) & jnp.all(jnp.isfinite(y)), rn, it
+    s = jax.lax.while_loop(lambda s: s.phase < 3, body, s0)
+    return s.y, (s.rn <= opts.tol) & jnp.isfinite(s.rn) & jnp.all(jnp.isfinite(s.y)), s.rn, s.it
 
 
 def _tangent_solve(g, b):
     # g is the linear map v -> J v with J = dF/dy at the root; materialise J and solve J x = b.
     J = jax.jacfwd(g)(b)
-    return jnp.linalg.solve(J, b)
+    return linear_solve(J, b)
 
 
 def solve(residual: Residual, y0, args, opts: SolverOptions = SolverOptions()) -> Solution:
@@ -131,6 +172,19 @@ def solve(residual: Residual, y0, args, opts: SolverOptions = SolverOptions()) -
     return Solution(y, aux[0] > 0.5, aux[1], aux[2].astype(jnp.int32))
 
 
+def attach(residual: Residual, y, args) -> jax.Array:
+    """A root ``y`` (n,) of ``residual(., args)`` found elsewhere (e.g. in a loop run without
+    gradients) with the implicit derivatives of :func:`solve` attached: ``custom_root`` with the
+    identity as its solver, so the same linear system as above and no Newton iteration. ``y`` must
+    be converged; its own derivatives are discarded."""
+    y = jax.lax.stop_gradient(jnp.asarray(y, dtype=float))
+
+    def f(x):
+        return residual(x, args)
+
+    return jax.lax.custom_root(f, y, lambda f_, y_init: y_init, _tangent_solve)
+
+
 def solve_unrolled(residual: Residual, y0, args, n_iter: int = 30) -> Solution:
     """Plain Newton for a fixed ``n_iter`` steps, differentiated by unrolling (a test oracle for
     :func:`solve`'s implicit derivatives; not used by the models)."""
@@ -140,7 +194,8 @@ def solve_unrolled(residual: Residual, y0, args, n_iter: int = 30) -> Solution:
         return residual(y, args)
 
     def body(_, y):
-        return y - jnp.linalg.solve(_jac(f, y), f(y))
+        r, J = _value_and_jacobian(f, y)
+        return y - linear_solve(J, r)
 
     y = jax.lax.fori_loop(0, n_iter, body, y0)
     r = f(y)

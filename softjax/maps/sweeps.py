@@ -50,6 +50,8 @@ import jax.numpy as jnp
 import numpy as np
 from jax.sharding import Mesh, NamedSharding, PartitionSpec
 
+from softjax.core.cache import compilation_cache
+
 __all__ = [
     "Progress",
     "SweepResult",
@@ -65,19 +67,11 @@ __all__ = [
 DEFAULT_CHUNK = 16384  # states per chunk (grid) / per chunk of ramps (ramp: chunk // ny ramps)
 
 
-def enable_compilation_cache(path: str | None = None) -> str:
-    """Turn on JAX's persistent compilation cache (default ``~/.cache/softjax/jax``).
-
-    The models' jitted solves take tens of seconds to compile on a small CPU; with the cache a fresh
-    process loads the executables instead (the CLI does this unless ``--no-cache``). Process-wide.
-    """
-    import os
-
-    path = os.path.expanduser(path or os.path.join("~", ".cache", "softjax", "jax"))
-    os.makedirs(path, exist_ok=True)
-    jax.config.update("jax_compilation_cache_dir", path)
-    jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.5)
-    return path
+def enable_compilation_cache(path: str | None = None) -> str | None:
+    """Turn on JAX's persistent compilation cache in ``path`` (default ``$SOFTJAX_CACHE_DIR`` or
+    ``~/.cache/softjax/jax``; it is already on after ``import softjax`` unless ``SOFTJAX_NO_CACHE=1``).
+    Process-wide; see :func:`softjax.core.cache.compilation_cache`."""
+    return compilation_cache(path or "default")
 
 
 def make_mesh(devices=None) -> Mesh:

@@ -579,6 +579,15 @@ class TextileResult(NamedTuple):
 Result = TextileResult
 
 
+# Each function of the contract is jitted as a whole (``opts`` static): called eagerly (a notebook,
+# a script) it is one compiled program per (opts, shapes), reused for every new parameter value,
+# never op-by-op dispatch; inside other jitted code it simply inlines.
+volume_path = jax.jit(volume_path, static_argnames=("opts",))
+limit_pressure = jax.jit(limit_pressure, static_argnames=("opts",))
+solve = jax.jit(solve, static_argnames=("opts",))
+ramp = jax.jit(ramp, static_argnames=("opts",))
+solve_width = jax.jit(solve_width, static_argnames=("opts",))
+
 def _solve_full(params, pressure, opts):
     ctx = _context(params, opts)
     return _solve_on_branch(params, pressure, opts, ctx), ctx.limit

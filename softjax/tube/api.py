@@ -38,6 +38,7 @@ from softjax.core import defaults, units
 from softjax.core.continuation import LimitPoint, first_maximum, path
 from softjax.core.contract import Output, Sweepable, ok_flag, raise_for
 from softjax.core.solver import SolverOptions
+from softjax.core.solver import attach as _attach
 from softjax.core.solver import solve as _root
 from softjax.core.validation import check_fibre_angle, check_number, check_range, check_scalar
 from softjax.materials import get_material
@@ -371,8 +372,13 @@ def limit_pressure(params: TubeParams, *, opts: Options = Options(), constraint=
     """
     mode = _check_opts(opts).mode
     base = _fixed(params, 0.0, mode, constraint)
-    s0 = solve(params, 0.0, opts=opts, constraint=constraint)
-    ri0 = jnp.where(s0.converged, s0.ri, params.Ri)
+    if constraint is None:
+        # no constraint: P = 0 is the undeformed state exactly (stress free), ri = Ri
+        ri0 = jnp.asarray(params.Ri, float)
+    else:
+        unk0 = np.array(unknowns(mode, "pressure"))
+        s0 = _root(residual_function(mode, "pressure", opts.quad), base[unk0], (params, base), opts.solver)
+        ri0 = jnp.where(s0.converged, physical(base.at[unk0].set(s0.y), params)[1], params.Ri)
     base = base.at[1].set(ri0 / params.Ri)
     unk = np.array(unknowns(mode, "radius"))
     res = residual_function(mode, "radius", opts.quad)
@@ -388,7 +394,12 @@ def limit_pressure(params: TubeParams, *, opts: Options = Options(), constraint=
         v = jnp.stack(physical(base.at[1].set(s / params.Ri).at[unk].set(sol.y), params))
         return v[3], v, sol.converged
 
-    return first_maximum(load_of_control, controls, loads, sols.converged)
+    def attach(s, v):
+        y = _attach(res, scaled(*v, params)[unk], set_ri((params, base), s))
+        v = jnp.stack(physical(base.at[1].set(s / params.Ri).at[unk].set(y), params))
+        return v[3], v
+
+    return first_maximum(load_of_control, controls, loads, sols.converged, attach=attach)
 
 
 class TouchState(NamedTuple):
@@ -463,6 +474,14 @@ def touch_state(params: TubeParams, ro, *, y0=None, p0=0.0, opts: Options = Opti
                       adm, ok)
 
 
+# Each function of the contract is jitted as a whole (``opts`` static): called eagerly (a notebook,
+# a script) it is one compiled program per (opts, shapes), reused for every new parameter value,
+# never op-by-op dispatch; inside other jitted code it simply inlines.
+solve = jax.jit(solve, static_argnames=("opts",))
+ramp = jax.jit(ramp, static_argnames=("opts",))
+limit_pressure = jax.jit(limit_pressure, static_argnames=("opts",))
+touch_state = jax.jit(touch_state, static_argnames=("opts",))
+
 # --------------------------------------------------------------------------------------------
 # eager, user-unit API
 # --------------------------------------------------------------------------------------------
@@ -498,7 +517,7 @@ class TubeResult(NamedTuple):
 
 Result = TubeResult
 
-_RAMP_JIT = jax.jit(ramp, static_argnames=("opts",))  # the eager path: one compile per (opts, n_ramp, n_fam)
+_RAMP_JIT = ramp  # the eager path (jitted above): one compile per (opts, n_ramp, n_fam)
 
 
 def _eager_constraint(mode, constraint):

@@ -1,0 +1,67 @@
+"""JAX's persistent compilation cache, on by default (configured when :mod:`softjax` is imported).
+
+The models' jitted solves take seconds to compile; JAX can keep the compiled executables on disk so
+that a fresh process (a new Jupyter kernel, the next CLI run, a test worker) loads them instead of
+compiling again. Importing softjax turns that cache on, in
+
+* ``$SOFTJAX_CACHE_DIR`` if set, else ``$XDG_CACHE_HOME/softjax/jax``, else ``~/.cache/softjax/jax``;
+* nothing at all if ``SOFTJAX_NO_CACHE=1`` (or ``true``/``yes``/``on``) is set, or if you configured
+  a JAX cache yourself before importing softjax (``jax_compilation_cache_dir`` /
+  ``JAX_COMPILATION_CACHE_DIR`` are left as you set them).
+
+:func:`compilation_cache` changes it at run time (``compilation_cache(None)`` turns it off; the CLI's
+``--no-cache`` does that). The cache holds only compiled code, keyed by the program and the JAX/XLA
+version; deleting the folder is always safe. A folder that cannot be created is reported once
+(``RuntimeWarning``) and the cache stays off.
+"""
+
+from __future__ import annotations
+
+import os
+import warnings
+
+import jax
+
+MIN_COMPILE_SECONDS = 0.05  # cache every executable that took longer than this to compile
+_TRUE = ("1", "true", "yes", "on")
+
+
+def default_cache_dir() -> str:
+    """The folder the cache uses when ``$SOFTJAX_CACHE_DIR`` is not set."""
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return os.path.join(base, "softjax", "jax")
+
+
+def compilation_cache(path: str | None = "default") -> str | None:
+    """Turn the persistent compilation cache on in ``path`` (``"default"``: ``$SOFTJAX_CACHE_DIR`` or
+    :func:`default_cache_dir`), or off with ``path=None``. Process-wide; returns the folder in use
+    (None when off)."""
+    if path is None:
+        jax.config.update("jax_enable_compilation_cache", False)
+        return None
+    if path == "default":
+        path = os.environ.get("SOFTJAX_CACHE_DIR") or default_cache_dir()
+    path = os.path.abspath(os.path.expanduser(path))
+    try:
+        os.makedirs(path, exist_ok=True)
+        if not os.access(path, os.W_OK):
+            raise PermissionError(f"not writable: {path}")
+    except OSError as exc:
+        warnings.warn(f"softjax: compilation cache off ({exc}); set SOFTJAX_CACHE_DIR to a writable folder "
+                      f"or SOFTJAX_NO_CACHE=1", RuntimeWarning, stacklevel=2)
+        return None
+    jax.config.update("jax_enable_compilation_cache", True)
+    jax.config.update("jax_compilation_cache_dir", path)
+    jax.config.update("jax_persistent_cache_min_compile_time_secs", MIN_COMPILE_SECONDS)
+    jax.config.update("jax_persistent_cache_min_entry_size_bytes", 0)
+    return path
+
+
+def configure_from_environment() -> str | None:
+    """The import-time default (see the module docstring); returns the folder in use or None."""
+    if os.environ.get("SOFTJAX_NO_CACHE", "").strip().lower() in _TRUE:
+        jax.config.update("jax_enable_compilation_cache", False)
+        return None
+    if jax.config.jax_compilation_cache_dir:  # the user's own choice wins
+        return jax.config.jax_compilation_cache_dir
+    return compilation_cache("default")
