@@ -1,114 +1,240 @@
 """Bending tube kappa(P): softjax batched (implicit-differentiable solve) vs SciPy brentq per point.
 
 Grid: 91 fibre angles (0..90 deg, symmetric +-alpha) x 81 pressures (0..80 kPa), thesis geometry, mu_bar =
-78 kPa. The softjax side is :func:`softjax.bending.solve_batch` with the default ``bending.Options()``: every
-state carries the contract's status fields (converged, stable, admissible, ok). The SciPy side is a NumPy
-port of the same equations (closed-form sigma_zz, the same Gauss-Legendre points) solved with
-``scipy.optimize.brentq`` one point at a time (no status checks). Run: ``python benchmarks/bending.py``
-(``--subset N`` times brentq on every N-th angle only and extrapolates to the full grid).
+78 kPa. softjax: :func:`softjax.bending.solve_batch` with the default ``bending.Options()`` (every state
+carries the contract's status fields: converged, stable, admissible, ok), timed after compilation (best
+of ``--repeat``). Baseline: a NumPy port of the same equations (closed-form sigma_zz, the same
+Gauss-Legendre points, tables built once per angle outside the timing), one scalar root per state along
+the pressures of each angle (no status checks), two ways, the faster being the baseline:
+
+* ``scipy.optimize.brentq`` on a bracket warm-started from the previous state (lower end = previous
+  kappa, kappa(P) increasing; upper end from the secant predictor, widened until it brackets);
+* Newton with the analytic dM/dkappa, started from the same secant predictor (brentq as a fallback).
+
+The pre-issue-13 baseline (brentq from a cold bracket [0, 2 M/slope]) is timed too, for reference.
+
+    python benchmarks/bending.py             # brentq on every angle
+    python benchmarks/bending.py --quick     # brentq on every 10th angle, extrapolated per state
 """
 
 from __future__ import annotations
 
 import argparse
+import copy
+import math
+import sys
 import time
+from pathlib import Path
 
 import jax
 import jax.numpy as jnp
 import numpy as np
 from scipy.optimize import brentq
 
-from softjax import bending
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from _common import best_of, print_table, row  # noqa: E402
+
+from softjax import bending  # noqa: E402
 
 N_ALPHA, N_P = 91, 81
+XTOL, RTOL = 1e-15, 4 * np.finfo(float).eps
 
 
-def numpy_model(params, alpha):
-    """(M_mat(kappa), M_cap(P)) as NumPy closures for one symmetric angle (hand-written port, mm MPa)."""
-    opts = bending.Options()
-    q = opts.quad
-    p = params._replace(alpha=jnp.array([alpha, -alpha]))
-    d_e, w_e, mu_e = (np.asarray(x) for x in bending.quadrature_points(p, p.Ri, p.Ro, q.n_rho, q.n_phi))
-    d_f, w_f, mu_f = (np.asarray(x) for x in bending.quadrature_points(
-        p, p.Ro, p.Ro + p.fibre_layer, q.n_layer, q.n_phi))
-    c1, c2 = (float(c) for c in bending.fibre_fractions(p))
-    E, s2, c2a = float(p.E), np.sin(alpha) ** 2, np.cos(alpha) ** 2
-    J = float(bending.cap_integral(p, opts=opts))
-    Ri3 = float(p.Ri) ** 3
+class NumpyBend:
+    """(M_mat(kappa), dM_mat/dkappa, M_cap(P)) for one symmetric angle (hand-written port, mm MPa)."""
 
-    def m_mat(k):
-        lam = 1.0 + k * d_e
-        m = np.sum(w_e * mu_e * (lam**2 - lam**-2) / lam * d_e)
-        lam = 1.0 + k * d_f
-        sq = np.sqrt(c2a + lam**2 * s2)
-        sig = c1 * mu_f * (lam**2 - lam**-2) + 2.0 * c2 * E * (sq - 1.0) / sq * lam**2 * s2
-        return m + np.sum(w_f * sig / lam * d_f)
+    def __init__(self, params, alpha):
+        opts = bending.Options()
+        q = opts.quad
+        p = params._replace(alpha=jnp.array([alpha, -alpha]))
+        d_e, w_e, mu_e = (np.asarray(x) for x in bending.quadrature_points(p, p.Ri, p.Ro, q.n_rho, q.n_phi))
+        d_f, w_f, mu_f = (np.asarray(x) for x in bending.quadrature_points(
+            p, p.Ro, p.Ro + p.fibre_layer, q.n_layer, q.n_phi))
+        c1, c2 = (float(c) for c in bending.fibre_fractions(p))
+        self.d_e, self.wm_e, self.d_f = d_e, w_e * mu_e * d_e, d_f
+        self.wm_f, self.wd_f = w_f * c1 * mu_f * d_f, w_f * d_f
+        self.d2_e, self.d2_f = d_e * d_e, d_f * d_f
+        self.E2 = 2.0 * c2 * float(p.E)
+        self._set_alpha(alpha)
+        self.cap = 2.0 * float(p.Ri) ** 3 * float(bending.cap_integral(p, opts=opts))
 
-    return m_mat, lambda P: 2.0 * P * Ri3 * J
+    def _set_alpha(self, alpha):
+        self.c2a, self.s2 = math.cos(alpha) ** 2, math.sin(alpha) ** 2
+        self.E2s2 = self.E2 * self.s2
+
+    def with_alpha(self, alpha):
+        """The same tube at another (symmetric) fibre angle: tables kept, O(1)."""
+        m = copy.copy(self)
+        m._set_alpha(float(alpha))
+        return m
+
+    def solve(self, P, k0=None, max_iter=50):
+        """kappa at pressure P (MPa): Newton with the analytic slope from ``k0`` (default the
+        linearised P/P'(0)), brentq as the fallback."""
+        Mc = self.m_cap(P)
+        if Mc <= 0.0:
+            return 0.0
+        k = Mc / self.m_and_slope(0.0)[1] if k0 is None else float(k0)
+        for _ in range(max_iter):
+            m, dm = self.m_and_slope(k)
+            dk = (m - Mc) / dm
+            k -= dk
+            if abs(dk) <= XTOL + RTOL * abs(k):
+                return k
+        return kappa_brentq(self, [P])[0]
+
+    def m_mat(self, k):
+        """Material moment: sum w mu (lam - lam^-3) d + fibre layer (c1 mu (lam - lam^-3) + 2 c2 E s2
+        lam (1 - 1/sqrt(c2a + lam^2 s2))) d, lam = 1 + kappa d."""
+        lam = 1.0 + k * self.d_e
+        m = np.dot(self.wm_e, lam - lam**-3)
+        lam = 1.0 + k * self.d_f
+        sq = np.sqrt(self.c2a + lam * lam * self.s2)
+        return m + np.dot(self.wm_f, lam - lam**-3) + self.E2s2 * np.dot(self.wd_f, lam * (1.0 - 1.0 / sq))
+
+    def m_and_slope(self, k):
+        """(M_mat, dM_mat/dkappa) analytically."""
+        lam = 1.0 + k * self.d_e
+        il3 = lam**-3
+        m = np.dot(self.wm_e, lam - il3)
+        dm = np.dot(self.wm_e * self.d_e, 1.0 + 3.0 * il3 / lam)
+        lam = 1.0 + k * self.d_f
+        il3 = lam**-3
+        sq = np.sqrt(self.c2a + lam * lam * self.s2)
+        m += np.dot(self.wm_f, lam - il3) + self.E2s2 * np.dot(self.wd_f, lam * (1.0 - 1.0 / sq))
+        dm += (np.dot(self.wm_f * self.d_f, 1.0 + 3.0 * il3 / lam)
+               + self.E2s2 * np.dot(self.wd_f * self.d_f, 1.0 - 1.0 / sq + lam * lam * self.s2 / sq**3))
+        return m, dm
+
+    def m_cap(self, P):
+        return P * self.cap
 
 
-def brentq_kappa(model, pressures):
-    m_mat, m_cap = model
+def _predict(k1, p1, k2, p2, n_ok, P, cold):
+    if n_ok >= 2 and p1 != p2:
+        return k1 + (k1 - k2) * (P - p1) / (p1 - p2)
+    return max(k1, cold)
+
+
+def kappa_brentq_cold(model: NumpyBend, pressures):
+    """The pre-issue-13 baseline: brentq from [0, 2 M_cap/slope], doubling the upper end."""
     h = 1e-7
-    slope = (m_mat(h) - m_mat(-h)) / (2 * h)
+    slope = (model.m_mat(h) - model.m_mat(-h)) / (2 * h)
     out = np.empty(len(pressures))
     for i, P in enumerate(pressures):
-        Mc = m_cap(P)
-        f = lambda k, Mc=Mc: m_mat(k) - Mc  # noqa: E731
+        Mc = model.m_cap(P)
+        f = lambda k, Mc=Mc: model.m_mat(k) - Mc  # noqa: E731
         hi = 2.0 * Mc / slope + 1e-12
         while f(hi) < 0:
             hi *= 2.0
-        out[i] = brentq(f, 0.0, hi, xtol=1e-15, rtol=4 * np.finfo(float).eps)
+        out[i] = brentq(f, 0.0, hi, xtol=XTOL, rtol=RTOL)
     return out
 
 
-def main():
-    ap = argparse.ArgumentParser()
-    ap.add_argument("--subset", type=int, default=1, help="time brentq on every N-th angle, extrapolate")
-    ap.add_argument("--repeat", type=int, default=5)
-    ap.add_argument("--batch-size", type=int, default=16, help="chunk size of bending.solve_batch")
-    a = ap.parse_args()
+def kappa_brentq(model: NumpyBend, pressures):
+    """brentq per state, bracket warm-started along the (ascending) pressures."""
+    slope0 = model.m_and_slope(0.0)[1]
+    out = np.empty(len(pressures))
+    k1 = p1 = k2 = p2 = 0.0
+    n_ok = 0
+    for i, P in enumerate(pressures):
+        Mc = model.m_cap(P)
+        if Mc <= 0.0:
+            out[i] = 0.0
+            continue
+        f = lambda k, Mc=Mc: model.m_mat(k) - Mc  # noqa: E731
+        lo = k1
+        guess = _predict(k1, p1, k2, p2, n_ok, P, Mc / slope0)
+        step = max(guess - lo, 1e-12) * 1.05
+        hi = lo + step
+        while f(hi) < 0:
+            lo, step = hi, 2.0 * step
+            hi = lo + step
+        out[i] = k = brentq(f, lo, hi, xtol=XTOL, rtol=RTOL)
+        k1, p1, k2, p2, n_ok = k, P, k1, p1, n_ok + 1
+    return out
+
+
+def kappa_newton(model: NumpyBend, pressures, max_iter=50):
+    """Newton with the analytic slope per state, started from the secant predictor (brentq fallback)."""
+    slope0 = model.m_and_slope(0.0)[1]
+    out = np.empty(len(pressures))
+    k1 = p1 = k2 = p2 = 0.0
+    n_ok = 0
+    for i, P in enumerate(pressures):
+        Mc = model.m_cap(P)
+        if Mc <= 0.0:
+            out[i] = 0.0
+            continue
+        k = _predict(k1, p1, k2, p2, n_ok, P, Mc / slope0)
+        for _ in range(max_iter):
+            m, dm = model.m_and_slope(k)
+            dk = (m - Mc) / dm
+            k -= dk
+            if abs(dk) <= XTOL + RTOL * abs(k):
+                break
+        else:
+            k = kappa_brentq(model, [P])[0]
+        out[i] = k
+        k1, p1, k2, p2, n_ok = k, P, k1, p1, n_ok + 1
+    return out
+
+
+def bending_row(quick=False, subset=None, repeat=5, batch_size=16, verbose=True):
+    """kappa(P) 91 x 81: softjax solve_batch vs the brentq / Newton baselines. Returns a row dict."""
+    subset = (10 if quick else 1) if subset is None else subset
     params = bending.make_params()
     alphas = np.deg2rad(np.linspace(0.0, 90.0, N_ALPHA))
     pressures = np.linspace(0.0, 80.0, N_P) / 1000.0
     AA, PP = (x.ravel() for x in np.meshgrid(alphas, pressures, indexing="ij"))
 
     def grid(al, pr):
-        return bending.solve_batch(params._replace(alpha=jnp.stack([al, -al], axis=1)), pr,
-                                   batch_size=a.batch_size)
+        return jax.block_until_ready(bending.solve_batch(
+            params._replace(alpha=jnp.stack([al, -al], axis=1)), pr, batch_size=batch_size))
 
     t0 = time.perf_counter()
     st = grid(AA, PP)
-    jax.block_until_ready(st)
     t_first = time.perf_counter() - t0
-    times = []
-    for _ in range(a.repeat):
-        t0 = time.perf_counter()
-        st = grid(AA, PP)
-        jax.block_until_ready(st)
-        times.append(time.perf_counter() - t0)
-    t_jax = min(times)
+    t_jax, st = best_of(lambda: grid(AA, PP), 2 if quick else repeat)
     n = AA.size
 
-    idx = range(0, N_ALPHA, a.subset)
-    models = {i: numpy_model(params, alphas[i]) for i in idx}  # NumPy tables built outside the timing
-    t0 = time.perf_counter()
-    ref = {i: brentq_kappa(models[i], pressures) for i in idx}
-    t_bq = (time.perf_counter() - t0) * N_ALPHA / len(ref)
+    idx = list(range(0, N_ALPHA, subset))
+    models = {i: NumpyBend(params, alphas[i]) for i in idx}  # NumPy tables built outside the timing
+    times, refs = {}, {}
+    for name, fn in (("brentq", kappa_brentq), ("newton", kappa_newton), ("cold", kappa_brentq_cold)):
+        t0 = time.perf_counter()
+        refs[name] = {i: fn(models[i], pressures) for i in idx}
+        times[name] = 1e6 * (time.perf_counter() - t0) / (len(idx) * N_P)
     kj = np.asarray(st.kappa).reshape(N_ALPHA, N_P)
-    diff = max(np.max(np.abs(kj[i] - r)) for i, r in ref.items())
-    rel = max(np.max(np.abs(kj[i] - r) / np.maximum(np.abs(r), 1e-300) * (r > 0)) for i, r in ref.items())
+    diff = max(max(np.max(np.abs(kj[i] - r)) for i, r in refs[k].items()) for k in ("brentq", "newton"))
+    best = "brentq" if times["brentq"] <= times["newton"] else "newton"
+    other = "newton" if best == "brentq" else "brentq"
+    labels = {"brentq": "brentq (warm bracket)", "newton": "Newton (analytic slope)"}
+    note = (f"{labels[best]}; {labels[other]} {times[other]:.0f} us, old cold-bracket brentq "
+            f"{times['cold']:.0f} us; {len(idx)}/{N_ALPHA} angles timed")
+    r = row(f"bending kappa(P) {N_ALPHA}x{N_P}", t_jax, n, times[best], diff, note, first_s=t_first,
+            brentq_us=times["brentq"], newton_us=times["newton"], cold_us=times["cold"])
+    if verbose:
+        print(f"bending: {N_ALPHA} x {N_P} = {n} states, quadrature {bending.Options().quad}, device "
+              f"{jax.devices()[0].platform}, solve_batch(batch_size={batch_size}); compile+first "
+              f"{t_first:.1f} s, timed {t_jax * 1e3:.1f} ms ({r['sj_us']:.2f} us/state); all ok "
+              f"{bool(np.all(st.ok))}, max iterations {int(np.max(st.iterations))}")
+        print(f"  baseline per state: brentq warm {times['brentq']:.1f} us, Newton {times['newton']:.1f} us, "
+              f"old brentq cold {times['cold']:.1f} us; max |kappa diff| {diff:.1e} rad/mm")
+    return r
 
-    print(f"grid {N_ALPHA} angles x {N_P} pressures = {n} states, quadrature {bending.Options().quad}, "
-          f"device {jax.devices()[0].platform}, solve_batch(batch_size={a.batch_size})")
-    print(f"softjax: compile+first run {t_first:.2f} s; batched run {t_jax * 1e3:.1f} ms "
-          f"({t_jax / n * 1e6:.2f} us/state); all converged {bool(np.all(st.converged))}, "
-          f"all ok {bool(np.all(st.ok))}, "
-          f"max iterations {int(np.max(st.iterations))}, max residual {float(np.max(st.residual_norm)):.1e}")
-    extra = f" (timed {len(ref)} of {N_ALPHA} angles, extrapolated)" if a.subset > 1 else ""
-    print(f"scipy brentq: {t_bq:.2f} s ({t_bq / n * 1e6:.1f} us/state){extra}")
-    print(f"ratio brentq / softjax = {t_bq / t_jax:.1f}x (target >= 100)")
-    print(f"max |kappa_softjax - kappa_brentq| = {diff:.2e} rad/mm (max relative {rel:.2e})")
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="baselines on every 10th angle, 2 softjax repeats")
+    ap.add_argument("--subset", type=int, default=None, help="time the baselines on every N-th angle")
+    ap.add_argument("--repeat", type=int, default=5)
+    ap.add_argument("--batch-size", type=int, default=16, help="chunk size of bending.solve_batch")
+    a = ap.parse_args()
+    r = bending_row(a.quick, a.subset, a.repeat, a.batch_size)
+    print()
+    print_table([r])
 
 
 if __name__ == "__main__":

@@ -1,16 +1,28 @@
-"""Index-finger design: softjax (exact implicit gradients, batched trust-region LM, jitted) against
-scipy.optimize.least_squares with finite-difference Jacobians on the same objective, evaluated by a
-NumPy/SciPy port of the models (tube: docs/physics.md section 2, hand-written stresses of the neo-Hookean +
-linear-fibre mixture, scipy root per segment; bending: section 3, quadrature as softjax.bending, brentq).
+"""Index-finger design: softjax (exact implicit gradients, trust-region LM, jitted) vs SciPy
+``least_squares`` with finite-difference Jacobians on the same objective, and the cost of softjax's
+gradient relative to one forward evaluation.
 
-Both start from the source's initial guess, use the same design variables, transforms, targets and
-residuals (links mm, bends deg). Prints wall time, model evaluations and final objective side by side.
+Rows of ``benchmarks/run_all.py`` (:func:`design_rows`):
 
-    python benchmarks/design.py            # one start each (the source's guess)
+* optimisation wall time: softjax ``levenberg_marquardt`` from the source's initial guess, timed on a
+  second run (after compilation), and the first run including building and compiling the residual /
+  Jacobian program; SciPy ``least_squares(method="trf", jac="2-point")`` on a NumPy port of the same
+  residuals (links mm, bends deg; same variables, transforms and targets). The port is as careful as the
+  per-model baselines: tube segments by benchmarks/_numpy_tube.py (vectorised quadrature, Newton with the
+  exact Jacobian), bending segments by benchmarks/bending.py's NumpyBend (Newton with the analytic
+  slope), each solve warm-started from the same segment's previous solution (which is what finite
+  differences make cheap); no limit-pressure searches (softjax does one per tube segment per evaluation).
+* gradient / forward: ``jit(problem.residuals_of_x)`` at the initial guess vs the Jacobian softjax's
+  optimiser uses (``_res_and_jac(problem).of_x``: jitted, vmapped ``jax.jacfwd``), both after
+  compilation (target <= 3).
+
+    python benchmarks/design.py            # one start (the source's guess), both to convergence
+    python benchmarks/design.py --quick    # the same, fewer repeats of the gradient timing
 """
 
 from __future__ import annotations
 
+import argparse
 import math
 import sys
 import time
@@ -19,123 +31,33 @@ from pathlib import Path
 import numpy as np
 import scipy.optimize as so
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parent
+sys.path.insert(0, str(HERE))
+sys.path.insert(1, str(ROOT))
 
-from softjax.core import defaults, units  # noqa: E402  (after the path set-up: runs from a checkout)
-
-
-# ------------------------------------------------------------------ NumPy port of the models
-class TubePort:
-    """Free fibre tube, unknowns (lambda_z, ri/Ri, tau Ri); residuals scaled as softjax.tube.model."""
-
-    def __init__(
-        self, mu=0.085, E=31067.0, r_f=0.0889, Ri=defaults.RI_MM, wall=defaults.WALL_MM,
-        t_f=defaults.FIBRE_LAYER_MM, density=defaults.FIBRE_DENSITY, quad=(8, 2)
-    ):
-        self.mu, self.E, self.Ri = mu, E, Ri
-        Rm, Ro = Ri + wall, Ri + wall + t_f
-        nodes = []
-        for a, b, n in ((Ri, Rm, quad[0]), (Rm, Ro, quad[1])):
-            x, w = np.polynomial.legendre.leggauss(n)
-            nodes.append((0.5 * (a + b) + 0.5 * (b - a) * x, 0.5 * (b - a) * w))
-        self.R = np.concatenate([nodes[0][0], nodes[1][0]])
-        self.w = np.concatenate([nodes[0][1], nodes[1][1]])
-        self.outer = np.r_[np.zeros(quad[0]), np.ones(quad[1])].astype(bool)
-        self.VL, self.Vk = math.pi * (Ro**2 - Rm**2), density * math.pi * r_f**2
-
-    def residual(self, y, alphas, P):
-        lam, ri, tau = y[0], y[1] * self.Ri, y[2] / self.Ri
-        nf = len(alphas)
-        c1 = np.where(self.outer, self.VL / (self.VL + nf * self.Vk), 1.0)
-        c2 = np.where(self.outer, self.Vk / (self.VL + nf * self.Vk), 0.0)
-        R = self.R
-        r = np.sqrt(ri**2 + (R**2 - self.Ri**2) / lam)
-        a, b, c = R / (r * lam), r / R, r * tau * lam
-        m = c1 * self.mu
-        srr, stt, szz, stz = m * a * a, m * (b * b + c * c), m * lam * lam, m * c * lam
-        for al in alphas:
-            st, sz = b * math.cos(al) + c * math.sin(al), lam * math.sin(al)
-            I4 = st * st + sz * sz
-            w4 = c2 * self.E * (np.sqrt(I4) - 1.0) / np.sqrt(I4)
-            stt, szz, stz = stt + w4 * st * st, szz + w4 * sz * sz, stz + w4 * st * sz
-        wdr = self.w * R / (r * lam)
-        rad = np.sum(wdr * (stt - srr) / r)
-        ax = math.pi * np.sum(wdr * (2 * szz - srr - stt) * r)
-        tq = 2 * math.pi * np.sum(wdr * stz * r * r)
-        return np.array([(rad - P) / self.mu, ax / (self.mu * self.Ri**2), tq / (self.mu * self.Ri**3)])
-
-    def solve(self, alphas, P):
-        sol = so.root(self.residual, np.array([1.0, 1.0, 0.0]), args=(alphas, P), method="hybr", tol=1e-12)
-        self.evals += 1
-        return sol.x[0], sol.x[2] / self.Ri, bool(sol.success)
-
-    evals = 0
+import _numpy_tube as npt  # noqa: E402
+from _common import print_table, row  # noqa: E402
 
 
-class BendPort:
-    """Bending tube kappa(P) (section 3), quadrature as softjax.bending (16 x 2 phi, 8 + 2 rho)."""
-
-    def __init__(
-        self,
-        mu=float(units.kpa_to_mpa(defaults.BENDING_MU_KPA)),
-        E=31067.0,
-        r_f=0.0889,
-        Ri=defaults.RI_MM,
-        Ro=defaults.RI_MM + defaults.WALL_MM,
-        t_f=defaults.FIBRE_LAYER_MM,
-        density=defaults.FIBRE_DENSITY,
-        phi_bar=float(units.deg_to_rad(defaults.PHI_BAR_DEG)),
-    ):
-        self.mu, self.E, self.Ri, self.pb = mu, E, Ri, phi_bar
-        VL, V = math.pi * ((Ro + t_f) ** 2 - Ro**2), density * math.pi * r_f**2
-        self.c1, self.c2 = VL / (VL + 2 * V), V / (VL + 2 * V)
-
-        def gl(a, b, n):
-            x, w = np.polynomial.legendre.leggauss(n)
-            return a + 0.5 * (b - a) * (1 + x), 0.5 * (b - a) * w
-
-        ph = [gl(0, math.pi / 2, 16), gl(math.pi / 2, math.pi, 16)]
-        self.phi = np.concatenate([p[0] for p in ph])
-        self.wphi = 2 * np.concatenate([p[1] for p in ph])
-        self.rho_e, self.w_e = gl(Ri, Ro, 8)
-        self.rho_f, self.w_f = gl(Ro, Ro + t_f, 2)
-        c, s = math.cos(phi_bar), math.sin(phi_bar)
-        J = 0.5 * math.pi * c - 2 * (c * (0.5 * phi_bar - 0.25 * math.sin(2 * phi_bar)) - s**3 / 3)
-        self.cap = 2 * Ri**3 * J
-
-    def pressure(self, kappa, alpha):
-        tot = 0.0
-        for rho, w, fib in ((self.rho_e, self.w_e, False), (self.rho_f, self.w_f, True)):
-            d = self.Ri * math.cos(self.pb) - rho[:, None] * np.cos(self.phi[None, :])
-            lam = 1 + kappa * d
-            s = (self.c1 if fib else 1.0) * self.mu * (lam**2 - lam**-2)
-            if fib:
-                for al in (alpha, -alpha):
-                    I4 = math.cos(al) ** 2 + lam**2 * math.sin(al) ** 2
-                    s = s + self.c2 * self.E * (np.sqrt(I4) - 1) / np.sqrt(I4) * lam**2 * math.sin(al) ** 2
-            tot += np.sum((w * rho)[:, None] * self.wphi[None, :] * s / lam * d)
-        return tot / self.cap
-
-    def solve(self, alpha, P):
-        self.evals += 1
-        if P <= 0:
-            return 0.0
-        return so.brentq(lambda k: self.pressure(k, alpha) - P, 0.0, 0.25, xtol=1e-14, rtol=1e-14)
-
-    evals = 0
-
-
+# ------------------------------------------------------------------ NumPy port of the objective
 class ObjectivePort:
-    """The "links" residuals of softjax.design.problem for one Problem, in NumPy."""
+    """The "links" residuals of softjax.design.problem for one Problem, in NumPy, warm-started solves."""
 
     def __init__(self, pb):
+        from bending import NumpyBend
+
         from softjax.design.chain import link_matrix
 
         self.pb, self.act = pb, pb.actuator
         self.A = link_matrix(self.act)
-        self.tube, self.bend = TubePort(), BendPort()
-        self.nfev = 0
+        m = pb.models  # softjax.design.segments.ElastomerModels: the same parameters as softjax uses
+        self.tube2 = npt.NumpyTube.of(m.tube_params)
+        self.tube1 = npt.NumpyTube.of(m.twist_params)
+        self.bend = NumpyBend(m.bend_params, 0.1)
+        self.Ri, self.cb = float(m.Ri), math.cos(float(m.phi_bar))
+        self.warm = {}  # (segment, configuration) -> last solution
+        self.nfev = self.n_solves = 0
 
     def x_of_u(self, u):
         x = []
@@ -147,6 +69,22 @@ class ObjectivePort:
                 else math.exp(math.log(v.lo) + (math.log(v.hi) - math.log(v.lo)) * s)
             )
         return np.array(x)
+
+    def _tube(self, i, c, kind, alpha, p):
+        t = self.tube1.with_alpha([alpha]) if kind == "twisting" else self.tube2.with_alpha([alpha, -alpha])
+        y0 = self.warm.get((i, c))
+        y, ok = (False, False) if y0 is None else t.solve_newton(p, y0)
+        if y0 is None or not ok:
+            y, ok = t.solve_newton(p)
+        self.warm[(i, c)] = y
+        self.n_solves += 1
+        return y
+
+    def _bending(self, i, c, alpha, p):
+        k = self.bend.with_alpha(alpha).solve(p, self.warm.get((i, c)))
+        self.warm[(i, c)] = k
+        self.n_solves += 1
+        return k
 
     def residuals(self, u):
         self.nfev += 1
@@ -166,12 +104,11 @@ class ObjectivePort:
         for c, p in enumerate(P):
             for i, k in enumerate(act.kinds):
                 if k == "bending":
-                    kap[c, i] = self.bend.solve(alpha[i], p)
+                    kap[c, i] = self._bending(i, c, alpha[i], p)
                 else:
-                    lam[c, i] = self.tube.solve((alpha[i], -alpha[i]), p)[0]
-        Ri, cb = defaults.RI_MM, math.cos(float(units.deg_to_rad(defaults.PHI_BAR_DEG)))
+                    lam[c, i] = self._tube(i, c, k, alpha[i], p)[0]
         bend = np.array([k == "bending" for k in act.kinds])
-        ell_fixed = np.where(bend, l0 + Ri * kap * l0 * (cb + 1.0), 0.0)
+        ell_fixed = np.where(bend, l0 + self.Ri * kap * l0 * (self.cb + 1.0), 0.0)
         Lt = np.asarray(pb.targets.links_mm)
         for kk in range(self.A.shape[0]):
             E = [i for i in range(n) if self.A[kk, i] == 1.0 and not bend[i]]
@@ -187,68 +124,118 @@ class ObjectivePort:
         return np.concatenate([links - Lt, bends - np.asarray(pb.targets.bends_deg)], axis=1).ravel()
 
 
-def main():
-    import jax.numpy as jnp
-
+def _problem():
     from softjax.design import designfile
-    from softjax.design.optimise import _res_and_jac, lbfgsb, levenberg_marquardt
     from softjax.design.segments import ElastomerModels
 
     df = designfile.load(ROOT / "designs" / "index_finger.toml")
     pb = df.problem(ElastomerModels(df.actuator.materials))
-    u0 = pb.u_from_x(pb.x0_source())
-    port = ObjectivePort(pb)
+    return pb, pb.u_from_x(pb.x0_source())
 
-    # consistency of the port with softjax at the start
-    t = time.perf_counter()
+
+# ------------------------------------------------------------------------------ gradient / forward
+def gradient_row(pb=None, repeat=20, verbose=True):
+    """Time of the optimiser's Jacobian (jitted vmapped jacfwd, one point) over one jitted forward
+    residual evaluation at the initial guess, both after compilation. Returns a row dict."""
+    import jax
+    import jax.numpy as jnp
+
+    from softjax.design.optimise import _res_and_jac
+
+    if pb is None:
+        pb, _ = _problem()
+    x0 = jnp.asarray(pb.x0_source())
+    fwd = jax.jit(pb.residuals_of_x)
+    jac = _res_and_jac(pb)
+    X = x0[None]
+    t0 = time.perf_counter()
+    r = jax.block_until_ready(fwd(x0))
+    t_cf = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    J, r2 = jax.block_until_ready(jac.of_x(X))
+    t_cj = time.perf_counter() - t0
+
+    def best(f):
+        ts = []
+        for _ in range(repeat):
+            t = time.perf_counter()
+            jax.block_until_ready(f())
+            ts.append(time.perf_counter() - t)
+        return min(ts)
+
+    t_f = best(lambda: fwd(x0))
+    t_j = best(lambda: jac.of_x(X))
+    ratio = t_j / t_f
+    d = float(np.max(np.abs(np.asarray(r) - np.asarray(r2)[0])))
+    out = row("design gradient / forward", t_j, 1, 1e6 * t_f, d,
+              f"columns: Jacobian {J.shape[1]}x{J.shape[2]} (jacfwd) | residuals; ratio = J/r, target <= 3",
+              compile_forward_s=t_cf, compile_jacobian_s=t_cj)
+    out["ratio"] = ratio
+    if verbose:
+        print(f"design gradient: forward {1e3 * t_f:.2f} ms (compile {t_cf:.1f} s), Jacobian "
+              f"{1e3 * t_j:.2f} ms (compile {t_cj:.1f} s): gradient / forward = {ratio:.2f} (target <= 3); "
+              f"max |r_fwd - r_jac| {d:.1e}")
+    return out
+
+
+# ------------------------------------------------------------------------------ optimisation
+def design_rows(quick=False, verbose=True):
+    """[optimisation row, incl.-compile row, gradient row] (dicts, see benchmarks/_common.py)."""
+    import jax.numpy as jnp
+
+    from softjax.design.optimise import _res_and_jac, levenberg_marquardt
+
+    max_iter, max_nfev = 100, 3000  # both run to convergence (quick only repeats the timings less)
+    pb, u0 = _problem()
+    n_var = u0.size
+
+    t0 = time.perf_counter()
     fun = _res_and_jac(pb)
-    _, r_jax = fun(jnp.asarray(u0[None]))
-    t_compile = time.perf_counter() - t
-    r_np = port.residuals(u0)
-    print(
-        f"port vs softjax residuals at the source's guess: max |diff| = "
-        f"{np.max(np.abs(r_np - np.asarray(r_jax)[0])):.2e} (of max |r| = {np.max(np.abs(r_np)):.1f})"
-    )
-
-    t = time.perf_counter()
-    res = levenberg_marquardt(pb, u0[None], max_iter=100, verbose=None, fun=fun)
-    t_sj = time.perf_counter() - t
+    res1 = levenberg_marquardt(pb, u0[None], max_iter=max_iter, verbose=None, fun=fun)
+    t_first = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    res = levenberg_marquardt(pb, u0[None], max_iter=max_iter, verbose=None, fun=fun)
+    t_sj = time.perf_counter() - t0
     f_sj = float(res.value[0])
-    # the other method a design file accepts, on the same compiled Jacobian (its loop compiles on the
-    # first call: timed on the second)
-    lbfgsb(pb, u0[None], max_iter=500, verbose=None, fun=fun)
-    t = time.perf_counter()
-    res_b = lbfgsb(pb, u0[None], max_iter=500, verbose=None, fun=fun)
-    t_b = time.perf_counter() - t
+    assert abs(float(res1.value[0]) - f_sj) <= 1e-9 * max(1.0, f_sj)
 
-    port.nfev = port.tube.evals = port.bend.evals = 0
-    t = time.perf_counter()
-    sp = so.least_squares(
-        port.residuals, u0, method="trf", jac="2-point", xtol=1e-10, ftol=1e-10, gtol=1e-10, max_nfev=3000
-    )
-    t_sp = time.perf_counter() - t
+    port = ObjectivePort(pb)
+    r_np = port.residuals(u0)
+    _, r_jax = fun(jnp.asarray(u0[None]))
+    consistency = float(np.max(np.abs(r_np - np.asarray(r_jax)[0])))
+    port.nfev = port.n_solves = 0
+    port.warm.clear()
+    t0 = time.perf_counter()
+    sp = so.least_squares(port.residuals, u0, method="trf", jac="2-point", xtol=1e-10, ftol=1e-10, gtol=1e-10,
+                          max_nfev=max_nfev)
+    t_sp = time.perf_counter() - t0
     f_sp = float(np.sum(sp.fun**2))
-    n_solves = port.tube.evals + port.bend.evals
+    rows = [
+        row("design optimisation (index finger)", t_sj, 1, 1e6 * t_sp, None,
+            f"whole run; softjax {res.iterations} LM its, {res.evaluations} r+J, f {f_sj:.3e}; SciPy "
+            f"{port.nfev} evals ({sp.njev} FD J), f {f_sp:.3e}", f_softjax=f_sj, f_scipy=f_sp),
+        row("design incl. compile", t_first, 1, 1e6 * t_sp, None,
+            "softjax first run: build + compile + optimise"),
+    ]
+    if verbose:
+        print(f"design (index finger, {n_var} variables, {pb.targets.n} configurations): port vs softjax "
+              f"residuals at the guess max |diff| {consistency:.1e}")
+        print(f"  softjax LM: {t_sj:.2f} s after compile, {t_first:.1f} s first run incl. compile; "
+              f"{res.evaluations} evaluations, objective {f_sj:.6e}, status {res.status[0]}")
+        print(f"  SciPy least_squares (trf, 2-point FD): {t_sp:.2f} s, {port.nfev} residual evaluations "
+              f"incl. FD ({port.n_solves} segment solves), objective {f_sp:.6e}, status {sp.status}")
+    rows[0]["consistency"] = consistency
+    rows.append(gradient_row(pb, repeat=10 if quick else 30, verbose=verbose))
+    return rows
 
-    n_seg, N = len(pb.actuator.kinds), pb.targets.n
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="fewer repeats of the gradient timing")
+    a = ap.parse_args()
+    rows = design_rows(a.quick)
     print()
-    print(f"{'':38s} {'softjax (implicit grad)':>24s} {'scipy least_squares (FD)':>26s}")
-    print(f"{'wall time, s (optimisation)':38s} {t_sj:24.2f} {t_sp:26.2f}")
-    print(f"{'wall time incl. compile, s':38s} {t_sj + t_compile:24.2f} {t_sp:26.2f}")
-    print(f"{'objective evaluations (incl. FD)':38s} {res.evaluations:18d} (r+J) {port.nfev:26d}")
-    print(f"{'  Jacobians':38s} {res.evaluations:17d} (exact) {sp.njev:21d} (FD)")
-    print(f"{'segment equilibrium solves':38s} {res.evaluations * n_seg * N:24d} {n_solves:26d}")
-    print(f"{'final objective (sum r^2, mm^2/deg^2)':38s} {f_sj:24.4e} {f_sp:26.4e}")
-    print(
-        f"\nsoftjax L-BFGS-B on the same Jacobian: {t_b:.2f} s, {res_b.iterations} iterations, "
-        f"{res_b.evaluations} evaluations, objective {float(res_b.value[0]):.10e} "
-        f"(LM {f_sj:.10e}, relative difference {abs(float(res_b.value[0]) - f_sj) / f_sj:.1e})"
-    )
-    print(
-        f"\nspeed-up: {t_sp / t_sj:.1f}x (optimisation), "
-        f"{t_sp / (t_sj + t_compile):.1f}x including compilation; "
-        f"objective ratio softjax/scipy = {f_sj / f_sp:.3g}"
-    )
+    print_table(rows)
 
 
 if __name__ == "__main__":

@@ -54,13 +54,15 @@ print(json.dumps({"seconds": el, "states": n * n, "rss_mb": rss,
 """
 
 FIRST = ("import time; t=time.perf_counter(); import numpy as np; import softjax;"
-         " from softjax import maps, sweeps; {cache}"
+         " from softjax import maps;"
          " r = maps.twist_map(np.linspace(5, 85, 21), np.linspace(0, 80, 21), progress=False);"
          " print(time.perf_counter() - t)")
 
 
 def run(code, args, env=None, timeout=3600):
-    e = dict(os.environ, JAX_PLATFORMS="cpu", **(env or {}))
+    # compile times are real compilations, except where a run passes its own cache (SOFTJAX_CACHE_DIR)
+    e = dict(os.environ, JAX_PLATFORMS="cpu", SOFTJAX_NO_CACHE="1")
+    e.update(env or {})
     p = subprocess.run([sys.executable, "-c", code, *args], capture_output=True, text=True, env=e,
                        timeout=timeout)
     if p.returncode != 0:
@@ -93,11 +95,10 @@ def main():
         r1, r4 = (res[d]["states"] / res[d]["second"] for d in (1, 4))
         print(f"{name:10s} {nx:4d}x{ny:<4d} {r1:11.0f} {r4:11.0f} {r4 / r1:6.2f}"
               f" {res[1]['first']:14.1f} {diff:9.1e}", flush=True)
-    cache = tempfile.mkdtemp()
-    line = f"sweeps.enable_compilation_cache({cache!r});"
-    t_nocache = float(run(FIRST.format(cache=""), []))
-    t_cold = float(run(FIRST.format(cache=line), []))
-    t_warm = float(run(FIRST.format(cache=line), []))
+    cache = {"SOFTJAX_NO_CACHE": "0", "SOFTJAX_CACHE_DIR": tempfile.mkdtemp()}
+    t_nocache = float(run(FIRST, []))
+    t_cold = float(run(FIRST, [], cache))
+    t_warm = float(run(FIRST, [], cache))
     print(f"first tube map (21x21 twist) in a fresh process: {t_nocache:.1f} s (no cache), {t_cold:.1f} s "
           f"(empty persistent cache), {t_warm:.1f} s (warm persistent cache); target <= 15 s")
     if not a.quick:

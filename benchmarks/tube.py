@@ -1,37 +1,54 @@
-"""Tube benchmark: softjax batched/warm-started solves vs a SciPy per-point root solve.
+"""Tube benchmarks: softjax batched, warm-started solves vs a careful NumPy/SciPy per-state solve.
 
-Grid: 181 fibre angles (+-alpha, alpha = 0..90 deg) x 81 pressures (0..P_TOP kPa), thesis geometry.
-softjax: ``jit(vmap over angles of tube.ramp over pressures)`` (warm-started lax.scan, no limit
-search: ``Options(check_limit=False)``; every state still carries its status flags), timed after
-compilation. SciPy: the same equations written here in NumPy (hand-derived stresses, same
-Gauss-Legendre rule), ``scipy.optimize.root`` per state, warm-started along pressure the same way,
-timed on a subset of angles and extrapolated per state. Run: ``python benchmarks/tube.py``.
+Two rows of ``benchmarks/run_all.py``:
+
+* :func:`ramp_row` -- tube ramp alone: 181 fibre angles (+-alpha, 0..90 deg) x 81 pressures (0..40 kPa),
+  Elastosil M4601, thesis geometry. softjax: ``jit(vmap over angles of tube.ramp)`` with
+  ``Options(check_limit=False)`` (no limit search; every state still carries its status flags), timed
+  after compilation (best of 3).
+* :func:`map_row` -- the +-alpha extension map 181 x 81 (``softjax.maps.extension_map``, Smooth-Sil 950,
+  0..80 kPa, with the limit curve, stability and admissibility of every cell), the second call timed.
+
+Baseline (both rows): benchmarks/_numpy_tube.py -- the same equations in NumPy, vectorised over the
+Gauss-Legendre points and fibre families, hand-written stresses, quadrature built once per tube, the
+exact Jacobian, warm-started along pressure with softjax's secant predictor. Two solvers are timed:
+``scipy.optimize.root`` (hybr) with the analytic Jacobian, and a damped Newton with the complex-step
+Jacobian (softjax's stopping rule); the faster is the baseline. The pre-issue-13 baseline (residual that
+rebuilt its quadrature per call, finite-difference Jacobian inside hybr) is timed too, for reference.
+The baseline runs on a subset of angles and is extrapolated per state; it does no limit search and no
+stability check (softjax does, in the map row), so its per-state time is a lower bound.
+
+    python benchmarks/tube.py            # both rows, full grids
+    python benchmarks/tube.py --quick    # small grids (smoke run)
 """
 
 from __future__ import annotations
 
+import argparse
+import sys
 import time
+from pathlib import Path
 
 import jax
 import jax.numpy as jnp
 import numpy as np
 from scipy.optimize import root
 
-from softjax import tube
-from softjax.core.quadrature import gauss_legendre
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+import _numpy_tube as npt  # noqa: E402
+from _common import best_of, print_table, row  # noqa: E402
+
+from softjax import maps, tube  # noqa: E402
+from softjax.core.quadrature import gauss_legendre  # noqa: E402
 
 QUAD = tube.QUAD
-
-ELASTOMER = "Elastosil M4601"
-P_TOP = 40.0  # kPa
-N_ALPHA, N_P = 181, 81
 OPTS = tube.Options(check_limit=False)
-SCIPY_ANGLES = (10, 60, 120)  # grid indices timed with SciPy (3 x 81 = 243 states)
 
 
-# ---------------------------------------------------------------- NumPy/SciPy reference ------
-def numpy_equations(y, p, P, quad=QUAD):
-    """Scaled (R1/mu, R2/(mu Ri^2), R3/(mu Ri^3)) with y = (lambda_z, ri/Ri, tau Ri), NumPy."""
+# ------------------------------------------------------------ the pre-issue-13 baseline (reference)
+def old_numpy_equations(y, p, P, quad=QUAD):
+    """The previous baseline's residual: quadrature rebuilt on every call, loops over layers."""
     lam, ri, tau = y[0], y[1] * p.Ri, y[2] / p.Ri
     Ri, Rm = p.Ri, p.Ri + p.wall
     Ro = Rm + p.fibre_layer
@@ -40,17 +57,17 @@ def numpy_equations(y, p, P, quad=QUAD):
     c1f, c2f = VL / (VL + nf * Vk), Vk / (VL + nf * Vk)
     R, w, c1, c2 = [], [], [], []
     for a, b, n, cc1, cc2 in ((Ri, Rm, quad[0], 1.0, 0.0), (Rm, Ro, quad[1], c1f, c2f)):
-        Rx, wx = gauss_legendre(n, a, b)  # NumPy nodes and weights for float ends
+        Rx, wx = gauss_legendre(n, a, b)
         R.append(Rx)
         w.append(wx)
         c1.append(np.full(n, cc1))
         c2.append(np.full(n, cc2))
     R, w, c1, c2 = map(np.concatenate, (R, w, c1, c2))
     r = np.sqrt(ri**2 + (R**2 - Ri**2) / lam)
-    A, Bq, C = R / (r * lam), r / R, r * tau * lam  # F = [[A,0,0],[0,Bq,C],[0,0,lam]]
+    A, Bq, C = R / (r * lam), r / R, r * tau * lam
     W1 = 0.5 * c1 * p.mu
     ca, sa = np.cos(np.asarray(p.alpha))[:, None], np.sin(np.asarray(p.alpha))[:, None]
-    st, sz = Bq * ca + C * sa, lam * sa * np.ones_like(R)  # s = F S, (n_fam, nq)
+    st, sz = Bq * ca + C * sa, lam * sa * np.ones_like(R)
     I4 = st**2 + sz**2
     W4 = 0.5 * c2 * p.E * (np.sqrt(I4) - 1.0) / np.sqrt(I4)
     srr = 2 * W1 * A**2
@@ -64,70 +81,149 @@ def numpy_equations(y, p, P, quad=QUAD):
     return np.array([R1 / p.mu, R2 / (p.mu * Ri**2), R3 / (p.mu * Ri**3)])
 
 
-def scipy_ramp(p, pressures):
+def old_scipy_ramp(p, pressures):
     y = np.array([1.0, 1.0, 0.0])
-    out, ok = [], []
+    out = []
     for P in pressures:
-        sol = root(numpy_equations, y, args=(p, P), method="hybr", options={"xtol": 1e-13})
-        good = sol.success and np.linalg.norm(sol.fun) < 1e-9
-        if good:
+        sol = root(old_numpy_equations, y, args=(p, P), method="hybr", options={"xtol": 1e-13})
+        if sol.success and np.linalg.norm(sol.fun) < 1e-9:
             y = sol.x
         out.append(sol.x)
-        ok.append(good)
-    return np.array(out), np.array(ok)
+    return np.array(out)
 
 
-# ------------------------------------------------------------------------------ softjax -------
-def main():
-    alphas = jnp.deg2rad(jnp.linspace(0.0, 90.0, N_ALPHA))
-    pressures = jnp.linspace(0.0, P_TOP, N_P) * 1e-3
-    base = tube.make_params((40.0, -40.0), elastomer=ELASTOMER)
+# ------------------------------------------------------------------------------ baseline timing
+def _timed(fn, repeat):
+    best, out = float("inf"), None
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        out = fn()
+        best = min(best, time.perf_counter() - t0)
+    return best, out
+
+
+def time_baseline(base, alphas_rad, pressures_mpa, with_old=True, repeat=2):
+    """Per-state times (us) of the NumPy baselines on the given angles (+-alpha) along the pressures
+    (per angle the best of ``repeat`` runs, as softjax's best of 3).
+
+    Returns dict: newton_us, root_us, old_us (or None), ys {alpha index: (m, 3)}, oks.
+    """
+    t = {"newton": 0.0, "root": 0.0, "old": 0.0}
+    ys, oks = {}, {}
+    for i, a in enumerate(alphas_rad):
+        nt = npt.NumpyTube.of(base, alpha=[a, -a])  # built outside the timing (per-design constants)
+        for m in ("newton", "root"):
+            dt, (y, ok) = _timed(lambda m=m, nt=nt: npt.scipy_ramp(nt, pressures_mpa, method=m), repeat)
+            t[m] += dt
+            if m == "newton":
+                ys[i], oks[i] = y, ok
+        if with_old:
+            p = base._replace(alpha=np.array([a, -a]))
+            t["old"] += _timed(lambda p=p: old_scipy_ramp(p, pressures_mpa), repeat)[0]
+    n = len(alphas_rad) * len(pressures_mpa)
+    return {"newton_us": 1e6 * t["newton"] / n, "root_us": 1e6 * t["root"] / n,
+            "old_us": 1e6 * t["old"] / n if with_old else None, "ys": ys, "oks": oks, "n": n}
+
+
+def _baseline_note(b):
+    best = "Newton+complex-step J" if b["newton_us"] <= b["root_us"] else "root(hybr)+analytic J"
+    other = (f"root(hybr)+analytic J {b['root_us']:.0f} us" if best.startswith("Newton")
+             else f"Newton {b['newton_us']:.0f} us")
+    old = f", old baseline {b['old_us']:.0f} us" if b.get("old_us") is not None else ""
+    return best, f"{other}{old}; {b['n']} states timed"
+
+
+# ------------------------------------------------------------------------------ row 2: ramp
+def ramp_row(quick=False, verbose=True):
+    """Tube ramp alone (Elastosil, 0..40 kPa) vs the NumPy/SciPy baseline. Returns a row dict."""
+    n_alpha, n_p = (46, 81) if quick else (181, 81)
+    sub = (5, 30) if quick else (20, 60, 120, 170)  # angle indices of the grid timed with the baseline
+    alphas = jnp.deg2rad(jnp.linspace(0.0, 90.0, n_alpha))
+    pressures = jnp.linspace(0.0, 40.0, 81) * 1e-3
+    base = tube.make_params((40.0, -40.0), elastomer="Elastosil M4601")
 
     def grid(alphas, pressures):
         one = lambda a: tube.ramp(base._replace(alpha=jnp.stack([a, -a])), pressures, opts=OPTS)[0]
         return jax.vmap(one)(alphas)
 
-    grid = jax.jit(grid)
     t0 = time.perf_counter()
-    grid = grid.lower(alphas, pressures).compile()
+    compiled = jax.jit(grid).lower(alphas, pressures).compile()
     t_compile = time.perf_counter() - t0
-    times = []
-    for _ in range(3):
-        t0 = time.perf_counter()
-        st = jax.block_until_ready(grid(alphas, pressures))
-        times.append(time.perf_counter() - t0)
-    t_grid = min(times)
-    n_states = N_ALPHA * N_P
+    t_grid, st = best_of(lambda: jax.block_until_ready(compiled(alphas, pressures)), 3)
+    n_states = n_alpha * n_p
     conv = np.asarray(st.converged)
-    n_ok = int(np.asarray(st.ok).sum())
-    print(f"tube benchmark: {N_ALPHA} angles (+-alpha, 0..90 deg) x {N_P} pressures (0..{P_TOP:g} kPa), "
-          f"{ELASTOMER}, quadrature {QUAD}, device {jax.devices()[0].platform}")
-    print(f"softjax: compile {t_compile:.2f} s, grid {t_grid:.3f} s (best of 3: "
-          f"{', '.join(f'{t:.3f}' for t in times)}), {1e6 * t_grid / n_states:.2f} us/state, "
-          f"converged {conv.sum()}/{n_states} (ok: {n_ok}), mean Newton steps "
-          f"{np.asarray(st.iterations).mean():.2f}")
 
-    # SciPy on a subset, extrapolated per state
-    P_np = np.asarray(pressures)
-    t_sp, n_sp, max_diff = 0.0, 0, 0.0
-    for i in SCIPY_ANGLES:
-        a = float(alphas[i])
-        p = base._replace(alpha=np.array([a, -a]))
-        t0 = time.perf_counter()
-        y, ok = scipy_ramp(p, P_np)
-        t_sp += time.perf_counter() - t0
-        n_sp += len(P_np)
-        both = ok & conv[i]
-        ref = np.stack([np.asarray(st.lambda_z[i]), np.asarray(st.ri[i]) / base.Ri,
-                        np.asarray(st.tau[i]) * base.Ri], 1)
-        max_diff = max(max_diff, float(np.max(np.abs(y[both] - ref[both]))))
-    per_sp = t_sp / n_sp
-    per_sj = t_grid / n_states
-    print(f"scipy.optimize.root (hybr, warm-started): {n_sp} states timed at angles "
-          f"{[round(float(np.rad2deg(alphas[i])), 1) for i in SCIPY_ANGLES]} deg in {t_sp:.3f} s -> "
-          f"{1e6 * per_sp:.1f} us/state, extrapolated grid {per_sp * n_states:.1f} s")
-    print(f"ratio (scipy per state / softjax per state): {per_sp / per_sj:.0f}x")
-    print(f"max |softjax - scipy| on (lambda_z, ri/Ri, tau Ri): {max_diff:.2e}")
+    sub_a = np.asarray(alphas)[list(sub)]
+    b = time_baseline(base, sub_a, np.asarray(pressures))
+    diff = 0.0
+    for i, j in enumerate(sub):
+        ref = np.stack([np.asarray(st.lambda_z[j]), np.asarray(st.ri[j]) / base.Ri,
+                        np.asarray(st.tau[j]) * base.Ri], 1)
+        both = b["oks"][i] & conv[j]
+        diff = max(diff, float(np.max(np.abs(b["ys"][i][both] - ref[both]))))
+    best, note = _baseline_note(b)
+    base_us = min(b["newton_us"], b["root_us"])
+    r = row(f"tube ramp {n_alpha}x{n_p} (Elastosil)", t_grid, n_states, base_us, diff,
+            f"{best}; {note}", compile_s=t_compile, converged=int(conv.sum()),
+            old_us=b["old_us"], newton_us=b["newton_us"], root_us=b["root_us"])
+    if verbose:
+        print(f"tube ramp: {n_alpha} angles x {n_p} pressures, Elastosil, quadrature {QUAD}, device "
+              f"{jax.devices()[0].platform}; compile {t_compile:.1f} s, grid {t_grid:.3f} s "
+              f"({r['sj_us']:.2f} us/state), converged {conv.sum()}/{n_states}")
+        print(f"  baseline per state: Newton (complex-step J) {b['newton_us']:.0f} us, scipy root hybr "
+              f"(analytic J) {b['root_us']:.0f} us, old baseline (hybr, FD J, quadrature per call) "
+              f"{b['old_us']:.0f} us -> old/new {b['old_us'] / base_us:.1f}x; max |diff| {diff:.1e}")
+    return r
+
+
+# ------------------------------------------------------------------------------ row 1: map
+def map_row(quick=False, verbose=True):
+    """+-alpha extension map (Smooth-Sil 950, 0..80 kPa, limit curve) vs the baseline. Row dict."""
+    n_alpha, n_p = (46, 81) if quick else (181, 81)
+    sub = (10, 25) if quick else (10, 60, 100, 140, 170)  # angle indices of the grid
+    alpha_deg = np.linspace(0.0, 90.0, n_alpha)
+    p_kpa = np.linspace(0.0, 80.0, n_p)
+    params = tube.make_params((40.0, -40.0), elastomer="Smooth-Sil 950")
+    call = lambda: maps.extension_map(alpha_deg=alpha_deg, pressure_kpa=p_kpa, params=params, progress=False)
+    t0 = time.perf_counter()
+    call()
+    t_first = time.perf_counter() - t0
+    t_map, res = best_of(call, 2)
+    n_states = n_alpha * n_p
+
+    b = time_baseline(params, np.deg2rad(alpha_deg[list(sub)]), p_kpa * 1e-3, with_old=False)
+    lz = res.outputs["lambda_z"]
+    diff = 0.0
+    for i, j in enumerate(sub):
+        both = b["oks"][i] & np.isfinite(lz[j])
+        diff = max(diff, float(np.max(np.abs(b["ys"][i][both, 0] - lz[j][both]))))
+    best, note = _baseline_note(b)
+    base_us = min(b["newton_us"], b["root_us"])
+    lc = res.limit_curve
+    r = row(f"tube map {n_alpha}x{n_p} (+-a, Smooth-Sil)", t_map, n_states, base_us, diff,
+            f"{best}, no limit/stability; {note}", first_s=t_first,
+            masked=int(res.mask.sum()), limits=int(np.isfinite(lc).sum()))
+    if verbose:
+        print(f"extension map: {n_alpha} x {n_p}, Smooth-Sil 950; first call (compile) {t_first:.1f} s, "
+              f"second {t_map:.3f} s ({r['sj_us']:.2f} us/state), {res.mask.sum()} masked cells, "
+              f"limit point found at {np.isfinite(lc).sum()} of {n_alpha} angles")
+        print(f"  baseline per state: Newton {b['newton_us']:.0f} us, root(hybr) {b['root_us']:.0f} us; "
+              f"max |lambda_z diff| {diff:.1e}")
+    return r
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="small grids, fewer baseline angles")
+    ap.add_argument("--only", choices=("ramp", "map"), default=None)
+    a = ap.parse_args()
+    rows = []
+    if a.only in (None, "map"):
+        rows.append(map_row(a.quick))
+    if a.only in (None, "ramp"):
+        rows.append(ramp_row(a.quick))
+    print()
+    print_table(rows)
 
 
 if __name__ == "__main__":

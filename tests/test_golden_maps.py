@@ -52,7 +52,8 @@ def test_standard_map_unchanged(key):
     np.testing.assert_allclose(lim_new, lim_old, rtol=RTOL, equal_nan=True, err_msg=f"{key}: limit curve")
 
 
-@pytest.mark.parametrize("i", range(len(G.GRADS)), ids=[f"{g[0]}-{g[2]}{g[3]:g}-P{g[4]:g}-{g[5]}" for g in G.GRADS])
+@pytest.mark.parametrize("i", range(len(G.GRADS)),
+                         ids=[f"{g[0]}-{g[2]}{g[3]:g}-P{g[4]:g}-{g[5]}" for g in G.GRADS])
 def test_gradients_unchanged(i):
     model, bname, xn, xv, pk, out = G.GRADS[i]
     prm = G.base(model, bname)

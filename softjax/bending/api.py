@@ -66,7 +66,7 @@ from softjax.bending.model import (
 )
 from softjax.core import defaults, units
 from softjax.core.continuation import LimitPoint, first_maximum
-from softjax.core.contract import Output, Sweepable, ok_flag, raise_for
+from softjax.core.contract import Output, Sweepable, jit_with_options, ok_flag, raise_for
 from softjax.core.errors import InadmissibleError, LimitPointError
 from softjax.core.solver import solve as _root_solve
 from softjax.core.validation import check_number, check_range
@@ -417,7 +417,11 @@ def limit_pressure(params: BendingParams, *, opts: Options = OPTIONS) -> LimitPo
     def load_of_control(k):
         return inverse_pressure(params, k, opts=opts), jnp.atleast_1d(k), jnp.asarray(True)
 
-    lp = first_maximum(load_of_control, kappas, loads, jnp.isfinite(loads), n_bisect=int(opts.n_bisect))
+    def attach(k, y):  # explicit P(kappa): the derivatives at the final kappa need no solve
+        return inverse_pressure(params, k, opts=opts), jnp.atleast_1d(k)
+
+    lp = first_maximum(load_of_control, kappas, loads, jnp.isfinite(loads), n_bisect=int(opts.n_bisect),
+                       attach=attach)
     return lp._replace(y=jnp.where(lp.found, lp.y, jnp.atleast_1d(lp.control)))
 
 
@@ -572,9 +576,9 @@ def bottom_line_length(params: BendingParams, kappa, l0, *, opts: Options = OPTI
 # Each function of the contract is jitted as a whole (``opts`` static): called eagerly (a notebook,
 # a script) it is one compiled program per (opts, shapes), reused for every new parameter value,
 # never op-by-op dispatch; inside other jitted code it simply inlines.
-solve = jax.jit(solve, static_argnames=("opts",))
-ramp = jax.jit(ramp, static_argnames=("opts",))
-limit_pressure = jax.jit(limit_pressure, static_argnames=("opts",))
+solve = jit_with_options(solve, Options)
+ramp = jit_with_options(ramp, Options)
+limit_pressure = jit_with_options(limit_pressure, Options)
 
 _SOLVE_JIT, _LIMIT_JIT = solve, limit_pressure
 _BOUNDS_JIT = jax.jit(lambda p, opts: (max_curvature(p), admissible_curvature(p, opts=opts)),

@@ -38,9 +38,11 @@ Batched code flags; maps mask every cell that is not ``ok``; the eager ``state``
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable, Mapping
 from typing import Any, NamedTuple, Protocol, runtime_checkable
 
+import jax
 import jax.numpy as jnp
 
 from softjax.core.errors import ConvergenceError, InadmissibleError, LimitPointError, UnstableError
@@ -95,6 +97,24 @@ class Model(Protocol):
     def limit_pressure(self, params, *, opts=None): ...
 
     def state(self, params, pressure_kpa, *, opts=None): ...
+
+
+def jit_with_options(fn: Callable, options_type: type) -> Callable:
+    """``fn`` jitted as a whole with its keyword ``opts`` static (one compiled program per options and
+    shapes, reused for every new parameter value; inside other jitted code it inlines). ``opts``
+    must be an ``options_type`` (default ``options_type()``): anything else is a TypeError naming the
+    type, before JAX would try to hash it."""
+    jitted = jax.jit(fn, static_argnames=("opts",))
+
+    @functools.wraps(fn)
+    def call(*args, opts=None, **kwargs):
+        opts = options_type() if opts is None else opts
+        if not isinstance(opts, options_type):
+            raise TypeError(f"opts must be a {options_type.__module__.rsplit('.', 1)[0]}.Options, got "
+                            f"{type(opts).__name__}")
+        return jitted(*args, opts=opts, **kwargs)
+
+    return call
 
 
 def ok_flag(converged, stable, admissible, below_limit):

@@ -58,9 +58,10 @@ import numpy as np
 
 from softjax.core import defaults, units
 from softjax.core.continuation import LimitPoint, first_maximum, path
-from softjax.core.contract import Output, Sweepable, raise_for
+from softjax.core.contract import Output, Sweepable, jit_with_options, raise_for
 from softjax.core.errors import ConvergenceError, InadmissibleError, LimitPointError
 from softjax.core.solver import SolverOptions
+from softjax.core.solver import attach as _attach
 from softjax.core.solver import solve as _root
 from softjax.core.validation import check_finite, check_nonnegative, check_number, check_positive, check_range
 from softjax.materials import HGO, get_material
@@ -231,7 +232,12 @@ def _limit(params, opts: Options, v_ratios, sols):
         sol = _root(vres, jax.lax.stop_gradient(guess), (params, s), opts.solver)
         return _load(sol.y, params, opts), sol.y, sol.converged
 
-    return first_maximum(load_of_control, v_ratios, loads, sols.converged, n_bisect=opts.n_bisect), loads
+    def attach(s, y):
+        y = _attach(vres, y, (params, s))
+        return _load(y, params, opts), y
+
+    return first_maximum(load_of_control, v_ratios, loads, sols.converged, n_bisect=opts.n_bisect,
+                         attach=attach), loads
 
 
 class _PathContext(NamedTuple):
@@ -582,11 +588,11 @@ Result = TextileResult
 # Each function of the contract is jitted as a whole (``opts`` static): called eagerly (a notebook,
 # a script) it is one compiled program per (opts, shapes), reused for every new parameter value,
 # never op-by-op dispatch; inside other jitted code it simply inlines.
-volume_path = jax.jit(volume_path, static_argnames=("opts",))
-limit_pressure = jax.jit(limit_pressure, static_argnames=("opts",))
-solve = jax.jit(solve, static_argnames=("opts",))
-ramp = jax.jit(ramp, static_argnames=("opts",))
-solve_width = jax.jit(solve_width, static_argnames=("opts",))
+volume_path = jit_with_options(volume_path, Options)
+limit_pressure = jit_with_options(limit_pressure, Options)
+solve = jit_with_options(solve, Options)
+ramp = jit_with_options(ramp, Options)
+solve_width = jit_with_options(solve_width, Options)
 
 def _solve_full(params, pressure, opts):
     ctx = _context(params, opts)

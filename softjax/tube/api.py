@@ -36,7 +36,7 @@ import numpy as np
 
 from softjax.core import defaults, units
 from softjax.core.continuation import LimitPoint, first_maximum, path
-from softjax.core.contract import Output, Sweepable, ok_flag, raise_for
+from softjax.core.contract import Output, Sweepable, jit_with_options, ok_flag, raise_for
 from softjax.core.solver import SolverOptions
 from softjax.core.solver import attach as _attach
 from softjax.core.solver import solve as _root
@@ -477,10 +477,10 @@ def touch_state(params: TubeParams, ro, *, y0=None, p0=0.0, opts: Options = Opti
 # Each function of the contract is jitted as a whole (``opts`` static): called eagerly (a notebook,
 # a script) it is one compiled program per (opts, shapes), reused for every new parameter value,
 # never op-by-op dispatch; inside other jitted code it simply inlines.
-solve = jax.jit(solve, static_argnames=("opts",))
-ramp = jax.jit(ramp, static_argnames=("opts",))
-limit_pressure = jax.jit(limit_pressure, static_argnames=("opts",))
-touch_state = jax.jit(touch_state, static_argnames=("opts",))
+solve = jit_with_options(solve, Options)
+ramp = jit_with_options(ramp, Options)
+limit_pressure = jit_with_options(limit_pressure, Options)
+touch_state = jit_with_options(touch_state, Options)
 
 # --------------------------------------------------------------------------------------------
 # eager, user-unit API

@@ -25,8 +25,8 @@ MAPS = {
     "twist": ("twist", {}, ("tau", "lambda_z")),
     "bending": ("bending", {}, ("kappa",)),
     "textile": ("textile", {}, ("psi_per_L",)),
-    "extension_ss950": ("extension", dict(alpha_deg=np.linspace(0.0, 90.0, 181), pressure_kpa=np.linspace(0.0, 80.0, 81),
-                                          params=None), ("lambda_z",)),
+    "extension_ss950": ("extension", dict(alpha_deg=np.linspace(0.0, 90.0, 181),
+                                          pressure_kpa=np.linspace(0.0, 80.0, 81)), ("lambda_z",)),
 }
 
 # gradient cases: model, base params, x name, x value (user units), pressure (kPa), output
@@ -75,9 +75,12 @@ def main():
         print(key, res.x.size, res.y.size, int(np.sum(~res.mask)), "ok cells")
     for i, (model, bname, xn, xv, pk, out) in enumerate(GRADS):
         prm = base(model, bname)
-        f = jax.jit(lambda x, p: point(model, prm, xn, x, p, out)[0])
-        g = jax.jit(jax.grad(lambda x, p: point(model, prm, xn, x, p, out)[0], argnums=(0, 1)))
-        gl = jax.jit(jax.grad(lambda x: point(model, prm, xn, x, 0.0, out)[1]))
+        def value(x, p, model=model, prm=prm, xn=xn, out=out):
+            return point(model, prm, xn, x, p, out)
+
+        f = jax.jit(lambda x, p: value(x, p)[0])
+        g = jax.jit(jax.grad(lambda x, p: value(x, p)[0], argnums=(0, 1)))
+        gl = jax.jit(jax.grad(lambda x: value(x, 0.0)[1]))
         val = float(f(xv, pk))
         gx, gp = (float(v) for v in g(xv, pk))
         data[f"grad{i}"] = np.array([val, gx, gp, float(gl(xv))])
