@@ -114,6 +114,8 @@ def jit_with_options(fn: Callable, options_type: type) -> Callable:
                             f"{type(opts).__name__}")
         return jitted(*args, opts=opts, **kwargs)
 
+    call.jitted = jitted  # the jax.jit object (lower, trace, cache inspection)
+    call.lower, call._cache_size = jitted.lower, jitted._cache_size
     return call
 
 
