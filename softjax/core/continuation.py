@@ -61,6 +61,9 @@ def path(
     return sols
 
 
+XTOL = 1e-12  # the refined maximum is located to this fraction of its initial bracket
+
+
 class LimitPoint(NamedTuple):
     """First maximum of a load along a path.
 
@@ -88,12 +91,15 @@ def first_maximum(
     ``load_of_control(s) -> (load, y, converged)`` evaluates one state on the path and must be
     differentiable in ``s`` (it is: it goes through :func:`solve`). ``ok`` (m,) marks converged
     samples; the path is considered only up to the first unconverged one. The maximum is bracketed
-    by the samples around the first decrease and refined by bisection on the sign of
-    d(load)/ds (forward mode), n_bisect trips, then one more that evaluates the state at the final
-    midpoint. Without ``attach`` the derivatives of the result flow through the loop; with
-    ``attach(s, y) -> (load, y)`` (the state ``y`` at ``s`` with implicit derivatives attached, e.g.
-    via :func:`softjax.core.solver.attach`) the loop is run without them and only the final state
-    carries them: dP_max/dtheta = dP/dtheta at fixed s* (d(load)/ds = 0 there). Jittable and
+    by the samples around the first decrease and refined as the root of g = d(load)/ds (forward
+    mode through the solve): both bracket ends, then regula falsi with the Illinois modification
+    (superlinear), falling back to the midpoint whenever the end slopes do not bracket a maximum,
+    until the bracket is ``XTOL`` of its initial width (at most ``n_bisect + 2`` trips; ~6-10
+    in practice against 40 for bisection). The loop runs without derivatives; the returned state is
+    the evaluated one with the smallest |g|, and its derivatives come from ``attach(s, y) -> (load,
+    y)`` (the state ``y`` at ``s`` with implicit derivatives attached, e.g. via
+    :func:`softjax.core.solver.attach`), or, without ``attach``, from one more
+    ``load_of_control(s*)``: dP_max/dtheta = dP/dtheta at fixed s* (g = 0 there). Jittable and
     vmappable.
     """
     controls = jnp.asarray(controls, float)
@@ -107,32 +113,56 @@ def first_maximum(
     lo = controls[jnp.maximum(i_dec - 1, 0)]
     hi = controls[jnp.minimum(i_dec + 1, m - 1)]
 
-    if attach is not None:  # the loop carries no derivatives: they are attached at the end
-        lo, hi = jax.lax.stop_gradient(lo), jax.lax.stop_gradient(hi)
+    if attach is None:
+        def attach(s, y):
+            load, y, _ = load_of_control(s)
+            return load, y
+    # the loop carries no derivatives (a while_loop): they are attached at the end
+    lo, hi = jax.lax.stop_gradient(lo), jax.lax.stop_gradient(hi)
+    xtol = XTOL * (hi - lo)
 
     def at(c):
-        # the state at c and d(load)/ds there from one forward-mode pass (a JVP through the
-        # implicit solve: its primal is the state, so every bisection trip solves once)
-        (load, y, conv), (dload, _, _) = jax.jvp(load_of_control, (c,), (jnp.ones_like(c),))
-        if attach is not None:
-            load, y = jax.lax.stop_gradient(load), jax.lax.stop_gradient(y)
-        return load, y, conv, dload
-
-    def bis(i, br):
-        a, b, _, _, _ = br
-        c = 0.5 * (a + b)
-        load, y, conv, dload = at(c)
-        rising = dload > 0
-        # trip n_bisect (the last) only evaluates the state at the final midpoint
-        last = i == n_bisect
-        return (jnp.where(last | ~rising, a, c), jnp.where(last | rising, b, c), load, y, conv)
+        # the state at c and g = d(load)/ds there from one forward-mode pass (a JVP through the
+        # implicit solve: its primal is the state, so every trip solves once)
+        (load, y, conv), (g, _, _) = jax.jvp(load_of_control, (c,), (jnp.ones_like(c),))
+        return jax.lax.stop_gradient(load), jax.lax.stop_gradient(y), conv, jax.lax.stop_gradient(g)
 
     y_like = jax.eval_shape(load_of_control, lo)[1]
-    init = (lo, hi, jnp.zeros((), float), jnp.zeros(y_like.shape, y_like.dtype), jnp.asarray(False))
-    a, b, load_star, y_star, conv = jax.lax.fori_loop(0, n_bisect + 1, bis, init)
-    s_star = 0.5 * (a + b)
-    if attach is not None:
-        load_star, y_star = attach(s_star, y_star)
+    z = jnp.zeros((), float)
+
+    def cond(c):
+        return (c[-2] < n_bisect + 2) & ~c[-1]
+
+    def body(c):
+        a, ga, b, gb, side, s_best, g_best, load_b, y_b, conv_b, i, _ = c
+        # trips 0 and 1 evaluate the bracket ends; then regula falsi (Illinois), or the midpoint
+        # when the end slopes do not bracket a maximum or the secant point falls outside
+        rf = (a * gb - b * ga) / jnp.where(gb != ga, gb - ga, 1.0)
+        use_rf = (ga > 0) & (gb < 0) & (rf > a) & (rf < b)
+        s = jnp.where(i == 0, a, jnp.where(i == 1, b, jnp.where(use_rf, rf, 0.5 * (a + b))))
+        load, y, conv, g = at(s)
+        g = jnp.where(jnp.isfinite(g), g, 0.0)
+        ends = i < 2
+        rising = g > 0
+        a_n = jnp.where(ends | ~rising, a, s)
+        b_n = jnp.where(ends | rising, b, s)
+        # Illinois: an end kept twice in a row has its slope halved
+        ga_new = jnp.where(rising, g, jnp.where(side < 0, 0.5 * ga, ga))
+        gb_new = jnp.where(rising, jnp.where(side > 0, 0.5 * gb, gb), g)
+        ga_n = jnp.where(i == 0, g, jnp.where(ends, ga, ga_new))
+        gb_n = jnp.where(i == 1, g, jnp.where(ends, gb, gb_new))
+        side_n = jnp.where(ends, 0, jnp.where(rising, 1, -1))
+        better = jnp.abs(g) < g_best
+        done = (i >= 1) & ((b_n - a_n <= xtol) | (g == 0.0))
+        keep = lambda new, old: jnp.where(better, new, old)  # noqa: E731
+        return (a_n, ga_n, b_n, gb_n, side_n, keep(s, s_best), jnp.minimum(jnp.abs(g), g_best),
+                keep(load, load_b), keep(y, y_b), keep(conv, conv_b), i + 1, done)
+
+    init = (lo, z, hi, z, jnp.asarray(0), lo, z + jnp.inf, z, jnp.zeros(y_like.shape, y_like.dtype),
+            jnp.asarray(False), jnp.asarray(0), jnp.asarray(False))
+    out = jax.lax.while_loop(cond, body, init)
+    s_star, load_star, y_star, conv = out[5], out[7], out[8], out[9]
+    load_star, y_star = attach(s_star, y_star)
     last_valid = jnp.max(jnp.where(valid, idx, 0))
     found = has_dec & conv
     load_out = jnp.where(found, load_star, jnp.max(jnp.where(valid, loads, -jnp.inf)))

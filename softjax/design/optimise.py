@@ -22,6 +22,7 @@ number of iterations.
 
 from __future__ import annotations
 
+import collections
 import time
 from collections.abc import Callable
 
@@ -69,11 +70,33 @@ class ResidualJacobian:
         return J * slope[:, None, :], r
 
 
+_COMPILED: collections.OrderedDict = collections.OrderedDict()
+_COMPILED_MAX = 16  # problems whose compiled programs are kept (least recently used dropped)
+
+
+def compiled(problem, name: str, build: Callable):
+    """``build()`` once per (equal) problem and ``name``, then reused: the compiled programs of a
+    problem built again from the same file (a second ``design_file`` call, a notebook cell run
+    again) are not traced or compiled again. Problems that cannot be hashed are not cached."""
+    try:
+        key = (problem, name)
+        hash(key)
+    except TypeError:
+        return build()
+    if key in _COMPILED:
+        _COMPILED.move_to_end(key)
+        return _COMPILED[key]
+    value = _COMPILED[key] = build()
+    while len(_COMPILED) > _COMPILED_MAX:
+        _COMPILED.popitem(last=False)
+    return value
+
+
 def _res_and_jac(problem) -> ResidualJacobian:
     """The compiled batched residuals and Jacobian of ``problem`` (:class:`ResidualJacobian`):
-    ``fun(U)`` with ``U`` (S, n) unconstrained returns ``(J (S, m, n), r (S, m))``. Build once, reuse
-    (pass it as ``fun=`` to the optimisers)."""
-    return ResidualJacobian(problem)
+    ``fun(U)`` with ``U`` (S, n) unconstrained returns ``(J (S, m, n), r (S, m))``. Built once per
+    problem (:func:`compiled`) and reused."""
+    return compiled(problem, "residual_jacobian", lambda: ResidualJacobian(problem))
 
 
 def levenberg_marquardt(problem, U0, max_iter: int = 100, verbose: Callable | None = print,

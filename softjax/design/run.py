@@ -86,7 +86,7 @@ def design(df, models, targets="default", follow=None, objective=None, method=No
     import numpy as np
 
     from softjax.core.transforms import random_starts, to_bounded
-    from softjax.design.optimise import optimise
+    from softjax.design.optimise import compiled, optimise
 
     pb = df.problem(models, targets, follow, objective)
     n_starts = df.starts if starts is None else starts
@@ -95,7 +95,7 @@ def design(df, models, targets="default", follow=None, objective=None, method=No
     max_iter = df.max_iter if max_iter is None else max_iter
     res = optimise(pb, U0, method or df.method, max_iter=max_iter, verbose=verbose)
     x = to_bounded(pb.variables, jnp.asarray(res.u[res.best]))
-    ev = jax.tree_util.tree_map(np.asarray, jax.jit(pb.evaluate)(x))
+    ev = jax.tree_util.tree_map(np.asarray, compiled(pb, "evaluate", lambda: jax.jit(pb.evaluate))(x))
     return pb, ev, simulation_of(pb, ev), res
 
 
@@ -118,8 +118,11 @@ def simulation_of(pb, ev):
 
     from softjax.core import units
     from softjax.design.chain import forward
+    from softjax.design.optimise import compiled
     from softjax.design.targets import as_simulation
 
-    pose = jax.jit(jax.vmap(lambda e, p, t: forward(pb.actuator, e, p, t)))(ev.ell, ev.psi, ev.theta)
+    act = pb.actuator
+    fwd = compiled(act, "forward", lambda: jax.jit(jax.vmap(lambda e, p, t: forward(act, e, p, t))))
+    pose = fwd(ev.ell, ev.psi, ev.theta)
     return as_simulation(ev.links, ev.bends, ev.twists, ev.ell, ev.psi, ev.theta, ev.feasible, pose,
                          units.mpa_to_kpa(ev.pressures))

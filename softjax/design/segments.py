@@ -155,7 +155,7 @@ class ElastomerModels:
         self._tube, self._bending = tube, bending
         self.tube_opts = tube.Options() if tube_opts is None else tube_opts
         self.bending_opts = bending.Options() if bending_opts is None else bending_opts
-        m = materials
+        m = self.materials = materials
         self.Ri = float(m.Ri_mm)
         self.phi_bar = float(units.deg_to_rad(m.phi_bar_deg))
         wall = dict(Ri=m.Ri_mm, wall=m.wall_mm, fibre_layer=m.fibre_layer_mm, elastomer=m.elastomer,
@@ -170,6 +170,17 @@ class ElastomerModels:
             mu_kpa=m.bending_mu_kpa,
             phi_bar_deg=m.phi_bar_deg,
         )
+
+    def _key(self):
+        return (type(self), self.materials, self.tube_opts, self.bending_opts)
+
+    def __eq__(self, other):
+        # equal configuration, equal models: problems built twice from one file compare equal, so
+        # their compiled programs are reused (softjax.design.optimise.compiled)
+        return isinstance(other, ElastomerModels) and self._key() == other._key()
+
+    def __hash__(self):
+        return hash(self._key())
 
     def _params(self, kind, alpha):
         if kind == "twisting":
