@@ -411,7 +411,12 @@ def limit_pressure(params: BendingParams, *, opts: Options = OPTIONS) -> LimitPo
         none was found; ``load``: the maximum pressure (MPa), or ``P`` at the end of the covered range
         (larger pressures give no admissible state); ``y``: ``(kappa,)`` there.
     """
-    opts = check_options(opts)
+    return _limit_search(params, check_options(opts))[0]
+
+
+def _limit_search(params: BendingParams, opts: Options):
+    """(LimitPoint, kappa samples (n_limit,), P samples (n_limit,)): :func:`limit_pressure` with the
+    samples of ``P(kappa)`` it searched (which :func:`ramp` starts its states from)."""
     kappas, loads = _sample(params, opts)
 
     def load_of_control(k):
@@ -422,16 +427,35 @@ def limit_pressure(params: BendingParams, *, opts: Options = OPTIONS) -> LimitPo
 
     lp = first_maximum(load_of_control, kappas, loads, jnp.isfinite(loads), n_bisect=int(opts.n_bisect),
                        attach=attach)
-    return lp._replace(y=jnp.where(lp.found, lp.y, jnp.atleast_1d(lp.control)))
+    return lp._replace(y=jnp.where(lp.found, lp.y, jnp.atleast_1d(lp.control))), kappas, loads
+
+
+def _guess_from_samples(kappas, loads, pressure, kappa_cov):
+    """Curvature at ``pressure`` interpolated linearly in P between the samples of ``P(kappa)`` that
+    bracket it on their rising part (before the first decrease); past it, its last sample; clamped
+    to the covered range."""
+    rising = jnp.cumprod((jnp.isfinite(loads) & jnp.concatenate(
+        [jnp.array([True]), loads[1:] >= loads[:-1]])).astype(jnp.int32)).astype(bool)
+    above = rising & (loads >= pressure)
+    j = jnp.argmax(above)
+    i = jnp.maximum(j - 1, 0)
+    dp = loads[j] - loads[i]
+    t = jnp.clip(jnp.where(dp > 0, (pressure - loads[i]) / jnp.where(dp > 0, dp, 1.0), 1.0), 0.0, 1.0)
+    last = jnp.max(jnp.where(rising, jnp.arange(loads.shape[0]), 0))
+    k = jnp.where(jnp.any(above), kappas[i] + t * (kappas[j] - kappas[i]), kappas[last])
+    return jax.lax.stop_gradient(jnp.minimum(k, kappa_cov))
 
 
 def ramp(params: BendingParams, pressures, *, opts: Options = OPTIONS):
-    """States along ascending pressures, warm-started (``lax.scan``), with the limit point.
+    """States along ascending pressures on the loaded branch, with the limit point.
 
-    The first state starts as :func:`solve` does; later ones from the secant through the last two
-    good (converged, admissible) states (after one good state: the larger of its curvature and the
-    linearised start), clamped to the covered range. Jittable, vmappable; each state equals
-    :func:`solve` with ``limit=`` the returned limit point, to the solver tolerance.
+    With ``opts.check_limit`` (default) every state starts from the limit search's samples of
+    ``P(kappa)`` interpolated at its pressure, all pressures at once. Without it, a warm-started
+    ``lax.scan``: the first state starts as :func:`solve` does, later ones from the secant through
+    the last two good (converged, admissible) states (after one good state: the larger of its
+    curvature and the linearised start). Starts are clamped to the covered range. Jittable,
+    vmappable; each state equals :func:`solve` with ``limit=`` the returned limit point, to the
+    solver tolerance.
 
     Parameters
     ----------
@@ -451,8 +475,16 @@ def ramp(params: BendingParams, pressures, *, opts: Options = OPTIONS):
     """
     opts = check_options(opts)
     pressures = jnp.asarray(pressures, dtype=float)
-    lp = limit_pressure(params, opts=opts) if opts.check_limit else _no_limit()
-    b = _bounds(params, opts, lp if opts.check_limit else None)
+    if opts.check_limit:
+        # the limit search samples P(kappa) along the branch: every state starts from those samples
+        # interpolated at its pressure, all pressures at once
+        lp, kappas, loads = _limit_search(params, opts)
+        b = _bounds(params, opts, lp)
+        guesses = jax.vmap(lambda P: _guess_from_samples(kappas, loads, P, b.kappa_cov))(pressures)
+        states = jax.vmap(lambda P, g: _solve_from(params, P, g, opts, b))(pressures, guesses)
+        return states, lp
+    lp = _no_limit()
+    b = _bounds(params, opts, None)
     slope0 = _slope0(params, opts)
 
     def step(carry, P):
