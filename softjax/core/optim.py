@@ -7,7 +7,7 @@
   model fits (:mod:`softjax.bending.fit`, :mod:`softjax.textile.fit`) all use it.
 * :func:`minimize_bounded` -- L-BFGS-B (jaxopt) on a box, jittable and vmappable.
 
-jaxopt is unmaintained: it is imported here and nowhere else (its deprecation warning silenced),
+jaxopt is unmaintained: it is imported here and nowhere else, on first use (its deprecation warning silenced),
 so replacing it is a one-file change.
 """
 
@@ -22,10 +22,15 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-with warnings.catch_warnings():
-    warnings.simplefilter("ignore", DeprecationWarning)
-    warnings.simplefilter("ignore", FutureWarning)
-    import jaxopt
+
+def _jaxopt():
+    """jaxopt, imported on first use (it pulls in scipy.optimize: ~0.35 s of every ``import softjax``
+    otherwise), its deprecation warnings silenced."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DeprecationWarning)
+        warnings.simplefilter("ignore", FutureWarning)
+        import jaxopt
+    return jaxopt
 
 STOP_REASONS = ("f_abs", "ftol", "gtol", "xtol", "stalled", "max_iter", "nonfinite")
 """Why a start of :func:`least_squares` stopped (``OptResult.stopped_by``, the test that fired first); the
@@ -428,7 +433,7 @@ def minimize_bounded(fun: Callable, x0, bounds, args=(), maxiter: int = 200, tol
     BoundedResult
         Jittable and vmappable.
     """
-    solver = jaxopt.LBFGSB(fun=fun, value_and_grad=value_and_grad, maxiter=maxiter, tol=tol)
+    solver = _jaxopt().LBFGSB(fun=fun, value_and_grad=value_and_grad, maxiter=maxiter, tol=tol)
     res = solver.run(x0, bounds, *args)
     g = fun(res.params, *args)[1] if value_and_grad else jax.grad(fun)(res.params, *args)
     gn = jnp.sqrt(sum(jnp.sum(v * v) for v in jax.tree_util.tree_leaves(g)))
