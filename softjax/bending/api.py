@@ -426,7 +426,7 @@ def _limit_search(params: BendingParams, opts: Options):
         return inverse_pressure(params, k, opts=opts), jnp.atleast_1d(k)
 
     lp = first_maximum(load_of_control, kappas, loads, jnp.isfinite(loads), n_bisect=int(opts.n_bisect),
-                       attach=attach)
+                       attach=attach, y_like=jnp.zeros(1))
     return lp._replace(y=jnp.where(lp.found, lp.y, jnp.atleast_1d(lp.control))), kappas, loads
 
 

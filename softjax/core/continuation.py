@@ -85,6 +85,7 @@ def first_maximum(
     ok,
     n_bisect: int = 40,
     attach: Callable[[jax.Array, jax.Array], tuple[jax.Array, jax.Array]] | None = None,
+    y_like=None,
 ) -> LimitPoint:
     """Refine the first local maximum of ``loads`` (m,) sampled at ``controls`` (m,).
 
@@ -99,7 +100,8 @@ def first_maximum(
     the evaluated one with the smallest |g|, and its derivatives come from ``attach(s, y) -> (load,
     y)`` (the state ``y`` at ``s`` with implicit derivatives attached, e.g. via
     :func:`softjax.core.solver.attach`), or, without ``attach``, from one more
-    ``load_of_control(s*)``: dP_max/dtheta = dP/dtheta at fixed s* (g = 0 there). Jittable and
+    ``load_of_control(s*)``: dP_max/dtheta = dP/dtheta at fixed s* (g = 0 there). ``y_like``: an
+    array shaped like the state ``y`` (else found by tracing ``load_of_control``). Jittable and
     vmappable.
     """
     controls = jnp.asarray(controls, float)
@@ -127,7 +129,9 @@ def first_maximum(
         (load, y, conv), (g, _, _) = jax.jvp(load_of_control, (c,), (jnp.ones_like(c),))
         return jax.lax.stop_gradient(load), jax.lax.stop_gradient(y), conv, jax.lax.stop_gradient(g)
 
-    y_like = jax.eval_shape(load_of_control, lo)[1]
+    # the state's shape: from y_like when given (tracing load_of_control once more only to learn
+    # it costs as much as tracing the solve)
+    y_like = jax.eval_shape(load_of_control, lo)[1] if y_like is None else jnp.asarray(y_like)
     z = jnp.zeros((), float)
 
     def cond(c):

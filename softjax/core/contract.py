@@ -101,7 +101,9 @@ class Model(Protocol):
 
 def jit_with_options(fn: Callable, options_type: type) -> Callable:
     """``fn`` jitted as a whole with its keyword ``opts`` static (one compiled program per options and
-    shapes, reused for every new parameter value; inside other jitted code it inlines). ``opts``
+    shapes, reused for every new parameter value). Called with traced arguments (inside someone
+    else's ``jit``, ``vmap`` or ``grad``) it runs ``fn`` itself, inlined into that trace: a nested
+    jit there only adds tracing work under the outer transformations. ``opts``
     must be an ``options_type`` (default ``options_type()``): anything else is a TypeError naming the
     type, before JAX would try to hash it."""
     jitted = jax.jit(fn, static_argnames=("opts",))
@@ -112,6 +114,8 @@ def jit_with_options(fn: Callable, options_type: type) -> Callable:
         if not isinstance(opts, options_type):
             raise TypeError(f"opts must be a {options_type.__module__.rsplit('.', 1)[0]}.Options, got "
                             f"{type(opts).__name__}")
+        if any(isinstance(leaf, jax.core.Tracer) for leaf in jax.tree_util.tree_leaves((args, kwargs))):
+            return fn(*args, opts=opts, **kwargs)  # inside someone's trace: inline, no nested jit
         return jitted(*args, opts=opts, **kwargs)
 
     call.jitted = jitted  # the jax.jit object (lower, trace, cache inspection)

@@ -237,7 +237,7 @@ def _limit(params, opts: Options, v_ratios, sols):
         return _load(y, params, opts), y
 
     return first_maximum(load_of_control, v_ratios, loads, sols.converged, n_bisect=opts.n_bisect,
-                         attach=attach), loads
+                         attach=attach, y_like=sols.y[0]), loads
 
 
 class _PathContext(NamedTuple):

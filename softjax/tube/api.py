@@ -399,7 +399,7 @@ def limit_pressure(params: TubeParams, *, opts: Options = Options(), constraint=
         v = jnp.stack(physical(base.at[1].set(s / params.Ri).at[unk].set(y), params))
         return v[3], v
 
-    return first_maximum(load_of_control, controls, loads, sols.converged, attach=attach)
+    return first_maximum(load_of_control, controls, loads, sols.converged, attach=attach, y_like=base)
 
 
 class TouchState(NamedTuple):
