@@ -21,6 +21,7 @@ benchmarks/latency.py measures the cache explicitly).
 
 from __future__ import annotations
 
+import math
 import os
 import time
 
@@ -83,3 +84,35 @@ def machine_line():
         else "persistent compilation cache on"
     return (f"device {jax.devices()[0].platform} ({jax.devices()[0].device_kind}), {os.cpu_count()} CPUs, "
             f"{load}, {cache_txt}, jax {jax.__version__}")
+
+
+def damped_newton(value_and_jacobian, residual, y0, solve, tol=1e-10, max_iter=60):
+    """The baselines' damped Newton, with softjax.core.solver's stopping rule: full step halved (up to
+    12 times) until ``||r||`` decreases (Armijo, 1e-4), stop at ``||r|| <= tol``, then one polishing
+    step kept only if it lowers ``||r||``.
+
+    ``value_and_jacobian(y) -> (r, J)``, ``residual(y) -> r``, ``solve(J, b) -> x`` with ``J x = b``.
+    Returns (y, converged).
+    """
+    y = y0
+    r, J = value_and_jacobian(y)
+    rn = math.sqrt(r @ r)
+    it = 0
+    while rn > tol and it < max_iter and math.isfinite(rn):
+        dy = -solve(J, r)
+        t = 1.0
+        for _ in range(12):
+            y_t = y + t * dy
+            r_t, J_t = value_and_jacobian(y_t)
+            rn_t = math.sqrt(r_t @ r_t)
+            if rn_t <= (1.0 - 1e-4 * t) * rn:
+                break
+            t *= 0.5
+        y, r, J, rn, it = y_t, r_t, J_t, rn_t, it + 1
+    if rn <= tol and it > 0:  # polish
+        y_t = y - solve(J, r)
+        r_t = residual(y_t)
+        rn_t = math.sqrt(r_t @ r_t)
+        if rn_t < rn:
+            y, rn = y_t, rn_t
+    return y, rn <= tol

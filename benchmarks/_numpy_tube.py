@@ -19,6 +19,7 @@ import copy
 import math
 
 import numpy as np
+from _common import damped_newton
 from scipy.optimize import root
 
 QUAD = (6, 2)  # softjax.tube.QUAD
@@ -193,28 +194,9 @@ class NumpyTube:
         """Damped Newton with the exact Jacobian (:meth:`value_and_jacobian`), the stopping rule of
         softjax.core.solver: ``||r|| <= tol`` then one polishing step kept if it lowers ``||r||``.
         Falls back to :meth:`solve_root` if it does not converge. (y, ok)."""
-        y = np.asarray(y0, float)
-        r, J = self.value_and_jacobian(y, P)
-        rn = math.sqrt(r @ r)
-        it = 0
-        while rn > tol and it < max_iter and math.isfinite(rn):
-            dy = -solve3(J, r)
-            t = 1.0
-            for _ in range(12):
-                y_t = y + t * dy
-                r_t, J_t = self.value_and_jacobian(y_t, P)
-                rn_t = math.sqrt(r_t @ r_t)
-                if rn_t <= (1.0 - 1e-4 * t) * rn:
-                    break
-                t *= 0.5
-            y, r, J, rn, it = y_t, r_t, J_t, rn_t, it + 1
-        if rn <= tol and it > 0:  # polish
-            y_t = y - solve3(J, r)
-            r_t = self.residual(y_t, P)
-            rn_t = math.sqrt(r_t @ r_t)
-            if rn_t < rn:
-                y, rn = y_t, rn_t
-        if rn <= tol:
+        y, ok = damped_newton(lambda x: self.value_and_jacobian(x, P), lambda x: self.residual(x, P),
+                              np.asarray(y0, float), solve3, tol, max_iter)
+        if ok:
             return y, True
         return self.solve_root(P, y0)
 

@@ -33,7 +33,7 @@ from scipy import optimize
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from _common import best_of, print_table, row  # noqa: E402
+from _common import best_of, damped_newton, print_table, row  # noqa: E402
 
 from softjax import textile as tx  # noqa: E402
 from softjax.core import defaults  # noqa: E402
@@ -109,27 +109,9 @@ class NumpyTextile:
 
     def solve(self, P, y0, tol=1e-10, max_iter=60):
         """Damped Newton (softjax's stopping rule: ||r|| <= tol, then one polishing step)."""
-        y = np.asarray(y0, float)
-        r, J = self.value_and_jacobian(y, P)
-        rn = math.sqrt(r @ r)
-        it = 0
-        while rn > tol and it < max_iter and math.isfinite(rn):
-            dy = np.linalg.solve(J, -r)
-            t = 1.0
-            for _ in range(12):
-                y_t = y + t * dy
-                r_t, J_t = self.value_and_jacobian(y_t, P)
-                rn_t = math.sqrt(r_t @ r_t)
-                if rn_t <= (1.0 - 1e-4 * t) * rn:
-                    break
-                t *= 0.5
-            y, r, J, rn, it = y_t, r_t, J_t, rn_t, it + 1
-        if rn <= tol and it > 0:
-            y_t = y - np.linalg.solve(J, r)
-            r_t = self.residual(y_t, P)
-            if math.sqrt(r_t @ r_t) < rn:
-                y = y_t
-        if rn <= tol:
+        y, ok = damped_newton(lambda x: self.value_and_jacobian(x, P), lambda x: self.residual(x, P),
+                              np.asarray(y0, float), np.linalg.solve, tol, max_iter)
+        if ok:
             return y, True
         sol = optimize.root(self.residual, np.asarray(y0, float), args=(P,), method="hybr",
                             jac=lambda y_, P_: self.value_and_jacobian(y_, P_)[1], options={"xtol": 1e-12})
