@@ -396,7 +396,7 @@ def solve(params: BendingParams, pressure, *, y0=None, opts: Options = OPTIONS,
 def limit_pressure(params: BendingParams, *, opts: Options = OPTIONS) -> LimitPoint:
     """First maximum of ``P(kappa)`` on the covered range ``kappa in [0, (1 - kappa_margin) kappa_0]``.
 
-    ``opts.n_limit`` samples (dense near ``kappa_0``), the first decrease refined by bisection on
+    ``opts.n_limit`` samples (dense near ``kappa_0``), the first decrease refined as the root of
     ``dP/dkappa`` (:func:`softjax.core.continuation.first_maximum`). Jittable, vmappable.
 
     Parameters

@@ -121,7 +121,8 @@ class Options(NamedTuple):
     n_limit : int
         Samples of ``P(kappa)`` in the limit search (equally spaced in ``-log(1 - kappa / kappa_0)``).
     n_bisect : int
-        Bisection steps that refine a found pressure maximum.
+        Largest number of refinement trips for a found pressure maximum (regula falsi on dP/dkappa,
+        :func:`softjax.core.continuation.first_maximum`).
     check_limit : bool
         :func:`softjax.bending.ramp` computes the limit point (default) and checks every state against
         it; with False the returned LimitPoint is ``(False, nan, nan, nan)`` and states are not checked

@@ -7,7 +7,7 @@ A *path* solves ``residual(y, set_param(args, s)) = 0`` for a sequence of values
 * a **displacement-like path** (``s`` = a kinematic quantity such as the inner radius or the
   volume, the load being one of the unknowns): it passes through the pressure maximum where
   pressure control would jump branches. :func:`first_maximum` locates that maximum on the path and
-  refines it by bisection on d(load)/ds, computed by implicit differentiation through
+  refines it as the root of d(load)/ds (regula falsi, Illinois), computed by implicit differentiation through
   :func:`softjax.core.solver.solve`.
 """
 

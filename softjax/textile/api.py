@@ -4,7 +4,7 @@ The model (energy, volume, the two pressures, the residuals) is in :mod:`softjax
 module solves it with the shared root solve (:func:`softjax.core.solver.solve`, implicit differentiation)
 and the shared continuation (:mod:`softjax.core.continuation`), and implements the model contract of
 :mod:`softjax.core.contract`. Static configuration is an :class:`Options` (pressure ``definition``
-"hoop" | "energy", the volume path, solver, bisection and quadrature sizes); jitted entry points take
+"hoop" | "energy", the volume path, solver, limit-refinement and quadrature sizes); jitted entry points take
 it as a static argument (one compile per Options).
 
 * :func:`volume_path`: stationary U on the family at fixed V = v pi Ri^2 L, warm-started from the
@@ -122,7 +122,8 @@ class Options(NamedTuple):
     solver : softjax.core.solver.SolverOptions
         Newton tolerance and iteration limits of every root solve.
     n_bisect : int
-        Bisection steps refining the pressure maximum on the path.
+        Largest number of refinement trips for the pressure maximum on the path (regula falsi on
+        dP/dv, :func:`softjax.core.continuation.first_maximum`).
     n_quad : int
         Gauss-Legendre points per textile half.
     """
@@ -270,7 +271,7 @@ def limit_pressure(params: TextileParams, *, opts: Options = Options()) -> Limit
     params : TextileParams
         Internal units.
     opts : Options
-        Static (definition, volume path, bisection steps, solver, quadrature).
+        Static (definition, volume path, refinement trips, solver, quadrature).
 
     Returns
     -------

@@ -353,7 +353,8 @@ def limit_pressure(params: TubeParams, *, opts: Options = Options(), constraint=
 
     Path: ``ri`` prescribed from its P = 0 value to ``opts.ri_max_ratio * Ri`` in ``opts.n_steps``
     steps, unknowns = the mode's free kinematic variables with ``ri`` replaced by P; the first
-    decrease of P is refined by bisection on dP/dri (implicit derivative).
+    decrease of P is refined as the root of dP/dri (implicit derivative; regula falsi,
+    :func:`softjax.core.continuation.first_maximum`).
 
     Parameters
     ----------
