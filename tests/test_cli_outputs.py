@@ -111,6 +111,16 @@ def test_counts_must_be_positive(capsys, argv, option, got):
     assert line.endswith(got)
 
 
+def test_design_owns_the_fabrication_drawing_and_parses_whole_fibres():
+    from softjax.cli import design as cli_design
+
+    assert {"fabrication.png", "fabrication.svg", "recipe.json"} <= set(cli_design.OWNS)
+    p = cli.build_parser()
+    a = p.parse_args(["design", DESIGN, "--out", "o", "--whole-fibres"])
+    b = p.parse_args(["design", DESIGN, "--out", "o"])
+    assert a.whole_fibres is True and b.whole_fibres is None  # None: the file's [materials] whole_fibres
+
+
 def test_counts_reach_the_run_unchanged():
     """``--starts 1`` is one start and ``--max-iter 1`` one iteration (no ``x or default``)."""
     p = cli.build_parser()

@@ -134,7 +134,7 @@ def test_width_derivatives_implicit_vs_finite_differences(design, designer):
 
 
 def test_unreachable_requirement_names_finger_joint_needed_and_achievable(spec, designer):
-    f0 = dataclasses.replace(spec.fingers[0], max_bending_length_mm=20.0)  # 56 deg over 20 mm: 2.8 deg/mm
+    f0 = dataclasses.replace(spec.fingers[0], max_bending_lengths_mm=(20.0,) * 3)  # 56/20 = 2.8 deg/mm
     bad = dataclasses.replace(spec, fingers=(f0,) + spec.fingers[1:])
     with pytest.raises(glove.GloveDesignError) as exc:
         glove.design_glove(bad, designer=designer)
@@ -162,7 +162,15 @@ def test_cli_writes_json_and_pngs(tmp_path, design):
         assert [d["name"] for d in fj["dropped"]] == [d.name for d in f.layout.dropped]
         assert fj["tip_error_mm"] < 1e-9
     assert data["thumb"]["segments"][0]["length_mm"] == 50.0
-    for name in ("index", "middle", "ring", "little", "thumb", "overview"):
+    # the sampled omega(W, P_op(W)): every sample of this file (margin 0.95) is ok; the maximum is at the kink
+    c = data["width_curve"]
+    assert c["width_mm"] == sorted(c["width_mm"]) and all(c["ok"])
+    assert None not in c["bend_per_length_deg_per_mm"]
+    assert data["kink_width_mm"] in c["width_mm"]
+    assert max(c["bend_per_length_deg_per_mm"]) == data["max_achievable"]["bend_per_length_deg_per_mm"]
+    assert data["requirement_set"] == "default" and data["requirements"]["bending_length_rule"] == "fixed"
+    assert all(j["max_bending_length_mm"] == 30.0 for fj in data["fingers"] for j in fj["joints"])
+    for name in ("index", "middle", "ring", "little", "thumb", "width_curve", "overview"):
         png = (out / f"{name}.png").read_bytes()
         assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 20_000
     assert cli.main(["glove", str(tmp_path / "missing.toml"), "--out", str(out)]) == 2

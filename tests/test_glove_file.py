@@ -157,3 +157,82 @@ def test_glove_uses_only_the_shared_tools():
     assert "json.dump" not in every and "import json" not in every
     cli = (pathlib.Path(softjax.glove.__file__).parents[1] / "cli" / "glove.py").read_text()
     assert "write_json" in cli and "json.dump" not in cli
+
+
+def test_source_requirement_set_replaces_only_its_keys():
+    base, src = glove_file.load(FILE), glove_file.load(FILE, requirements="source")
+    assert base.requirement_set == "default" and base.bending_length_rule == "fixed"
+    assert base.bend_per_length_deg_per_mm is None and base.width_samples == 41
+    assert src.requirement_set == "source" and src.bending_length_rule == "source"
+    assert src.bend_per_length_deg_per_mm == 2.07 and src.pressure_limit_kpa == 240.0
+    assert src.balloon_margin == 1.0 and base.balloon_margin == 0.95
+    prov = src.requirement_provenance
+    assert "Connolly (2018) appendix B.5" in prov and "2.07" in prov
+    # the keys the set does not give are the [requirements] ones
+    for k in ("width_range_mm", "min_straight_length_mm", "shared_width", "fingers", "thumb_length_mm"):
+        assert getattr(src, k) == getattr(base, k), k
+    # rule "source": the requirement is the given bend, the governing joint the largest angle
+    from softjax.glove.designer import required_bend
+
+    idx = src.fingers[0]
+    assert required_bend(idx, "source", 2.07) == (2.07, "PIP")
+    assert required_bend(idx) == (56.0 / 30.0, "PIP")
+
+
+def test_per_joint_max_bending_lengths(tmp_path):
+    from softjax.glove.designer import required_bend
+
+    # the longest MCP segment the hand leaves room for, per joint: the governing joint moves to the MCP
+    links = "link_lengths_mm = [89.0, 46.0, 27.0, 26.0]"
+    text = GOOD.replace(links, links + "\nmax_bending_lengths_mm = [20.0, 30.0, 25.0]")
+    spec = glove_file.load(_write(tmp_path, text))
+    idx = spec.fingers[0]
+    assert idx.max_bending_lengths_mm == (20.0, 30.0, 25.0) and idx.max_bending_length_mm == 30.0
+    assert required_bend(idx) == (52.0 / 20.0, "MCP")
+    assert spec.fingers[1].max_bending_lengths_mm == (30.0,) * 3  # the glove-wide default
+    bad = {"max_bending_lengths_mm = [20.0, 30.0]": "has 2 lengths; 3 joints need 3",
+           "max_bending_lengths_mm = [20.0, 0.0, 25.0]": "max_bending_lengths_mm[1]",
+           "max_bending_lengths_mm = [20.0, 30.0, 25.0]\nmax_bending_length_mm = 25.0": "both given"}
+    for line, part in bad.items():
+        p = _write(tmp_path, GOOD.replace("link_lengths_mm = [89.0, 46.0, 27.0, 26.0]",
+                                          "link_lengths_mm = [89.0, 46.0, 27.0, 26.0]\n" + line))
+        with pytest.raises(DesignFileError) as exc:
+            glove_file.load(p)
+        msg = str(exc.value)
+        assert str(p) in msg and "fingers.index.max_bending_lengths_mm" in msg and part in msg, msg
+
+
+@pytest.mark.parametrize("old,new,name,key,part", [
+    ('bending_length_rule = "source"', 'bending_length_rule = "guess"', "source",
+     "requirement_sets.source.bending_length_rule", "allowed: fixed, source"),
+    ("bend_per_length_deg_per_mm = 2.07\n", "", "source",
+     "requirement_sets.source.bend_per_length_deg_per_mm", "is missing"),
+    ("bend_per_length_deg_per_mm = 2.07", "bend_per_length_deg_per_mm = -2.07", "source",
+     "requirement_sets.source.bend_per_length_deg_per_mm", "-2.07"),
+    ("bend_per_length_deg_per_mm = 2.07", "bend_per_length_rad_per_mm = 0.036", "source",
+     "requirement_sets.source.bend_per_length_rad_per_mm", "unknown key"),
+    ("balloon_margin = 1.0\n", "balloon_margin = 1.5\n", "source", "requirement_sets.source.balloon_margin",
+     "1.5"),
+    ("shared_width = true", "shared_width = true\nbend_per_length_deg_per_mm = 2.0", "default",
+     "requirements.bend_per_length_deg_per_mm", "only used with"),
+    ("shared_width = true", "shared_width = true\nwidth_samples = 2", "default", "requirements.width_samples",
+     "2"),
+    ("max_bending_length_mm = 30.0\n", "", "default", "requirements.max_bending_length_mm", "is missing"),
+])
+def test_bad_requirement_sets_name_the_file_and_the_key(tmp_path, old, new, name, key, part):
+    assert old in GOOD
+    p = _write(tmp_path, GOOD.replace(old, new, 1))
+    with pytest.raises(DesignFileError) as exc:
+        glove_file.load(p, requirements=name)
+    msg = str(exc.value)
+    assert str(p) in msg and key in msg and part in msg, msg
+
+
+def test_unknown_requirement_set_lists_the_available_ones():
+    with pytest.raises(DesignFileError) as exc:
+        glove_file.load(FILE, requirements="nosuch")
+    msg = str(exc.value)
+    assert FILE in msg and "'nosuch'" in msg and "default, source" in msg
+    # rule "source" needs no fixed maximum: without max_bending_length_mm the file still loads
+    spec = glove_file.load(FILE, requirements="source")
+    assert spec.bending_length_rule == "source"

@@ -24,10 +24,11 @@
 # straight segments under 8 mm are dropped (their neighbouring bending segments merge). A finger needs
 # $\omega_\text{req} = \max_j \psi_j / L_\max$. The operating pressure is
 # $P_\text{op}(W) = \min(P_\text{limit},\ m\,P_\text{crit}(W))$ with a ballooning margin $m = 0.95$.
-# A wider actuator bends more at a given pressure but balloons earlier, so the narrowest width that
-# meets $\omega_\text{req}$ is a root of $\omega(W, P_\text{limit}) = \omega_\text{req}$; softjax finds it
-# with Newton on the implicit derivative $d\omega/dW$, which also gives the sensitivities of the width to
-# the requirement and the pressure limit.
+# A wider actuator bends more at a given pressure but balloons earlier, so $\omega(W, P_\text{op}(W))$ is
+# not monotone; softjax samples it over the width range, counts only ok (converged, stable) states, refines
+# its true maximum and takes the **first** width where it reaches $\omega_\text{req}$, finished by Newton
+# on the implicit derivative $d\omega/dW$, which also gives the sensitivities of the width to the
+# requirement and the pressure limit (docs/physics.md §6.3).
 
 # %%
 import time
@@ -58,9 +59,9 @@ for f in spec.fingers:
 # %% [markdown]
 # ## 1. How much can a width bend?
 #
-# The designer's $\omega(W, P_\text{op}(W))$ over the width range, against each finger's requirement. It
-# rises with $W$ as long as the 240 kPa limit governs; past the width where $0.95\,P_\text{crit}$ drops
-# below 240 kPa it would fall again (ballooning governs).
+# The designer's $\omega(W, P_\text{op}(W))$ over the width range, against each finger's requirement. For
+# this file (margin 0.95) it rises with $W$ as long as the 240 kPa limit governs; past the width where
+# $0.95\,P_\text{crit}$ drops below 240 kPa it falls again (ballooning governs).
 
 # %%
 designer = glove.designer_for(spec)
@@ -150,6 +151,23 @@ ax.set_xticks(np.arange(len(names)), names)
 ax.set(ylabel="width W [mm]", ylim=(9.5, 11.0), title="actuator width per finger")
 ax.legend()
 ax.grid(axis="y", alpha=0.3)
+plt.show()
+
+# %% [markdown]
+# ## 5. The source's requirement: 2.07 °/mm at 240 kPa
+#
+# `[requirement_sets.source]` of the glove file (CLI: `--requirements source`) takes the source's design
+# value (Connolly 2018, B.5) as the requirement, with no ballooning margin, and derives the longest bending
+# segment by the source's rule $L_\max = \lceil \max\psi / \omega \rceil$. Here
+# $\omega(W, 240\text{ kPa})$ peaks *before* the kink and falls steeply to it, where the state is no
+# longer stable (grey: no ok state): the width search finds the first crossing, not the kink.
+
+# %%
+src = glove.design_glove(glove_file.load(DESIGNS / "glove.toml", requirements="source"))
+om_max, W_max, _ = src.max_bend
+print(f"W = {src.shared_width_mm:.4f} mm for 2.07 °/mm; maximum {om_max:.4f} °/mm at W = {W_max:.4f} mm, "
+      f"kink {src.kink_mm:.4f} mm; L_max = {src.max_bending_length_mm:g} mm {src.joint_max_lengths_mm}")
+fig = glove_plot.plot_width_curve(src)
 plt.show()
 
 # %%

@@ -6,7 +6,8 @@ Commands (each lives in its own ``softjax/cli/<command>.py`` exposing ``add_argu
 * ``demo``   - fibre-tube states along a pressure ramp, printed and plotted;
 * ``design`` - design a multi-segment elastomer actuator from a design file (the main job);
 * ``glove``  - design every finger's textile actuator of a glove;
-* ``map``    - design-space heat maps.
+* ``map``    - design-space heat maps;
+* ``targets`` - design targets from a recorded hand motion.
 
 Units on the command line and in every file written: mm, kPa, degrees.
 
@@ -26,6 +27,8 @@ COMMANDS = {
     "design": ("softjax.cli.design", "design a multi-segment elastomer actuator from a TOML design file"),
     "glove": ("softjax.cli.glove", "design the textile actuator of every finger of a glove"),
     "map": ("softjax.cli.map", "design-space heat maps (angle/width x pressure, or any two parameters)"),
+    "targets": ("softjax.cli.targets",
+                "design targets from a recorded hand motion (CSV of sensor positions)"),
 }
 
 

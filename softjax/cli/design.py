@@ -1,8 +1,11 @@
 """``softjax design FILE --out DIR``: design a multi-segment elastomer actuator from a TOML design file.
 
 The file's ``kind`` key selects the job: ``"actuator"`` (default; designs/index_finger.toml) writes
-DIR/recipe.json (schema ``softjax.recipe/1``, softjax/design/recipe.py) and DIR/configurations_3d.png,
-DIR/configurations_2d.png, DIR/errors.png; ``"pipe_crawler"`` (designs/pipe_crawler.toml) designs every
+DIR/recipe.json (schema ``softjax.recipe/1``, softjax/design/recipe.py: the exact and the
+fabrication-rounded recipe, the rounded one re-evaluated by the forward model), the fabrication drawing
+DIR/fabrication.png and DIR/fabrication.svg (softjax/design/drawing.py) and DIR/configurations_3d.png,
+DIR/configurations_2d.png, DIR/errors.png (``--whole-fibres``: design with whole fibre
+counts); ``"pipe_crawler"`` (designs/pipe_crawler.toml) designs every
 crawler segment on its own and writes DIR/recipe.json (schema ``softjax.pipe_crawler/1``,
 softjax/design/pipe_crawler_report.py) and DIR/crawler.png. Prints the optimiser's progress per
 iteration. A pipe crawler whose segments miss a requirement is reported (segment, needed, achieved),
@@ -29,7 +32,8 @@ import time
 from softjax.cli._common import check_input_file, check_out, count, save_figures, written
 
 #: the files this command writes into --out (an existing --out may hold only these)
-OWNS = ("recipe.json", "configurations_3d.png", "configurations_2d.png", "errors.png", "crawler.png")
+OWNS = ("recipe.json", "configurations_3d.png", "configurations_2d.png", "errors.png", "crawler.png",
+        "fabrication.png", "fabrication.svg")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -60,7 +64,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--max-iter", type=count("--max-iter"), default=None,
                         help="iteration limit, a positive integer (overrides the file)")
-    parser.add_argument("--no-plots", action="store_true", help="write recipe.json only")
+    parser.add_argument(
+        "--whole-fibres", action="store_true", default=None,
+        help="design with whole fibre counts round(fibre_density sin|alpha|) (overrides the file's "
+             "[materials] whole_fibres)",
+    )
+    parser.add_argument("--no-plots", action="store_true",
+                        help="write recipe.json only (no PNG, no fabrication drawing)")
     parser.add_argument("--quiet", action="store_true", help="no per-iteration progress")
 
 
@@ -152,13 +162,15 @@ def run_crawler(args) -> int:
 def run_actuator(args) -> int:
     t0 = time.perf_counter()
     from softjax import __version__
-    from softjax.design import designfile, recipe
-    from softjax.design.run import design
+    from softjax.design import designfile, drawing, recipe
+    from softjax.design.run import design, evaluate_rounded
     from softjax.design.segments import ElastomerModels
     from softjax.io.jsonio import write_json
     from softjax.io.outputs import OutputSet
 
     df = designfile.load(args.file)
+    if getattr(args, "whole_fibres", None):
+        df = df.with_whole_fibres(True)
     models = ElastomerModels(df.actuator.materials)
     say = None if args.quiet else print
     print(
@@ -176,12 +188,14 @@ def run_actuator(args) -> int:
         args.max_iter,
         verbose=say,
     )
+    rounded = evaluate_rounded(pb, ev, df.fabrication)
     total = time.perf_counter() - t0
-    rec = recipe.build(pb, df, ev, sim, res, args.targets, __version__, total)
+    rec = recipe.build(pb, df, ev, sim, res, args.targets, __version__, total, rounded=rounded)
     figs = [] if args.no_plots else recipe.figures(pb, sim)
     with OutputSet(args.out) as tmp:
         written(write_json(rec, tmp / "recipe.json"))
-        pngs = save_figures(figs, tmp, recipe.DPI)
+        pngs = [] if args.no_plots else [written(p) for p in drawing.save(rec, tmp)]
+        pngs += save_figures(figs, tmp, recipe.DPI)
     path = args.out / "recipe.json"
     mx = rec["max_abs_error"]
     print(
@@ -189,15 +203,31 @@ def run_actuator(args) -> int:
         f"max |error|: links {mx['link_mm']:.3f} mm, bends {mx['bend_deg']:.3f} deg"
         + (f", twists {mx['twist_deg']:.3f} deg" if "twist_deg" in mx else "")
     )
-    print(f"{'segment':8s} {'type':10s} {'l0 mm':>8s} {'alpha deg':>9s}   published")
+    print(f"{'segment':8s} {'type':10s} {'l0 mm':>8s} {'alpha deg':>9s} {'fibres':>6s} {'start mm':>8s}"
+          f"   rounded: {'l0':>5s} {'alpha':>5s} {'n':>3s} {'start':>6s}   published")
     for s in rec["segments"]:
-        pub = s["published"]
+        pub, r = s["published"], s["rounded"]
         ptxt = f"{pub['length_mm']:6.2f} mm {pub['alpha_deg']:6.2f} deg" if pub else "-"
         print(
             f"{s['name']:8s} {s['type']:10s} {s['initial_length_mm']:8.2f} "
-            f"{s['fibre_angles_deg'][0]:9.2f}   {ptxt}"
+            f"{s['fibre_angles_deg'][0]:9.2f} {s['fibres_per_family']:6.2f} {s['start_mm']:8.2f}"
+            f"            {r['initial_length_mm']:5.1f} {r['fibre_angles_deg'][0]:5.0f} "
+            f"{r['fibres_per_family']:3d} {r['start_mm']:6.1f}   {ptxt}"
         )
     print("pressures kPa: " + ", ".join(f"{c['pressure_kpa']:.2f}" for c in rec["configurations"]))
+    rr = rec["rounded_recipe"]
+    m_e, m_r = rr["max_abs_error"]["exact"], rr["max_abs_error"]["rounded"]
+
+    def _fmt(m):
+        return ", ".join(f"{k} {'-' if v is None else f'{v:.3f}'}" for k, v in m.items())
+
+    print(
+        f"rounded recipe ({rr['rounding']['length_step_mm']:g} mm, {rr['rounding']['angle_step_deg']:g} deg, "
+        f"whole fibres) at the same pressures: max |error| {_fmt(m_r)} (exact recipe: {_fmt(m_e)}); "
+        + ("every state ok" if rr["all_states_ok"] else
+           "NOT EVERY STATE OK: " + "; ".join(f"{b['pressure_kpa']:.1f} kPa: {', '.join(b['segments'])}"
+                                              for b in rr["not_ok"]))
+    )
     print(
         f"wrote {path}" + "".join(f", {p.name}" for p in pngs) + f" ({time.perf_counter() - t0:.1f} s in all)"
     )

@@ -1,8 +1,11 @@
 """``softjax glove FILE --out DIR``: design the textile actuators of a glove (docs/physics.md section 6).
 
 Writes DIR/glove.json (per finger: width, operating pressure, bend per unit length, every segment with
-type and length, dropped segments; schema ``softjax.glove-result/1``, see :mod:`softjax.glove.file` and
-the README), DIR/<finger>.png per finger (and thumb.png) and DIR/overview.png.
+type and length, dropped segments, maximum bending length per joint; the sampled curve omega(W, P_op(W));
+schema ``softjax.glove-result/1``, see :mod:`softjax.glove.file` and the README), DIR/<finger>.png per
+finger (and thumb.png), DIR/width_curve.png (omega(W, P_op(W)) with the requirements, the chosen width,
+the maximum and the kink) and DIR/overview.png. ``--requirements NAME`` (alias ``--targets``, as for the
+elastomer design files) selects a ``[requirement_sets.NAME]`` table of the glove file.
 
 ``--out`` and the glove file are checked before any work; DIR is written as one complete set
 (:class:`softjax.io.outputs.OutputSet`): an interrupted or failed run leaves the previous set, or
@@ -28,6 +31,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                    help="one width for all fingers (the widest finger's), overriding the file")
     g.add_argument("--per-finger-width", dest="shared", action="store_false",
                    help="each finger its own narrowest width, overriding the file")
+    parser.add_argument("--requirements", "--targets", dest="requirements", default="default",
+                        help="requirement set: 'default' ([requirements]) or a name under [requirement_sets] "
+                             "(e.g. source)")
     parser.add_argument("--no-plots", action="store_true", help="write glove.json only")
 
 
@@ -41,11 +47,18 @@ def run(args) -> int:
     from softjax.io.outputs import OutputSet
 
     t0 = time.perf_counter()
-    spec = glove_file.load(args.file)
+    spec = glove_file.load(args.file, requirements=args.requirements)
     note(f"softjax glove: {spec.name} ({len(spec.fingers)} fingers, {spec.definition} pressure, "
          f"limit {spec.pressure_limit_kpa:g} kPa, width {spec.width_range_mm[0]:g}-"
-         f"{spec.width_range_mm[1]:g} mm)")
+         f"{spec.width_range_mm[1]:g} mm, requirements '{spec.requirement_set}', bending-length rule "
+         f"'{spec.bending_length_rule}', margin {spec.balloon_margin:g})")
     design = glove.design_glove(spec, shared_width=args.shared)
+    om_max, W_max, P_max = design.max_bend
+    note(f"  omega(W, P_op) peaks at {om_max:.4f} deg/mm (W {W_max:.4f} mm, {P_max:.1f} kPa); kink "
+         f"{design.kink_mm:.4f} mm; {sum(s.ok for s in design.curve)}/{len(design.curve)} sampled widths ok")
+    if design.bending_length_rule == "source":
+        note(f"  source rule: max bending length {design.max_bending_length_mm:g} mm (per joint "
+             + ", ".join(f"{k} {v:g}" for k, v in design.joint_max_lengths_mm.items()) + " mm)")
     for f in design.fingers:
         segs = ", ".join(f"{s.name} {s.length_mm:.2f}" for s in f.layout.segments)
         drop = "; dropped " + ", ".join(f"{d.name} ({d.length_mm:.2f})" for d in f.layout.dropped) \
@@ -67,6 +80,7 @@ def run(args) -> int:
         figs = [(f"{f.name}.png", glove_plot.plot_finger(f)) for f in design.fingers]
         if design.thumb is not None:
             figs.append(("thumb.png", glove_plot.plot_thumb(design.thumb)))
+        figs.append(("width_curve.png", glove_plot.plot_width_curve(design)))
         figs.append(("overview.png", glove_plot.plot_overview(design)))
     with OutputSet(out) as tmp:
         names = [written(_io.write_json(result, tmp / "glove.json")).name]

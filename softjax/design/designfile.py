@@ -13,12 +13,18 @@ past them is almost always a unit mistake):
 * ``schema``: ``"softjax.design/1"`` (optional);
 * ``[materials]``: ``Ri_mm``, ``wall_mm`` in (0, 100] mm; ``fibre_layer_mm`` in (0, 10] mm;
   ``fibre_density`` in [0, 1000] fibres per family per sin|alpha|; ``bending_mu_kpa`` in (0, 1e5] kPa;
-  ``phi_bar_deg`` in (0, 90) deg;
+  ``phi_bar_deg`` in (0, 90) deg; ``whole_fibres`` true / false (design with whole fibre counts
+  round(fibre_density sin|alpha|));
 * ``[bounds]``: pairs lo < hi; ``alpha_deg`` within [0, 90] deg, ``pressure_kpa`` within [0, 1e4] kPa,
-  the lengths within [1e-3, 1000] mm;
+  the lengths within [1e-3, 1000] mm; ``bending_length_rule`` ``"bounds"`` (default) or ``"source"``
+  (the upper bending length becomes the source's rule, docs/physics.md section 5.3);
 * ``[[segments]]``: ``alpha_deg`` within its (or the actuator's) alpha bounds, a bending or twisting
   ``length_mm`` within its length bounds, any ``length_mm`` in (0, 1000] mm; ``published_alpha_deg`` in
-  [-90, 90] deg, ``published_length_mm`` in (0, 1000] mm;
+  [-90, 90] deg, ``published_length_mm`` in (0, 1000] mm; ``elastomer`` a neo-Hookean library name
+  (default: ``[materials] elastomer``); ``bending_mu_kpa`` (bending segments only) in (0, 1e5] kPa;
+* ``[fabrication]`` (the recipe's rounding and mandrel, softjax.design.recipe): ``length_step_mm`` in
+  (0, 10] mm, ``angle_step_deg`` in (0, 10] deg, ``base_allowance_mm`` and ``tip_allowance_mm`` in
+  [0, 1000] mm;
 * ``[targets]`` and ``[target_sets.NAME]``: ``link_lengths_mm`` in (0, 1000] mm, ``bend_angles_deg`` and
   ``twist_angles_deg`` in [-360, 360] deg, one row per configuration, one column per link / joint;
   ``pressures_kpa`` in [0, 1e4] kPa, one per configuration;
@@ -36,7 +42,8 @@ import numpy as np
 from softjax.core import defaults
 from softjax.core.errors import DesignFileError
 from softjax.design.optimise import METHODS
-from softjax.design.problem import Bounds, Problem, Targets, Weights
+from softjax.design.problem import BENDING_LENGTH_RULES, Bounds, Problem, Targets, Weights, with_length_rule
+from softjax.design.recipe import Fabrication
 from softjax.design.segments import FOLLOW, KINDS, Actuator, Materials, SegmentSpec
 from softjax.io.toml import (  # noqa: F401  (re-exported: the CLI and older callers import them here)
     UNIT_TOKENS,
@@ -67,6 +74,7 @@ TOP = {
     "target_sets": Key("table"),
     "objective": Key("table"),
     "optimiser": Key("table"),
+    "fabrication": Key("table"),
 }
 MATERIALS = {
     "elastomer": Key("str"),
@@ -77,12 +85,14 @@ MATERIALS = {
     "fibre_density": Key("num", False, 0.0, 1000.0, "fibres per family per sin|alpha|"),
     "bending_mu_kpa": Key("num", False, 0.0, 1e5, "kPa", lo_inc=False),
     "phi_bar_deg": Key("num", False, 0.0, 90.0, "deg", lo_inc=False, hi_inc=False),
+    "whole_fibres": Key("bool"),
 }
 BOUNDS = {
     "alpha_deg": Key("pair", False, 0.0, 90.0, "deg"),
     "bending_length_mm": Key("pair", False, 1e-3, LMAX, "mm"),
     "twisting_length_mm": Key("pair", False, 1e-3, LMAX, "mm"),
     "pressure_kpa": Key("pair", False, 0.0, 1e4, "kPa"),
+    "bending_length_rule": Key("str"),
 }
 SEGMENT = {
     "type": Key("str", True),
@@ -93,6 +103,14 @@ SEGMENT = {
     "length_bounds_mm": Key("pair", False, 1e-3, LMAX, "mm"),
     "published_alpha_deg": Key("num", False, -90.0, 90.0, "deg"),
     "published_length_mm": Key("num", False, 0.0, LMAX, "mm", lo_inc=False),
+    "elastomer": Key("str"),
+    "bending_mu_kpa": Key("num", False, 0.0, 1e5, "kPa", lo_inc=False),
+}
+FABRICATION = {
+    "length_step_mm": Key("num", False, 0.0, 10.0, "mm", lo_inc=False),
+    "angle_step_deg": Key("num", False, 0.0, 10.0, "deg", lo_inc=False),
+    "base_allowance_mm": Key("num", False, 0.0, LMAX, "mm"),
+    "tip_allowance_mm": Key("num", False, 0.0, LMAX, "mm"),
 }
 TARGETS = {
     "provenance": Key("str", True),
@@ -132,19 +150,32 @@ class DesignFile:
     max_iter: int = 100
     seed: int = 0
     raw: dict = field(default_factory=dict, repr=False)
+    fabrication: Fabrication = field(default_factory=Fabrication)
+
+    def with_whole_fibres(self, whole: bool = True) -> DesignFile:
+        """This file with ``[materials] whole_fibres = whole`` (design with whole fibre counts)."""
+        import dataclasses
+
+        mats = dataclasses.replace(self.actuator.materials, whole_fibres=bool(whole))
+        return dataclasses.replace(self, actuator=dataclasses.replace(self.actuator, materials=mats))
 
     def problem(
         self, models, targets: str = "default", follow: str | None = None, objective: str | None = None
     ) -> Problem:
-        """The :class:`Problem` for target set ``targets`` with ``models`` (see segments.py)."""
+        """The :class:`Problem` for target set ``targets`` with ``models`` (see segments.py); with
+        ``[bounds] bending_length_rule = "source"`` the source's bending-length rule applied
+        (:func:`softjax.design.problem.with_length_rule`; its failure is a DesignFileError naming the key)."""
         if targets not in self.targets:
             raise DesignFileError(
                 f"{self.path}: no target set {targets!r}; available: {', '.join(self.targets)}"
             )
         act = self.actuator if follow is None else self.actuator.with_follow(follow)
-        return Problem(
-            act, self.targets[targets], self.bounds, self.weights, objective or self.objective, models
-        )
+        obj = objective or self.objective
+        pb = Problem(act, self.targets[targets], self.bounds, self.weights, obj, models)
+        try:
+            return with_length_rule(pb)
+        except ValueError as exc:
+            raise DesignFileError(f"{self.path}: key {exc}") from exc
 
 
 def _targets(path, key, t, act: Actuator, twist_required: bool) -> Targets:
@@ -221,18 +252,22 @@ def load(path) -> DesignFile:
         raise DesignFileError(f"{path}: key 'follow' = {d['follow']!r}; allowed: {', '.join(FOLLOW)}")
     mat_t = d.get("materials", {})
     check_keys(path, "materials", mat_t, MATERIALS)
-    mats = Materials(**mat_t)
+    mat_t = dict(mat_t)
     for k, law in (("elastomer", "neo-hookean"), ("fibre", "linear fibre")):
         if k in mat_t:
-            from softjax.materials import get_material
-
-            try:
-                get_material(mat_t[k], law=law)
-            except ValueError as exc:
-                raise DesignFileError(f"{path}: key 'materials.{k}': {exc}") from exc
+            mat_t[k] = _check_material(path, f"materials.{k}", mat_t[k], law)
+    mats = Materials(**mat_t)
     b_t = d.get("bounds", {})
     check_keys(path, "bounds", b_t, BOUNDS)
-    bounds = Bounds(**{k: tuple(float(x) for x in v) for k, v in b_t.items()})
+    rule = b_t.get("bending_length_rule", "bounds")
+    if rule not in BENDING_LENGTH_RULES:
+        raise DesignFileError(
+            f"{path}: key 'bounds.bending_length_rule' = {rule!r}; allowed: {', '.join(BENDING_LENGTH_RULES)}"
+        )
+    bounds = Bounds(
+        **{k: tuple(float(x) for x in v) for k, v in b_t.items() if k != "bending_length_rule"},
+        bending_length_rule=rule,
+    )
     segs, names = [], set()
     for i, s in enumerate(d["segments"]):
         key = f"segments[{i}]"
@@ -244,6 +279,14 @@ def load(path) -> DesignFile:
             raise DesignFileError(f"{path}: key '{key}.name' = {name!r} is used twice")
         names.add(name)
         kw = {k: (tuple(v) if isinstance(v, list) else v) for k, v in s.items() if k not in ("type", "name")}
+        if "elastomer" in s:
+            kw["elastomer"] = _check_material(path, f"{key}.elastomer", s["elastomer"], "neo-hookean")
+        if "bending_mu_kpa" in s and s["type"] != "bending":
+            raise DesignFileError(
+                f"{path}: key '{key}.bending_mu_kpa' = {s['bending_mu_kpa']!r}: only a bending segment has "
+                f"a bending model modulus (this segment is {s['type']}); a tube segment's wall modulus is "
+                "its elastomer's (key 'elastomer')"
+            )
         seg = SegmentSpec(s["type"], name, **kw)
         lo, hi = seg.alpha_bounds_deg or bounds.alpha_deg
         check_in_range(path, f"{key}.alpha_deg", seg.alpha_deg, lo, hi, "deg")
@@ -294,6 +337,9 @@ def load(path) -> DesignFile:
             f"{path}: {keys}: the weights "
             "are all zero, so there is nothing to optimise; at least one must be > 0"
         )
+    fab_t = d.get("fabrication", {})
+    check_keys(path, "fabrication", fab_t, FABRICATION)
+    fab = Fabrication(**{k: float(v) for k, v in fab_t.items()})
     op = d.get("optimiser", {})
     check_keys(path, "optimiser", op, OPTIMISER)
     method = op.get("method", "lm")
@@ -315,4 +361,17 @@ def load(path) -> DesignFile:
         op.get("max_iter", 100),
         op.get("seed", 0),
         d,
+        fab,
     )
+
+
+def _check_material(path, key: str, name, law: str) -> str:
+    """The library's spelling of material ``name``, or a DesignFileError naming file, key, value and
+    the allowed names (materials of ``law``)."""
+    from softjax.materials import LIBRARY, get_material
+
+    allowed = ", ".join(m.name for m in LIBRARY.values() if m.law == law)
+    try:
+        return get_material(name, law=law).name
+    except ValueError as exc:
+        raise DesignFileError(f"{path}: key '{key}' = {name!r}: {exc}; allowed: {allowed}") from exc

@@ -40,7 +40,7 @@ import numpy as np
 from softjax.core import units
 from softjax.core.transforms import Var, to_bounded, to_unconstrained
 from softjax.design.chain import link_matrix, measures, twist_matrix
-from softjax.design.segments import Actuator, Response, lines, responses
+from softjax.design.segments import Actuator, Response, lines, moduli, responses
 
 PENALTY = 1.0e3
 C1_SOURCE, C2_SOURCE = 100.0, 1000.0
@@ -64,14 +64,42 @@ class Targets:
         return len(self.links_mm)
 
 
+BENDING_LENGTH_RULES = ("bounds", "source")
+"""``Bounds.bending_length_rule``: the upper bending length of ``bending_length_mm`` as given, or the
+source's rule (:func:`source_bending_length`)."""
+
+
 @dataclass(frozen=True)
 class Bounds:
-    """Bounds (user units), the source's by default (section 5)."""
+    """Bounds (user units), the source's by default (section 5). ``bending_length_rule``:
+    ``"bounds"`` (the upper bending length is ``bending_length_mm[1]``) or ``"source"`` (it is
+    replaced by :func:`source_bending_length`)."""
 
     alpha_deg: tuple[float, float] = (5.0, 50.0)
     bending_length_mm: tuple[float, float] = (10.0, 30.0)
     twisting_length_mm: tuple[float, float] = (10.0, 40.0)
     pressure_kpa: tuple[float, float] = (0.0, 80.0)
+    bending_length_rule: str = "bounds"
+
+
+@dataclass(frozen=True)
+class LengthRule:
+    """The source's maximum bending length (docs/physics.md section 5.3), per bending segment.
+
+    largest_bend_deg: the largest target bend angle over every joint and configuration, deg;
+    pressure_kpa: the pressure limit (upper pressure bound), kPa; segments: names of the bending
+    segments it bounds; alpha_deg: the fibre angle of each (its lower alpha bound: the angle that
+    bends most), deg; bend_per_length_deg_per_mm: each one's bend per unit length at the pressure
+    limit, deg/mm; max_length_mm: ``ceil(largest_bend / bend_per_length)``, whole mm, the upper
+    length bound it sets.
+    """
+
+    largest_bend_deg: float
+    pressure_kpa: float
+    segments: tuple[str, ...]
+    alpha_deg: tuple[float, ...]
+    bend_per_length_deg_per_mm: tuple[float, ...]
+    max_length_mm: tuple[float, ...]
 
 
 @dataclass(frozen=True)
@@ -95,6 +123,7 @@ class Problem:
     objective: str = "links"
     models: object = None
     ridge: float = 1e-12
+    length_rule: LengthRule | None = None
 
     def __post_init__(self):
         if self.objective not in ("links", "source"):
@@ -167,6 +196,10 @@ class Problem:
     def evaluate(self, x) -> Evaluation:
         """Forward model of the design ``x`` (bounded, internal units) at every configuration."""
         return evaluate(self, x)
+
+    def evaluate_design(self, alpha, l0, pressures) -> Evaluation:
+        """Forward model of a design with every initial length given (see :func:`evaluate_design`)."""
+        return evaluate_design(self, alpha, l0, pressures)
 
     def residuals_of_x(self, x):
         """Residual vector (m,) of the chosen objective at the bounded design ``x`` (n,), internal
@@ -323,13 +356,19 @@ def _project_lengths(problem: Problem, alpha, l0, lam, ell_fixed, L_req):
 
 
 def evaluate(problem: Problem, x) -> Evaluation:
-    act, models, t, w = problem.actuator, problem.models, problem.targets, problem.weights
+    act, models, t = problem.actuator, problem.models, problem.targets
     alpha, l0, P = problem.split(x)
     resp, ok_cfg = _safe_responses(problem, alpha, P)
     L_t = jnp.asarray(t.links_mm, float)
     fixed = jax.vmap(lambda r: lines(models, act, alpha, r, l0)[0])(resp)
     proj = jnp.array([not problem.free_length(i) for i in range(len(act.kinds))])
     l0 = _project_lengths(problem, alpha, l0, resp.lambda_z, jnp.where(proj, 0.0, fixed), L_t)
+    return _measure(problem, alpha, l0, P, resp, ok_cfg)
+
+
+def _measure(problem: Problem, alpha, l0, P, resp, ok_cfg) -> Evaluation:
+    act, models, t, w = problem.actuator, problem.models, problem.targets, problem.weights
+    L_t = jnp.asarray(t.links_mm, float)
     ell, psi, theta = jax.vmap(lambda r: lines(models, act, alpha, r, l0))(resp)
     m = jax.vmap(lambda e, p, th: measures(act, e, p, th))(ell, psi, theta)
     parts = [w.link_mm * (m.links - L_t), w.bend_deg * (units.rad_to_deg(m.bends) - jnp.asarray(t.bends_deg))]
@@ -339,6 +378,124 @@ def evaluate(problem: Problem, x) -> Evaluation:
     pen = PENALTY * (1.0 + P / units.kpa_to_mpa(problem.bounds.pressure_kpa[1]))
     r = jnp.where(ok_cfg[:, None], r, pen[:, None])
     return Evaluation(alpha, l0, P, ell, psi, theta, m.links, m.bends, m.twists, resp.feasible, r.ravel())
+
+
+def evaluate_design(problem: Problem, alpha, l0, pressures) -> Evaluation:
+    """Forward model of a design whose every initial length is given (no projection of the extending
+    lengths): a recipe as built, e.g. its fabrication-rounded values.
+
+    Parameters
+    ----------
+    problem : Problem
+        The design problem (its models decide continuous or whole fibre counts).
+    alpha : array (n_seg,)
+        Fibre angle of every segment, rad.
+    l0 : array (n_seg,)
+        Initial length of every segment, extending ones included, mm.
+    pressures : array (N,)
+        Configuration pressures, MPa.
+
+    Returns
+    -------
+    Evaluation
+        As :meth:`Problem.evaluate`; ``feasible`` (N, n_seg) the models' ``ok`` of every state (an
+        infeasible configuration's responses are the unloaded state and its residuals the penalty).
+        Pure JAX.
+    """
+    alpha, l0, P = jnp.asarray(alpha, float), jnp.asarray(l0, float), jnp.asarray(pressures, float)
+    resp, ok_cfg = _safe_responses(problem, alpha, P)
+    return _measure(problem, alpha, l0, P, resp, ok_cfg)
+
+
+def source_bending_length(models, actuator: Actuator, targets: Targets, bounds: Bounds) -> LengthRule:
+    """The source's maximum bending length (docs/physics.md section 5.3). Eager.
+
+    ``L_max = ceil(psi_max / kappa(P_hi))``: psi_max the largest target bend angle over every joint
+    and configuration (rad), kappa(P_hi) the bend per unit length (rad/mm) a bending segment reaches
+    at the pressure limit P_hi (the upper pressure bound) with its lower alpha bound (the fibre angle
+    that bends most) and its own modulus; rounded up to a whole mm. It is the shortest segment that
+    still reaches the largest bend within the pressure limit; the rule makes it the upper length
+    bound of every bending segment without its own ``length_bounds_mm``.
+
+    Parameters
+    ----------
+    models : ElastomerModels
+        The physics (or a stand-in with ``respond``).
+    actuator : Actuator
+        The layout.
+    targets : Targets
+        The target configurations (degrees).
+    bounds : Bounds
+        Alpha and pressure bounds (user units).
+
+    Returns
+    -------
+    LengthRule
+        The numbers, per bending segment bounded by it (possibly none).
+
+    Raises
+    ------
+    ValueError
+        A segment whose state at the pressure limit is not ``ok`` (no bend per length to divide by),
+        or a rule length not above the lower bending-length bound.
+    """
+    import math
+
+    psi_max = float(np.max(np.abs(np.asarray(targets.bends_deg, float))))
+    p_hi = float(bounds.pressure_kpa[1])
+    mu = moduli(models, actuator)
+    names, alphas, kap, lmax = [], [], [], []
+    for i, s in enumerate(actuator.segments):
+        if s.kind != "bending" or s.length_bounds_mm is not None:
+            continue
+        a_lo = float((s.alpha_bounds_deg or bounds.alpha_deg)[0])
+        kw = {} if mu is None else {"mu": jnp.asarray(mu[i])}
+        a_rad, p_mpa = jnp.asarray(units.deg_to_rad(a_lo)), jnp.asarray(units.kpa_to_mpa(p_hi))
+        r = models.respond("bending", a_rad, p_mpa, **kw)
+        k = float(units.rad_to_deg(r.kappa))
+        if not (bool(r.feasible) and np.isfinite(k) and k > 0.0):
+            raise ValueError(
+                f"bounds.bending_length_rule = 'source': segment {s.name!r} has no ok bending state at "
+                f"the pressure limit {p_hi:g} kPa with alpha = {a_lo:g} deg (bend per length {k:g} deg/mm)"
+            )
+        L = float(math.ceil(psi_max / k - 1e-9))
+        lo = float(bounds.bending_length_mm[0])
+        if not L > lo:
+            raise ValueError(
+                f"bounds.bending_length_rule = 'source': the largest target bend {psi_max:g} deg at "
+                f"{k:.4g} deg/mm ({p_hi:g} kPa, alpha {a_lo:g} deg) gives a maximum bending length of "
+                f"{L:g} mm for segment {s.name!r}, not above the lower bound bounds.bending_length_mm[0] = "
+                f"{lo:g} mm; lower that bound or use bending_length_rule = 'bounds'"
+            )
+        names.append(s.name)
+        alphas.append(a_lo)
+        kap.append(k)
+        lmax.append(L)
+    return LengthRule(psi_max, p_hi, tuple(names), tuple(alphas), tuple(kap), tuple(lmax))
+
+
+def with_length_rule(problem: Problem) -> Problem:
+    """``problem`` with the source's bending-length rule applied when its bounds ask for it
+    (``bending_length_rule = "source"``): every bending segment without its own length bounds gets
+    ``(bending_length_mm[0], LengthRule.max_length_mm)`` and its starting length clipped into them.
+    Otherwise ``problem`` unchanged. Eager."""
+    import dataclasses
+
+    if problem.bounds.bending_length_rule != "source" or problem.length_rule is not None:
+        return problem
+    rule = source_bending_length(problem.models, problem.actuator, problem.targets, problem.bounds)
+    lo = float(problem.bounds.bending_length_mm[0])
+    hi = dict(zip(rule.segments, rule.max_length_mm))
+    segs = tuple(
+        dataclasses.replace(
+            s, length_bounds_mm=(lo, hi[s.name]), length_mm=float(np.clip(s.length_mm, lo, hi[s.name]))
+        )
+        if s.name in hi
+        else s
+        for s in problem.actuator.segments
+    )
+    act = dataclasses.replace(problem.actuator, segments=segs)
+    return dataclasses.replace(problem, actuator=act, length_rule=rule)
 
 
 def source_residuals(problem: Problem, x):
@@ -368,8 +525,12 @@ def source_residuals(problem: Problem, x):
     if t.twists_deg is not None and tube_idx:
         tw = theta @ jnp.asarray(twist_matrix(act)).T
         parts.append(jnp.sqrt(C1_SOURCE) * (tw - units.deg_to_rad(t.twists_deg)))
+    mu = moduli(models, act)
+    kw = [{} if mu is None else {"mu": jnp.asarray(mu[i])} for i in range(n)]
     pb = jnp.stack(
-        [jax.vmap(lambda k, a=alpha[i]: models.bend_pressure(a, k))(kappa_t[:, i]) for i in joints], axis=1
+        [jax.vmap(lambda k, a=alpha[i], w=kw[i]: models.bend_pressure(a, k, **w))(kappa_t[:, i])
+         for i in joints],
+        axis=1,
     )
     parts.append(jnp.sqrt(C2_SOURCE) * (pb - P[:, None]))
     r = jnp.concatenate(parts, axis=1)

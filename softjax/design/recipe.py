@@ -18,16 +18,228 @@ converged / iteration_limit / stalled / infeasible / nonfinite, ``criterion`` th
 ``message``; see :func:`optimiser_status`); ``solver`` {method, starts, best_start, values_per_start,
 status_per_start, iterations, evaluations, grad_norm, converged, stopped_by (of the best start), wall_s,
 total_s, history [[iteration, objective, grad norm]]}.
+
+What to build (docs/physics.md sections 2.1, 3.1 and 5.1): ``geometry`` (inner radius, wall, fibre
+layer, fibre, fibre density, continuous or whole fibre counts, neutral-axis angle); per segment its
+``elastomer`` and model ``modulus_kpa``, ``fibres_per_family``, ``helix_pitch_mm``, where it starts and
+ends on the mandrel (``start_mm``, ``end_mm``: the base allowance plus the initial lengths before it),
+for a bending segment its ``strain_limiting_layer``, and ``rounded``: the same values rounded for
+fabrication (:class:`Fabrication`: lengths to ``length_step_mm``, fibre angles to ``angle_step_deg``,
+fibres to whole fibres ``round(fibre_density sin|alpha|)`` of the rounded angle; rounded positions are
+the sums of the rounded lengths, so they add up); ``mandrel`` (allowances and total lengths);
+``bounds`` (the bounds used, with the source's bending-length rule when chosen); ``rounded_recipe``:
+the rounded design re-evaluated by the forward model at the same pressures with whole fibre counts
+(:func:`rounded_block`): its errors next to the exact recipe's and whether every state is ``ok``.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from softjax.core import units
 from softjax.design.chain import BASE_FRAME, polyline, skeleton
+from softjax.design.segments import segment_elastomer, segment_modulus_kpa
+
+
+@dataclass(frozen=True)
+class Fabrication:
+    """How a recipe is rounded and laid out on the mandrel (user units; the design file's
+    ``[fabrication]`` table).
+
+    Attributes
+    ----------
+    length_step_mm : float
+        Segment lengths are rounded to multiples of this, mm (default 0.5).
+    angle_step_deg : float
+        Fibre angles are rounded to multiples of this, deg (default 1).
+    base_allowance_mm : float
+        Mandrel length before the first segment (base cap, inlet, clamping), mm (default 0).
+    tip_allowance_mm : float
+        Mandrel length after the last segment (tip cap), mm (default 0).
+    """
+
+    length_step_mm: float = 0.5
+    angle_step_deg: float = 1.0
+    base_allowance_mm: float = 0.0
+    tip_allowance_mm: float = 0.0
+
+
+def round_to(value, step: float):
+    """``value`` rounded to the nearest multiple of ``step`` (half to even), same shape; within
+    ``step / 2`` of ``value``."""
+    return step * np.round(np.asarray(value, float) / step)
+
+
+def fibres_per_family(density: float, alpha_deg, whole: bool):
+    """Fibres per family ``density sin|alpha|`` (alpha in deg), or ``round(...)`` as ints when
+    ``whole`` (docs/physics.md section 2.1)."""
+    n = float(density) * np.abs(np.sin(np.radians(np.asarray(alpha_deg, float))))
+    return np.round(n).astype(int) if whole else n
+
+
+def helix_pitch_mm(radius_mm: float, alpha_deg):
+    """Axial advance per turn of one fibre wound at ``alpha_deg`` from the hoop direction on a
+    cylinder of radius ``radius_mm``: ``2 pi R tan|alpha|``, mm (inf for an axial fibre)."""
+    a = np.radians(np.abs(np.asarray(alpha_deg, float)))
+    t = np.tan(np.minimum(a, np.pi / 2 - 1e-15))
+    return np.where(a < np.pi / 2, 2.0 * np.pi * radius_mm * t, np.inf)
+
+
+def positions_mm(lengths_mm, base_allowance_mm: float = 0.0):
+    """Start and end of every segment on the mandrel, mm: ``start_i = base + sum_{j<i} l_j``,
+    ``end_i = start_i + l_i``. Returns (starts (n,), ends (n,))."""
+    L = np.asarray(lengths_mm, float)
+    ends = base_allowance_mm + np.cumsum(L)
+    return ends - L, ends
+
+
+def fabricated(problem, ev, fab: Fabrication | None = None) -> dict:
+    """The exact and the fabrication-rounded values of a design (user units, NumPy).
+
+    Parameters
+    ----------
+    problem : Problem
+        The design problem (its actuator's materials: fibre density, whole fibres or not).
+    ev : Evaluation
+        The design (internal units; ``ev.l0`` every initial length).
+    fab : Fabrication, optional
+        Rounding steps and allowances (default :class:`Fabrication`).
+
+    Returns
+    -------
+    dict
+        ``alpha_deg`` / ``alpha_rounded_deg`` (n_seg,), ``length_mm`` / ``length_rounded_mm``,
+        ``start_mm`` / ``end_mm`` and their rounded versions (from the rounded lengths),
+        ``fibres`` (what the design's model used: continuous, or whole when ``whole_fibres``),
+        ``fibres_continuous`` (``density sin|alpha|``), ``fibres_rounded`` (ints, of the rounded
+        angle), ``total_mm`` / ``total_rounded_mm`` (allowances included).
+    """
+    fab = fab or Fabrication()
+    m = problem.actuator.materials
+    a = np.asarray(units.rad_to_deg(np.asarray(ev.alpha, float)))
+    L = np.asarray(ev.l0, float)
+    a_r, L_r = round_to(a, fab.angle_step_deg), round_to(L, fab.length_step_mm)
+    s, e = positions_mm(L, fab.base_allowance_mm)
+    s_r, e_r = positions_mm(L_r, fab.base_allowance_mm)
+    return {
+        "alpha_deg": a,
+        "alpha_rounded_deg": a_r,
+        "length_mm": L,
+        "length_rounded_mm": L_r,
+        "start_mm": s,
+        "end_mm": e,
+        "start_rounded_mm": s_r,
+        "end_rounded_mm": e_r,
+        "fibres": fibres_per_family(m.fibre_density, a, m.whole_fibres),
+        "fibres_continuous": fibres_per_family(m.fibre_density, a, False),
+        "fibres_rounded": fibres_per_family(m.fibre_density, a_r, True),
+        "total_mm": float(e[-1] + fab.tip_allowance_mm),
+        "total_rounded_mm": float(e_r[-1] + fab.tip_allowance_mm),
+    }
+
+
+def _errors(problem, sim, c):
+    """predicted / error dicts of configuration c (mm, deg)."""
+    t = problem.targets
+    pred = {
+        "link_lengths_mm": sim.links_mm[c].tolist(),
+        "bend_angles_deg": sim.bends_deg[c].tolist(),
+        "twist_angles_deg": sim.twists_deg[c].tolist(),
+    }
+    err = {
+        "link_lengths_mm": (sim.links_mm[c] - np.asarray(t.links_mm[c])).tolist(),
+        "bend_angles_deg": (sim.bends_deg[c] - np.asarray(t.bends_deg[c])).tolist(),
+    }
+    if t.twists_deg is not None:
+        err["twist_angles_deg"] = (sim.twists_deg[c] - np.asarray(t.twists_deg[c])).tolist()
+    return pred, err
+
+
+def max_errors(problem, sim, configurations=None) -> dict:
+    """Largest |achieved - target| over the given configurations (default all): ``link_mm``,
+    ``bend_deg`` (and ``twist_deg`` when twists are targets); each None when no configuration is given."""
+    t = problem.targets
+    cs = list(range(t.n)) if configurations is None else list(configurations)
+    twist = t.twists_deg is not None
+    if not cs:
+        return {"link_mm": None, "bend_deg": None, **({"twist_deg": None} if twist else {})}
+    mx = {
+        "link_mm": float(np.max(np.abs(sim.links_mm[cs] - np.asarray(t.links_mm)[cs]))),
+        "bend_deg": float(np.max(np.abs(sim.bends_deg[cs] - np.asarray(t.bends_deg)[cs]))),
+    }
+    if twist:
+        mx["twist_deg"] = float(np.max(np.abs(sim.twists_deg[cs] - np.asarray(t.twists_deg)[cs])))
+    return mx
+
+
+def rounded_block(problem, sim, rounded, fab: Fabrication | None = None) -> dict:
+    """recipe.json's ``rounded_recipe``: the rounded design re-evaluated by the forward model.
+
+    Parameters
+    ----------
+    problem : Problem
+        The design problem.
+    sim : Simulation
+        The exact design's simulation (mm, deg, kPa).
+    rounded : (Problem, Evaluation, Simulation) or None
+        :func:`softjax.design.run.evaluate_rounded` of the design: the rounded lengths and angles with
+        whole fibre counts at the same pressures. None: not evaluated (the block says so).
+    fab : Fabrication, optional
+        The rounding (default :class:`Fabrication`).
+
+    Returns
+    -------
+    dict
+        ``evaluated``, ``rounding`` (the steps), ``fibre_counts`` (``"whole"``), ``pressures_kpa``,
+        ``all_states_ok``, ``not_ok`` ([{configuration, pressure_kpa, segments}]), ``max_abs_error``
+        {exact, rounded, change (rounded - exact)} over the configurations where every state is
+        ``ok`` in both, ``configurations`` [{pressure_kpa, feasible, predicted, error, reason}] with
+        predicted / error null (and a reason) where a state is not ok.
+    """
+    fab = fab or Fabrication()
+    rnd = {
+        "length_step_mm": fab.length_step_mm,
+        "angle_step_deg": fab.angle_step_deg,
+        "fibre_count": "whole fibres: round(fibre_density sin|alpha|) of the rounded angle (half to even)",
+        "positions": "start_mm = base_allowance_mm + the rounded lengths before the segment",
+    }
+    if rounded is None:
+        return {"evaluated": False, "reason": "not evaluated (library call without the rounded design)",
+                "rounding": rnd}
+    pr, ev_r, sim_r = rounded
+    names = [s.name for s in problem.actuator.segments]
+    feas = np.asarray(sim_r.feasible, bool)
+    cfgs, not_ok = [], []
+    for c in range(problem.targets.n):
+        ok = bool(np.all(feas[c]))
+        p = float(sim_r.pressures_kpa[c])
+        if ok:
+            pred, err = _errors(problem, sim_r, c)
+            cfgs.append({"pressure_kpa": p, "feasible": True, "predicted": pred, "error": err,
+                         "reason": None})
+        else:
+            bad = [names[i] for i in np.flatnonzero(~feas[c])]
+            not_ok.append({"configuration": c, "pressure_kpa": p, "segments": bad})
+            cfgs.append({"pressure_kpa": p, "feasible": False, "predicted": None, "error": None,
+                         "reason": "state not ok (no converged, stable, admissible equilibrium below the "
+                                   f"limit pressure) in segment(s) {', '.join(bad)}"})
+    both = [c for c in range(problem.targets.n)
+            if np.all(feas[c]) and np.all(np.asarray(sim.feasible[c], bool))]
+    ex, ro = max_errors(problem, sim, both), max_errors(problem, sim_r, both)
+    change = {k: (None if ex[k] is None or ro[k] is None else ro[k] - ex[k]) for k in ex}
+    return {
+        "evaluated": True,
+        "rounding": rnd,
+        "fibre_counts": "whole",
+        "pressures_kpa": [float(p) for p in sim_r.pressures_kpa],
+        "all_states_ok": bool(np.all(feas)),
+        "not_ok": not_ok,
+        "max_abs_error": {"exact": ex, "rounded": ro, "change": change, "configurations": both},
+        "configurations": cfgs,
+    }
 
 
 def _num(v) -> float | None:
@@ -68,36 +280,156 @@ def optimiser_status(opt) -> dict:
     }
 
 
-def build(problem, design_file, ev, sim, opt, target_set: str, version: str, total_s: float) -> dict:
-    """The recipe dictionary. ``ev``: problem Evaluation of the best design (internal units);
-    ``sim``: :class:`.targets.Simulation` at the optimised pressures; ``opt``: OptimiseResult."""
+def geometry(materials) -> dict:
+    """recipe.json's ``geometry`` block of the actuator's :class:`.segments.Materials` (mm, kPa, deg)."""
+    from softjax.materials import get_material
+
+    fib = get_material(materials.fibre, law="linear fibre").params
+    return {
+        "inner_radius_mm": float(materials.Ri_mm),
+        "wall_mm": float(materials.wall_mm),
+        "outer_radius_mm": float(materials.Ri_mm + materials.wall_mm),
+        "fibre_layer_mm": float(materials.fibre_layer_mm),
+        "fibre_layer_note": "effective (fitted) thickness of the fibre layer, not a physical one; the fibres "
+                            "are wound on the elastomer's outer surface, radius outer_radius_mm",
+        "elastomer": materials.elastomer,
+        "fibre": materials.fibre,
+        "fibre_radius_mm": float(fib.radius),
+        "fibre_modulus_mpa": float(fib.E),
+        "fibre_density": float(materials.fibre_density),
+        "fibre_counts": "whole" if materials.whole_fibres else "continuous",
+        "bending_mu_kpa": float(materials.bending_mu_kpa),
+        "phi_bar_deg": float(materials.phi_bar_deg),
+    }
+
+
+def _bounds_block(problem) -> dict:
+    b, rule = problem.bounds, problem.length_rule
+    out = {
+        "alpha_deg": list(b.alpha_deg),
+        "bending_length_mm": list(b.bending_length_mm),
+        "twisting_length_mm": list(b.twisting_length_mm),
+        "pressure_kpa": list(b.pressure_kpa),
+        "bending_length_rule": b.bending_length_rule,
+        "source_rule": None,
+    }
+    if rule is not None:
+        out["source_rule"] = {
+            "largest_bend_deg": rule.largest_bend_deg,
+            "pressure_kpa": rule.pressure_kpa,
+            "segments": list(rule.segments),
+            "alpha_deg": list(rule.alpha_deg),
+            "bend_per_length_deg_per_mm": list(rule.bend_per_length_deg_per_mm),
+            "max_length_mm": list(rule.max_length_mm),
+        }
+    return out
+
+
+def _int_or_float(v, whole):
+    return int(v) if whole else float(v)
+
+
+def build(problem, design_file, ev, sim, opt, target_set: str, version: str, total_s: float,
+          rounded=None) -> dict:
+    """The recipe dictionary (the module docstring lists its fields).
+
+    Parameters
+    ----------
+    problem : Problem
+        The design problem.
+    design_file : DesignFile
+        The loaded file (name, path, ``fabrication``).
+    ev : Evaluation
+        Evaluation of the best design (internal units).
+    sim : Simulation
+        The best design at the optimised pressures (mm, deg, kPa).
+    opt : OptResult
+        The optimiser's result.
+    target_set : str
+        The target set's name.
+    version : str
+        softjax's version.
+    total_s : float
+        Wall time of the job so far, s.
+    rounded : (Problem, Evaluation, Simulation), optional
+        :func:`softjax.design.run.evaluate_rounded` of the design (``rounded_recipe``; None: the block
+        says it was not evaluated).
+
+    Returns
+    -------
+    dict
+        JSON-ready (finite numbers or null).
+    """
     act, t = problem.actuator, problem.targets
     mats = act.materials
+    fab = getattr(design_file, "fabrication", None) or Fabrication()
+    fx = fabricated(problem, ev, fab)
+    r_layer = float(mats.Ri_mm + mats.wall_mm)
+    var_bounds = {v.segment: (v.lo, v.hi) for v in problem.variables if v.kind == "length"}
     segs = []
     for i, s in enumerate(act.segments):
-        a = float(units.rad_to_deg(ev.alpha[i]))
+        a = float(fx["alpha_deg"][i])
+        a_r = float(fx["alpha_rounded_deg"][i])
         fam = [a] if s.kind == "twisting" else [a, -a]
+        fam_r = [a_r] if s.kind == "twisting" else [a_r, -a_r]
+        el = segment_elastomer(mats, s)
+        mod = segment_modulus_kpa(mats, s)
         mat = (
-            f"bending model, effective modulus {mats.bending_mu_kpa:g} kPa; {mats.fibre}"
+            f"bending model, effective modulus {mod:g} kPa ({el}); {mats.fibre}"
             if s.kind == "bending"
-            else f"{mats.elastomer}; {mats.fibre}"
+            else f"{el}; {mats.fibre}"
         )
         pub = (
             None
             if s.published_alpha_deg is None
             else {"alpha_deg": s.published_alpha_deg, "length_mm": s.published_length_mm}
         )
-        segs.append(
-            {
-                "name": s.name,
-                "type": s.kind,
-                "initial_length_mm": float(ev.l0[i]),
-                "fibre_angles_deg": fam,
-                "material": mat,
-                "length_is_design_variable": bool(problem.free_length(i)),
-                "published": pub,
+        seg = {
+            "name": s.name,
+            "type": s.kind,
+            "initial_length_mm": float(ev.l0[i]),
+            "fibre_angles_deg": fam,
+            "material": mat,
+            "elastomer": el,
+            "modulus_kpa": mod,
+            "modulus_rule": (
+                "elastomer shear modulus (materials library)" if s.kind != "bending"
+                else "own bending_mu_kpa" if s.bending_mu_kpa is not None
+                else "materials.bending_mu_kpa x mu(elastomer) / mu(materials.elastomer)"
+            ),
+            "fibre_families": s.families,
+            "fibres_per_family": _int_or_float(fx["fibres"][i], mats.whole_fibres),
+            "fibres_per_family_continuous": float(fx["fibres_continuous"][i]),
+            "helix_pitch_mm": _num(helix_pitch_mm(r_layer, a)),
+            "start_mm": float(fx["start_mm"][i]),
+            "end_mm": float(fx["end_mm"][i]),
+            "length_is_design_variable": bool(problem.free_length(i)),
+            "length_bounds_mm": list(var_bounds[i]) if i in var_bounds else None,
+            "strain_limiting_layer": None,
+            "rounded": {
+                "initial_length_mm": float(fx["length_rounded_mm"][i]),
+                "fibre_angles_deg": fam_r,
+                "fibres_per_family": int(fx["fibres_rounded"][i]),
+                "helix_pitch_mm": _num(helix_pitch_mm(r_layer, a_r)),
+                "start_mm": float(fx["start_rounded_mm"][i]),
+                "end_mm": float(fx["end_rounded_mm"][i]),
+            },
+            "published": pub,
+        }
+        if s.kind == "bending":
+            phib = float(mats.phi_bar_deg)
+            seg["strain_limiting_layer"] = {
+                "side": "bottom",
+                "phi_range_deg": [-90.0, 90.0],
+                "neutral_axis_angle_deg": phib,
+                "neutral_axis_offset_mm": float(mats.Ri_mm * np.cos(np.radians(phib))),
+                "elastomer": el,
+                "modulus_kpa": mod,
+                "note": "the strain-limited half of the wall (|phi| < 90 deg, phi = 0 at the bottom line, "
+                        "towards which the segment bends); the bending model gives both halves the one "
+                        "effective modulus modulus_kpa, so it does not size a separate layer",
             }
-        )
+        segs.append(seg)
     cfgs = []
     tw_t = np.asarray(t.twists_deg) if t.twists_deg is not None else None
     for c in range(t.n):
@@ -135,7 +467,7 @@ def build(problem, design_file, ev, sim, opt, target_set: str, version: str, tot
     if tw_t is not None:
         mx["twist_deg"] = float(np.max(np.abs(sim.twists_deg - tw_t)))
     w = problem.weights
-    return {
+    out = {
         "schema": "softjax.recipe/1",
         "softjax_version": version,
         "design_file": str(design_file.path),
@@ -144,6 +476,15 @@ def build(problem, design_file, ev, sim, opt, target_set: str, version: str, tot
         "target_provenance": t.provenance,
         "follow": act.follow,
         "first_link": act.first_link,
+        "units": {"length": "mm", "angle": "deg", "pressure": "kPa", "modulus": "kPa"},
+        "geometry": geometry(mats),
+        "mandrel": {
+            "base_allowance_mm": fab.base_allowance_mm,
+            "tip_allowance_mm": fab.tip_allowance_mm,
+            "length_mm": fx["total_mm"],
+            "length_rounded_mm": fx["total_rounded_mm"],
+        },
+        "bounds": _bounds_block(problem),
         "segments": segs,
         "configurations": cfgs,
         "max_abs_error": mx,
@@ -169,6 +510,8 @@ def build(problem, design_file, ev, sim, opt, target_set: str, version: str, tot
             "history": [[int(i), float(f), float(g)] for i, f, g in opt.history],
         },
     }
+    out["rounded_recipe"] = rounded_block(problem, sim, rounded, fab)
+    return out
 
 
 #: dots per inch of the saved PNGs

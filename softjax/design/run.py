@@ -2,14 +2,15 @@
 
 :func:`design_file` loads a TOML design file and optimises it; :func:`design` takes an already loaded
 file and models. Both return ``(problem, evaluation, simulation, OptimiseResult)``; units of the
-simulation: mm, degrees, kPa.
+simulation: mm, degrees, kPa. :func:`evaluate_rounded` re-evaluates the fabrication-rounded recipe of
+a design (whole fibre counts) with the forward model.
 """
 
 from __future__ import annotations
 
 
 def design_file(path, targets="default", follow=None, objective=None, method=None, starts=None,
-                max_iter=None, verbose=None):
+                max_iter=None, verbose=None, whole_fibres=None):
     """Load a ``softjax.design/1`` TOML design file and design it (see :func:`design`).
 
     Parameters
@@ -28,6 +29,9 @@ def design_file(path, targets="default", follow=None, objective=None, method=Non
         Override the file's ``[optimiser]`` (the source's initial guess is the first start).
     verbose : callable, optional
         ``print`` for per-iteration progress; None: silent.
+    whole_fibres : bool, optional
+        Design with whole fibre counts ``round(fibre_density sin|alpha|)`` (default: the file's
+        ``[materials] whole_fibres``, itself false by default).
 
     Returns
     -------
@@ -45,6 +49,8 @@ def design_file(path, targets="default", follow=None, objective=None, method=Non
     from softjax.design.segments import ElastomerModels
 
     df = load(path)
+    if whole_fibres is not None:
+        df = df.with_whole_fibres(whole_fibres)
     return design(df, ElastomerModels(df.actuator.materials), targets, follow, objective, method, starts,
                   max_iter, verbose)
 
@@ -126,3 +132,51 @@ def simulation_of(pb, ev):
     pose = fwd(ev.ell, ev.psi, ev.theta)
     return as_simulation(ev.links, ev.bends, ev.twists, ev.ell, ev.psi, ev.theta, ev.feasible, pose,
                          units.mpa_to_kpa(ev.pressures))
+
+
+def evaluate_rounded(pb, ev, fab=None):
+    """The fabrication-rounded recipe of a design, re-evaluated by the forward model. Eager.
+
+    The fibre angles are rounded to ``fab.angle_step_deg``, every initial length (extending ones
+    included) to ``fab.length_step_mm`` (:func:`softjax.design.recipe.fabricated`), and the models
+    use whole fibre counts ``round(fibre_density sin|alpha|)`` of the rounded angles; the pressures
+    are the design's. No length is projected: the recipe is evaluated as it would be built.
+
+    Parameters
+    ----------
+    pb : Problem
+        The design problem.
+    ev : Evaluation
+        The exact design (internal units).
+    fab : softjax.design.recipe.Fabrication, optional
+        The rounding (default: 0.5 mm, 1 deg).
+
+    Returns
+    -------
+    (Problem, Evaluation, Simulation)
+        The problem with whole-fibre models, the rounded design's Evaluation (NumPy, internal units;
+        ``feasible`` the ``ok`` of every state) and its Simulation (mm, degrees, kPa).
+    """
+    import dataclasses
+
+    import jax
+    import numpy as np
+
+    from softjax.core import units
+    from softjax.design.optimise import compiled
+    from softjax.design.recipe import fabricated
+    from softjax.design.segments import ElastomerModels
+
+    fx = fabricated(pb, ev, fab)
+    models = pb.models
+    if isinstance(models, ElastomerModels) and not models.materials.whole_fibres:
+        mats = dataclasses.replace(models.materials, whole_fibres=True)
+        models = ElastomerModels(mats, models.tube_opts, models.bending_opts)
+    act = dataclasses.replace(
+        pb.actuator, materials=dataclasses.replace(pb.actuator.materials, whole_fibres=True)
+    )
+    pr = dataclasses.replace(pb, actuator=act, models=models)
+    alpha = np.asarray(units.deg_to_rad(fx["alpha_rounded_deg"]))
+    f = compiled(pr, "evaluate_design", lambda: jax.jit(pr.evaluate_design))
+    ev_r = jax.tree_util.tree_map(np.asarray, f(alpha, fx["length_rounded_mm"], np.asarray(ev.pressures)))
+    return pr, ev_r, simulation_of(pr, ev_r)

@@ -17,6 +17,20 @@ Per configuration pressure a segment is summarised by three numbers that the 3-D
 plus ``feasible``: the model's ``ok`` flag (softjax.core.contract): a converged, stable, physically
 admissible equilibrium on the loaded branch, below the segment's limit pressure.
 
+Materials per segment (docs/physics.md section 5.1): every segment is made of the actuator's
+``Materials.elastomer`` unless its :class:`SegmentSpec` names another (``elastomer``). A tube segment's
+wall takes that elastomer's shear modulus from the materials library. A bending segment's model uses
+one effective modulus (section 3.1, the source's mu_bar = 78 kPa fitted for the actuator's elastomer);
+a bending segment of another elastomer E scales it by the ratio of the library moduli,
+``mu_bar(E) = bending_mu_kpa * mu(E) / mu(Materials.elastomer)`` (the fitted correction factor
+mu_bar / mu = 78 / 85 is kept), unless the segment sets its own ``bending_mu_kpa`` (a fit of its own).
+:func:`segment_modulus_kpa` is that rule.
+
+Fibre counts (section 2.1): a family holds ``n = fibre_density sin|alpha|`` fibres, continuous by
+default (differentiable); with ``Materials.whole_fibres`` the models use the whole count
+``round(fibre_density sin|alpha|)`` instead (its fibre volume per unit length ``n pi r_f^2 / sin|alpha|``),
+piecewise smooth in alpha with zero derivative of the count itself (:func:`fibre_count`).
+
 The physics is reached only through :class:`ElastomerModels` (softjax.tube / softjax.bending); tests
 may pass any object with the same three methods (``respond``, ``line_length``, ``bend_pressure``).
 """
@@ -44,7 +58,10 @@ class SegmentSpec:
     kind: one of :data:`KINDS`; name: label (e.g. ``"bend1"``); alpha_deg / length_mm: starting
     values for the design (the length of an extending segment is derived from the link lengths);
     alpha_bounds_deg / length_bounds_mm: bounds (None = the actuator-wide defaults);
-    published_alpha_deg / published_length_mm: a reference design, reported next to the result.
+    published_alpha_deg / published_length_mm: a reference design, reported next to the result;
+    elastomer: library name of the segment's elastomer (None = the actuator's ``Materials.elastomer``);
+    bending_mu_kpa: a bending segment's own effective modulus, kPa (None = scaled from the actuator's,
+    :func:`segment_modulus_kpa`).
     """
 
     kind: str
@@ -55,6 +72,8 @@ class SegmentSpec:
     length_bounds_mm: tuple[float, float] | None = None
     published_alpha_deg: float | None = None
     published_length_mm: float | None = None
+    elastomer: str | None = None
+    bending_mu_kpa: float | None = None
 
     @property
     def families(self) -> int:
@@ -67,9 +86,10 @@ class Materials:
 
     Tube segments: ``elastomer`` (neo-Hookean wall), ``fibre``, inner radius ``Ri_mm``, wall
     ``wall_mm``, effective fibre layer ``fibre_layer_mm``, ``fibre_density`` (fibres per family per
-    sin|alpha|). Bending segments: the fitted effective modulus ``bending_mu_kpa`` (section 3),
-    outer radius ``Ri_mm + wall_mm``, neutral-axis angle ``phi_bar_deg``. Defaults: the thesis
-    values of :mod:`softjax.core.defaults`.
+    sin|alpha|), ``whole_fibres`` (the models use whole fibre counts ``round(fibre_density sin|alpha|)``
+    instead of the continuous count). Bending segments: the fitted effective modulus ``bending_mu_kpa``
+    (section 3) of a bending segment made of ``elastomer``, outer radius ``Ri_mm + wall_mm``,
+    neutral-axis angle ``phi_bar_deg``. Defaults: the thesis values of :mod:`softjax.core.defaults`.
     """
 
     elastomer: str = "Dragon Skin 10"
@@ -80,6 +100,83 @@ class Materials:
     fibre_density: float = defaults.FIBRE_DENSITY
     bending_mu_kpa: float = defaults.BENDING_MU_KPA
     phi_bar_deg: float = defaults.PHI_BAR_DEG
+    whole_fibres: bool = False
+
+
+def elastomer_mu_kpa(name: str) -> float:
+    """Shear modulus (kPa) of a neo-Hookean library elastomer.
+
+    Parameters
+    ----------
+    name : str
+        Library name (:func:`softjax.materials.material_names`), e.g. ``"Smooth-Sil 950"``.
+
+    Returns
+    -------
+    float
+        mu, kPa.
+
+    Raises
+    ------
+    ValueError
+        An unknown name or a material that is not a neo-Hookean elastomer (listing the allowed ones).
+    """
+    from softjax.materials import get_material
+
+    return float(units.mpa_to_kpa(get_material(name, law="neo-hookean").params.mu))
+
+
+def segment_elastomer(materials: Materials, seg: SegmentSpec) -> str:
+    """The elastomer a segment is made of: its own, or the actuator's."""
+    return seg.elastomer if seg.elastomer is not None else materials.elastomer
+
+
+def segment_modulus_kpa(materials: Materials, seg: SegmentSpec) -> float:
+    """The modulus the segment's model uses, kPa (docs/physics.md sections 3.1 and 5.1).
+
+    Parameters
+    ----------
+    materials : Materials
+        The actuator's materials.
+    seg : SegmentSpec
+        The segment.
+
+    Returns
+    -------
+    float
+        Tube segments: mu of the segment's elastomer (library). Bending segments: its own
+        ``bending_mu_kpa`` if set, else ``materials.bending_mu_kpa * mu(elastomer) /
+        mu(materials.elastomer)`` (equal to ``materials.bending_mu_kpa`` for the actuator's elastomer).
+    """
+    name = segment_elastomer(materials, seg)
+    if seg.kind != "bending":
+        return elastomer_mu_kpa(name)
+    if seg.bending_mu_kpa is not None:
+        return float(seg.bending_mu_kpa)
+    if name == materials.elastomer:
+        return float(materials.bending_mu_kpa)
+    return float(materials.bending_mu_kpa) * elastomer_mu_kpa(name) / elastomer_mu_kpa(materials.elastomer)
+
+
+def fibre_count(density, alpha, whole: bool):
+    """Fibres per family, ``density sin|alpha|``, or its nearest whole number when ``whole``.
+
+    Parameters
+    ----------
+    density : float
+        Fibres per family per unit sin|alpha| (the thesis: 13).
+    alpha : array
+        Fibre angle from the hoop direction, rad.
+    whole : bool
+        Round to whole fibres (``jnp.round``: half to even; its derivative is zero).
+
+    Returns
+    -------
+    array
+        Fibres per family (same shape as ``alpha``).
+    """
+    n = density * jnp.abs(jnp.sin(alpha))
+    return jnp.round(n) if whole else n
 
 
 @dataclass(frozen=True)
@@ -182,34 +279,53 @@ class ElastomerModels:
     def __hash__(self):
         return hash(self._key())
 
-    def _params(self, kind, alpha):
-        if kind == "twisting":
-            return self.twist_params._replace(alpha=jnp.reshape(alpha, (1,)))
-        if kind == "bending":
-            return self.bend_params._replace(alpha=jnp.stack([alpha, -alpha]))
-        return self.tube_params._replace(alpha=jnp.stack([alpha, -alpha]))
+    def segment_moduli(self, actuator: Actuator):
+        """Per-segment moduli (MPa, (n_seg,) NumPy) when some segment has its own elastomer or
+        bending modulus (:func:`segment_modulus_kpa`); None when every segment uses the actuator's
+        materials (the base parameters then hold the moduli)."""
+        if all(s.elastomer is None and s.bending_mu_kpa is None for s in actuator.segments):
+            return None
+        kpa = [segment_modulus_kpa(self.materials, s) for s in actuator.segments]
+        return np.asarray(units.kpa_to_mpa(np.asarray(kpa, float)))
 
-    def limit_pressure(self, kind: str, alpha):
+    def _params(self, kind, alpha, mu=None):
+        if kind == "twisting":
+            p = self.twist_params._replace(alpha=jnp.reshape(alpha, (1,)))
+        elif kind == "bending":
+            p = self.bend_params._replace(alpha=jnp.stack([alpha, -alpha]))
+        else:
+            p = self.tube_params._replace(alpha=jnp.stack([alpha, -alpha]))
+        if mu is not None:
+            p = p._replace(mu_limited=mu, mu_extensible=mu) if kind == "bending" else p._replace(mu=mu)
+        if self.materials.whole_fibres:
+            # V_k = n pi r_f^2 / sin|alpha| with the whole count n: density = n / sin|alpha|
+            s = jnp.maximum(jnp.abs(jnp.sin(alpha)), 1e-12)
+            p = p._replace(density=fibre_count(self.materials.fibre_density, alpha, True) / s)
+        return p
+
+    def limit_pressure(self, kind: str, alpha, mu=None):
         """Pressure (MPa) above which a tube segment with fibre angle ``alpha`` (rad) has no answer:
         its first pressure maximum on the loaded branch, or the largest pressure the limit search
-        covered when it found none (:func:`softjax.tube.limit_pressure`). A flag threshold only: no
-        derivatives flow through it. Jittable."""
-        p = jax.lax.stop_gradient(self._params(kind, alpha))
+        covered when it found none (:func:`softjax.tube.limit_pressure`). ``mu``: the segment's wall
+        modulus, MPa (None: the actuator's). A flag threshold only: no derivatives flow through it.
+        Jittable."""
+        p = jax.lax.stop_gradient(self._params(kind, alpha, mu))
         return self._tube.limit_pressure(p, opts=self.tube_opts).load
 
-    def respond(self, kind: str, alpha, pressure) -> Response:
+    def respond(self, kind: str, alpha, pressure, mu=None) -> Response:
         """State of a ``kind`` segment with fibre angle ``alpha`` (rad) at ``pressure`` (MPa).
 
-        ``feasible`` is the model's ``ok``: for a tube segment, converged, stable, admissible and at
-        most its :meth:`limit_pressure`; for a bending segment, ``softjax.bending.solve(...).ok``.
-        Jittable, vmappable; assumes valid input.
+        ``mu``: the segment's modulus, MPa (tube wall, or the bending model's effective modulus;
+        None: the actuator's, :meth:`segment_moduli`). ``feasible`` is the model's ``ok``: for a tube
+        segment, converged, stable, admissible and at most its :meth:`limit_pressure`; for a bending
+        segment, ``softjax.bending.solve(...).ok``. Jittable, vmappable; assumes valid input.
         """
-        p = self._params(kind, alpha)
+        p = self._params(kind, alpha, mu)
         if kind == "bending":
             st = self._bending.solve(p, pressure, opts=self.bending_opts)
             one = jnp.ones_like(st.kappa)
             return Response(one, 0.0 * one, st.kappa, st.ok)
-        st = self._tube.solve(p, pressure, opts=self.tube_opts, p_limit=self.limit_pressure(kind, alpha))
+        st = self._tube.solve(p, pressure, opts=self.tube_opts, p_limit=self.limit_pressure(kind, alpha, mu))
         return Response(st.lambda_z, st.tau, 0.0 * st.lambda_z, st.ok)
 
     def line_length(self, kind: str, alpha, resp: Response, l0, follow: str):
@@ -221,10 +337,18 @@ class ElastomerModels:
             return self._bending.top_line_length(p, resp.kappa, l0)
         return self._bending.bottom_line_length(p, resp.kappa, l0)
 
-    def bend_pressure(self, alpha, kappa):
+    def bend_pressure(self, alpha, kappa, mu=None):
         """Pressure (MPa) at which a bending segment reaches curvature ``kappa`` (rad/mm):
-        the explicit inverse model of section 3."""
-        return self._bending.pressure_of_curvature(self._params("bending", alpha), kappa)
+        the explicit inverse model of section 3. ``mu``: its effective modulus, MPa (None: the
+        actuator's)."""
+        return self._bending.pressure_of_curvature(self._params("bending", alpha, mu), kappa)
+
+
+def moduli(models, actuator: Actuator):
+    """Per-segment moduli (MPa, (n_seg,)) of ``models`` for ``actuator``, or None (every segment uses
+    the models' own; also for stand-in models without ``segment_moduli``)."""
+    f = getattr(models, "segment_moduli", None)
+    return None if f is None else f(actuator)
 
 
 def responses(models, actuator: Actuator, alpha, pressure) -> Response:
@@ -232,12 +356,18 @@ def responses(models, actuator: Actuator, alpha, pressure) -> Response:
     :class:`Response` with fields (n_seg,). Pure JAX; vmap over pressure for configurations.
 
     Segments of the same kind go through one vmapped solve (one traced solve per kind keeps the
-    compiled program small)."""
+    compiled program small); per-segment moduli (:func:`moduli`) are vmapped with the angles."""
     kinds = actuator.kinds
+    mu = moduli(models, actuator)
     out = [None] * len(kinds)
     for kind in dict.fromkeys(kinds):
         idx = [i for i, k in enumerate(kinds) if k == kind]
-        r = jax.vmap(lambda a, k=kind: models.respond(k, a, pressure))(alpha[np.array(idx)])
+        if mu is None:
+            r = jax.vmap(lambda a, k=kind: models.respond(k, a, pressure))(alpha[np.array(idx)])
+        else:
+            r = jax.vmap(lambda a, m, k=kind: models.respond(k, a, pressure, mu=m))(
+                alpha[np.array(idx)], jnp.asarray(mu[np.array(idx)])
+            )
         for j, i in enumerate(idx):
             out[i] = Response(*(jnp.asarray(f[j]) for f in r))
     return Response(

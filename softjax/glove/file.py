@@ -8,13 +8,27 @@ file, the key and the value. designs/glove.toml is the example (allowed ranges i
     schema ("softjax.glove/1", optional), name, description, provenance, definition ("hoop" | "energy")
     [requirements] pressure_limit_kpa (0, 1e4], width_range_mm = [lo, hi] within (0, 100] mm (lo < hi:
                    a finger actuator wider than 100 mm does not fit a hand), max_bending_length_mm
-                   (0, 1000], min_straight_length_mm [0, 1000], balloon_margin (0, 1], shared_width (bool)
+                   (0, 1000] (rule "fixed": required unless every finger gives its own),
+                   min_straight_length_mm [0, 1000], balloon_margin (0, 1], shared_width (bool),
+                   bending_length_rule ("fixed" default | "source"), bend_per_length_deg_per_mm (0, 100]
+                   (required with, and only with, rule "source"), width_samples [3, 2001] (int, default 41:
+                   equally spaced widths sampling omega(W, P_op(W)))
+    [requirement_sets.NAME]  any [requirements] key, plus provenance: a named variant selected with
+                   ``load(path, requirements=NAME)`` (CLI ``--requirements NAME``); its keys replace those
+                   of [requirements], the others are kept
     [textiles]     top, bottom (library names, HGO law), thickness_mm (0, 10] (a textile composite),
                    length_mm (0, 1000] (any: omega = psi/L does not depend on L, docs/physics.md section 4)
     [thumb]        bending_length_mm (0, 1000]
     [fingers.NAME] joint_angles_deg (n, each in (0, 180) deg), link_lengths_mm (n + 1, each in (0, 1000]),
                    joint_names (n distinct strings, default MCP, PIP, DIP), max_bending_length_mm (0, 1000]
-                   (optional per-finger override)
+                   (optional per-finger override) or max_bending_lengths_mm (n, each in (0, 1000]: one per
+                   joint, e.g. the longest MCP segment the hand leaves room for)
+
+Bending-length rules (docs/physics.md section 6): "fixed" takes the largest bending segment over each joint
+from the file and requires omega_req = max_j psi_j / L_max,j of each finger; "source" (thesis B.5) takes the
+bend per unit length at the pressure limit (``bend_per_length_deg_per_mm``) as the requirement and derives
+the largest bending segment, L_max = ceil(largest required angle / omega) in whole mm (per joint name over
+the fingers, and glove-wide); the file's fixed lengths are then not used.
 """
 
 from __future__ import annotations
@@ -30,13 +44,21 @@ SCHEMAS = ("softjax.glove/1",)
 LMAX = defaults.MAX_LENGTH_MM
 TOP = {"schema": Key("str"), "name": Key("str", True), "description": Key("str"),
        "provenance": Key("str"), "definition": Key("str"), "requirements": Key("table", True),
-       "textiles": Key("table"), "thumb": Key("table"), "fingers": Key("table", True)}
+       "textiles": Key("table"), "thumb": Key("table"), "fingers": Key("table", True),
+       "requirement_sets": Key("table")}
 REQUIREMENTS = {"pressure_limit_kpa": Key("num", True, 0.0, 1e4, "kPa", lo_inc=False),
                 "width_range_mm": Key("pair", True, 0.0, 100.0, "mm", lo_inc=False),
-                "max_bending_length_mm": Key("num", True, 0.0, LMAX, "mm", lo_inc=False),
+                "max_bending_length_mm": Key("num", False, 0.0, LMAX, "mm", lo_inc=False),
                 "min_straight_length_mm": Key("num", True, 0.0, LMAX, "mm"),
                 "balloon_margin": Key("num", False, 0.0, 1.0, lo_inc=False),
-                "shared_width": Key("bool")}
+                "shared_width": Key("bool"),
+                "bending_length_rule": Key("str"),
+                "bend_per_length_deg_per_mm": Key("num", False, 0.0, 100.0, "deg/mm", lo_inc=False),
+                "width_samples": Key("int", False, 3, 2001)}
+# a requirement set: any requirements key (none required), and where its numbers come from
+REQUIREMENT_SET = {**{k: Key(*v)._replace(required=False) for k, v in REQUIREMENTS.items()},
+                   "provenance": Key("str"), "description": Key("str")}
+RULES = ("fixed", "source")
 TEXTILES = {"top": Key("str"), "bottom": Key("str"),
             "thickness_mm": Key("num", False, 0.0, 10.0, "mm", lo_inc=False),
             "length_mm": Key("num", False, 0.0, LMAX, "mm", lo_inc=False)}
@@ -44,20 +66,27 @@ THUMB = {"bending_length_mm": Key("num", True, 0.0, LMAX, "mm", lo_inc=False)}
 FINGER = {"joint_angles_deg": Key("list", True, 0.0, 180.0, "deg", lo_inc=False, hi_inc=False),
           "link_lengths_mm": Key("list", True, 0.0, LMAX, "mm", lo_inc=False),
           "joint_names": Key("strlist"),
-          "max_bending_length_mm": Key("num", False, 0.0, LMAX, "mm", lo_inc=False)}
+          "max_bending_length_mm": Key("num", False, 0.0, LMAX, "mm", lo_inc=False),
+          "max_bending_lengths_mm": Key("list", False, 0.0, LMAX, "mm", lo_inc=False)}
 JOINTS = ("MCP", "PIP", "DIP")
 
 
 @dataclass(frozen=True)
 class FingerSpec:
     """One finger: name; joint_angles_deg (n,) at the grasp; link_lengths_mm (n + 1,); joint_names (n,);
-    max_bending_length_mm: the largest bending segment that fits over each of its joints."""
+    max_bending_lengths_mm (n,): the largest bending segment that fits over each of its joints (mm; ()
+    when the file gives none, rule "source")."""
 
     name: str
     joint_angles_deg: tuple
     link_lengths_mm: tuple
     joint_names: tuple
-    max_bending_length_mm: float
+    max_bending_lengths_mm: tuple
+
+    @property
+    def max_bending_length_mm(self):
+        """The largest of :attr:`max_bending_lengths_mm` (mm), None when there are none."""
+        return max(self.max_bending_lengths_mm) if self.max_bending_lengths_mm else None
 
 
 @dataclass(frozen=True)
@@ -70,7 +99,7 @@ class GloveSpec:
     definition: str
     pressure_limit_kpa: float
     width_range_mm: tuple
-    max_bending_length_mm: float
+    max_bending_length_mm: float | None
     min_straight_length_mm: float
     balloon_margin: float
     shared_width: bool
@@ -81,6 +110,11 @@ class GloveSpec:
     thickness_mm: float = defaults.TEXTILE_THICKNESS_MM
     length_mm: float = 30.0
     raw: dict = field(default_factory=dict, repr=False)
+    bending_length_rule: str = "fixed"
+    bend_per_length_deg_per_mm: float | None = None
+    width_samples: int = 41
+    requirement_set: str = "default"
+    requirement_provenance: str = ""
 
 
 def _err(path, key, msg):
@@ -103,17 +137,52 @@ def _finger(path, name, t, default_lmax) -> FingerSpec:
         names = JOINTS[:len(ang)]
     elif not (len(names) == len(ang) and len(set(names)) == len(names)):
         raise _err(path, f"{key}.joint_names", f"must be {len(ang)} distinct strings, got {names!r}")
-    lmax = float(t.get("max_bending_length_mm", default_lmax))
+    if "max_bending_length_mm" in t and "max_bending_lengths_mm" in t:
+        raise _err(path, f"{key}.max_bending_lengths_mm", "and max_bending_length_mm both given; give one "
+                   "(one length per joint, or one for every joint)")
+    if "max_bending_lengths_mm" in t:
+        lmax = tuple(float(x) for x in t["max_bending_lengths_mm"])
+        if len(lmax) != len(ang):
+            raise _err(path, f"{key}.max_bending_lengths_mm",
+                       f"has {len(lmax)} lengths; {len(ang)} joints need {len(ang)}")
+    elif "max_bending_length_mm" in t or default_lmax is not None:
+        lmax = (float(t.get("max_bending_length_mm", default_lmax)),) * len(ang)
+    else:
+        lmax = ()
     return FingerSpec(name, tuple(ang), tuple(links), tuple(names), lmax)
 
 
-def load(path) -> GloveSpec:
+def _requirements(path, d, name):
+    """The [requirements] table with requirement set ``name`` applied: (table, where, provenance), where(key)
+    naming the table a key came from (the set's, for a key missing from both)."""
+    check_keys(path, "requirements", d["requirements"], REQUIREMENTS)
+    sets = d.get("requirement_sets", {})
+    for n, t in sets.items():
+        check_keys(path, f"requirement_sets.{n}", t, REQUIREMENT_SET)
+    r = dict(d["requirements"])
+    if name in (None, "default"):
+        return r, (lambda k: f"requirements.{k}"), ""
+    if name not in sets:
+        avail = ", ".join(["default", *sets]) if sets else "default (the file has no [requirement_sets])"
+        raise _err(path, "requirement_sets", f"has no set {name!r}; available: {avail}")
+    s = sets[name]
+    r.update({k: v for k, v in s.items() if k in REQUIREMENTS})
+    # a key from the set, or missing from both tables: the set's key; else the [requirements] one
+    base = d["requirements"]
+    where = lambda k: f"requirements.{k}" if k in base and k not in s else f"requirement_sets.{name}.{k}"  # noqa: E731
+    return r, where, s.get("provenance", "")
+
+
+def load(path, requirements: str = "default") -> GloveSpec:
     """Parse and validate a glove design file.
 
     Parameters
     ----------
     path : str or os.PathLike
         The glove file (TOML, schema ``"softjax.glove/1"``; keys and ranges in the module docstring).
+    requirements : str
+        ``"default"`` (the [requirements] table) or the name of a ``[requirement_sets.NAME]`` table,
+        whose keys replace those of [requirements].
 
     Returns
     -------
@@ -134,8 +203,18 @@ def load(path) -> GloveSpec:
     definition = d.get("definition", "hoop")
     if definition not in ("hoop", "energy"):
         raise _err(path, "definition", f"= {definition!r}; allowed: hoop, energy")
-    r = d["requirements"]
-    check_keys(path, "requirements", r, REQUIREMENTS)
+    r, where, set_provenance = _requirements(path, d, requirements)
+    rule = r.get("bending_length_rule", "fixed")
+    if rule not in RULES:
+        raise _err(path, where("bending_length_rule"), f"= {rule!r}; allowed: {', '.join(RULES)}")
+    omega = r.get("bend_per_length_deg_per_mm")
+    if rule == "source" and omega is None:
+        raise _err(path, where("bend_per_length_deg_per_mm"), "is missing: bending_length_rule = 'source' "
+                   "takes the bend per unit length at the pressure limit as the requirement")
+    if rule == "fixed" and omega is not None:
+        raise _err(path, where("bend_per_length_deg_per_mm"), f"= {omega!r} is only used with "
+                   "bending_length_rule = 'source' (rule 'fixed' derives it from the maximum bending "
+                   "lengths)")
     lo, hi = (float(x) for x in r["width_range_mm"])
     margin = float(r.get("balloon_margin", 0.95))
     tex = d.get("textiles", {})
@@ -154,13 +233,22 @@ def load(path) -> GloveSpec:
     fingers_t = d["fingers"]
     if not fingers_t:
         raise _err(path, "fingers", "must hold at least one finger table ([fingers.index])")
-    fingers = tuple(_finger(path, n, t, float(r["max_bending_length_mm"])) for n, t in fingers_t.items())
+    lmax = float(r["max_bending_length_mm"]) if "max_bending_length_mm" in r else None
+    fingers = tuple(_finger(path, n, t, lmax) for n, t in fingers_t.items())
+    if rule == "fixed":
+        lacking = [f.name for f in fingers if not f.max_bending_lengths_mm]
+        if lacking:
+            raise _err(path, where("max_bending_length_mm"), "is missing: bending_length_rule = 'fixed' "
+                       f"needs the largest bending segment over the joints (fingers without their own: "
+                       f"{', '.join(lacking)})")
     return GloveSpec(path, d["name"], d.get("description", ""), definition, float(r["pressure_limit_kpa"]),
-                     (lo, hi), float(r["max_bending_length_mm"]), float(r["min_straight_length_mm"]), margin,
+                     (lo, hi), lmax, float(r["min_straight_length_mm"]), margin,
                      bool(r.get("shared_width", True)), fingers, thumb, tex.get("top", "top"),
                      tex.get("bottom", "bottom"),
                      float(tex.get("thickness_mm", defaults.TEXTILE_THICKNESS_MM)),
-                     float(tex.get("length_mm", 30.0)), d)
+                     float(tex.get("length_mm", 30.0)), d, rule,
+                     None if omega is None else float(omega), int(r.get("width_samples", 41)),
+                     requirements or "default", set_provenance)
 
 
 # ------------------------------------------------------------------------------------------------
@@ -195,8 +283,10 @@ def result_dict(design) -> dict:
             "own_width_mm": f.own.width_mm, "own_limited_by": f.own.limited_by,
             "dwidth_dbend_mm_per_deg_per_mm": f.own.dW_domega,
             "dwidth_dpressure_limit_mm_per_kpa": f.own.dW_dplimit,
-            "joints": [{"name": n, "angle_deg": a}
-                       for n, a in zip(f.spec.joint_names, f.spec.joint_angles_deg)],
+            "joints": [{"name": n, "angle_deg": a, "max_bending_length_mm": lm}
+                       for n, a, lm in zip(f.spec.joint_names, f.spec.joint_angles_deg,
+                                           f.max_bending_lengths_mm)],
+            "max_bending_lengths_mm": list(f.max_bending_lengths_mm),
             "link_lengths_mm": list(f.spec.link_lengths_mm),
             "segments": [_seg(s) for s in lay.segments],
             "section6_segments": [_seg(s) for s in lay.raw],
@@ -213,16 +303,29 @@ def result_dict(design) -> dict:
         thumb = {**_op(t.op), "segments": [{"type": "bending", "name": "thumb", "length_mm": t.length_mm,
                                             "bend_deg": t.bend_deg, "joints": []}]}
     om, W, P = design.max_bend
+    c = design.curve
     return {
         "schema": RESULT_SCHEMA, "design_file": spec.path, "name": spec.name, "definition": spec.definition,
         "units": {"length": "mm", "pressure": "kPa", "angle": "deg"},
+        "requirement_set": spec.requirement_set, "requirement_provenance": spec.requirement_provenance,
         "requirements": {"pressure_limit_kpa": spec.pressure_limit_kpa,
                          "width_range_mm": list(spec.width_range_mm),
-                         "max_bending_length_mm": spec.max_bending_length_mm,
+                         "bending_length_rule": design.bending_length_rule,
+                         "bend_per_length_deg_per_mm": spec.bend_per_length_deg_per_mm,
+                         "max_bending_length_mm": design.max_bending_length_mm,
+                         "joint_max_bending_lengths_mm": dict(design.joint_max_lengths_mm),
                          "min_straight_length_mm": spec.min_straight_length_mm,
                          "balloon_margin": spec.balloon_margin,
+                         "width_samples": spec.width_samples,
                          "shared_width": design.shared_width_mm is not None},
         "shared_width_mm": design.shared_width_mm,
         "max_achievable": {"bend_per_length_deg_per_mm": om, "width_mm": W, "pressure_kpa": P},
+        "kink_width_mm": design.kink_mm,
+        # omega(W, P_op(W)) as sampled; bend per unit length null where the state is not ok (no model state)
+        "width_curve": {"width_mm": [s.width_mm for s in c],
+                        "bend_per_length_deg_per_mm": [s.omega_deg_per_mm for s in c],
+                        "operating_pressure_kpa": [s.pressure_kpa for s in c],
+                        "critical_pressure_kpa": [s.critical_pressure_kpa for s in c],
+                        "ok": [s.ok for s in c], "governed_by": [s.governed_by for s in c]},
         "fingers": fingers, "thumb": thumb,
     }

@@ -5,7 +5,10 @@
   point joints), tips marked;
 * :func:`plot_thumb`: the thumb's plain bending actuator at its operating pressure;
 * :func:`plot_overview`: the flat cutting pattern of every actuator (width x segment lengths) and the
-  side views of all of them at pressure.
+  side views of all of them at pressure;
+* :func:`plot_width_curve`: the sampled omega(W, P_op(W)) (deg/mm over mm) with the requirements, the chosen
+  width, the true maximum and the kink, and the pressures P_op, P_crit (kPa); widths whose state is not ok
+  are shaded, never drawn as data.
 
 Call :func:`softjax.plots.use_agg` (or ``matplotlib.use("Agg")``) in scripts and tests first.
 """
@@ -158,5 +161,82 @@ def plot_overview(design):
                 f"P = {op0.pressure_kpa:.0f} kPa")
     ax2.legend(loc="lower left", fontsize=8)
     fig.suptitle(f"{design.spec.name}", fontsize=11)
+    fig.tight_layout()
+    return fig
+
+
+def _not_ok_spans(widths, ok):
+    """(start, end) width intervals (mm) of the runs of not-ok samples: each width belongs to its nearest
+    sample, so a run spans from the midpoint to the ok sample before it to the midpoint to the ok sample
+    after it (or the range's end)."""
+    spans, i, n = [], 0, len(widths)
+    while i < n:
+        if ok[i]:
+            i += 1
+            continue
+        j = i
+        while j + 1 < n and not ok[j + 1]:
+            j += 1
+        a = 0.5 * (widths[i - 1] + widths[i]) if i > 0 else widths[i]
+        b = 0.5 * (widths[j] + widths[j + 1]) if j + 1 < n else widths[j]
+        spans.append((a, b))
+        i = j + 1
+    return spans
+
+
+def plot_width_curve(design):
+    """Figure of the width search of a :class:`softjax.glove.GloveDesign`: omega(W, P_op(W)) (left) and the
+    pressures (right) over the width range."""
+    import matplotlib.pyplot as plt
+
+    c = design.curve
+    W = np.array([s.width_mm for s in c])
+    ok = np.array([s.ok for s in c], bool)
+    om = np.ma.masked_array([s.omega_deg_per_mm if s.ok else 0.0 for s in c], mask=~ok)
+    fig, (ax, axp) = plt.subplots(1, 2, figsize=(12.0, 4.6), gridspec_kw={"width_ratios": [1.35, 1.0]})
+    ax.plot(W, om, "o-", color="k", ms=3.5, lw=1.4, label=r"$\omega(W, P_\mathrm{op}(W))$, ok states",
+            zorder=3)
+    for k, (a, b) in enumerate(_not_ok_spans(W, ok)):
+        for a_ in (ax, axp):
+            a_.axvspan(a, b, color="#bbbbbb", alpha=0.35, lw=0, zorder=0,
+                       label="no ok state (unstable, past ballooning or unconverged)"
+                       if k == 0 and a_ is ax else None)
+    needs = {}
+    for f in design.fingers:
+        needs.setdefault(round(f.required_omega_deg_per_mm, 9), []).append(f.name)
+    colors = ("C0", "C2", "C3", "C4", "C5", "C6")
+    for (need, who), col in zip(sorted(needs.items()), colors * 4):
+        ax.axhline(need, color=col, ls="--", lw=1.0, label=f"required {need:.4g} °/mm ({', '.join(who)})")
+    om_max, W_max, _ = design.max_bend
+    ax.plot(W_max, om_max, "*", color="crimson", ms=13, zorder=5,
+            label=f"maximum {om_max:.4f} °/mm at W = {W_max:.3f} mm")
+    chosen = {}
+    for f in design.fingers:
+        chosen.setdefault(round(f.op.width_mm, 9), (f.op, []))[1].append(f.name)
+    for (_, (op, who)), col in zip(sorted(chosen.items()), ("C1", "C9", "C8", "C7", "C5", "C6") * 4):
+        ax.axvline(op.width_mm, color=col, lw=1.0, alpha=0.8)
+        ax.plot(op.width_mm, op.omega_deg_per_mm, "D", mfc="white", mec=col, mew=1.8, ms=8, zorder=6,
+                label=f"chosen W = {op.width_mm:.3f} mm ({', '.join(who)}): {op.omega_deg_per_mm:.4f} °/mm")
+    for a_ in (ax, axp):
+        if design.kink_mm is not None:
+            a_.axvline(design.kink_mm, color="0.35", ls=":", lw=1.3,
+                       label=f"kink W = {design.kink_mm:.3f} mm (m P_crit = P_limit)" if a_ is ax else None)
+        a_.set_xlabel("width W (mm)")
+        a_.grid(True, lw=0.3, alpha=0.5)
+        a_.set_xlim(W[0] - 0.05 * (W[-1] - W[0]), W[-1] + 0.05 * (W[-1] - W[0]))
+    ax.set_ylabel("bend per unit length ω (°/mm)")
+    spec = design.spec
+    ax.set_title(f"bend at the operating pressure P_op = min({spec.pressure_limit_kpa:g} kPa, "
+                 f"{spec.balloon_margin:g} P_crit), {spec.definition} pressure", fontsize=10)
+    ax.legend(fontsize=7, loc="best", framealpha=0.85)
+    axp.plot(W, [s.critical_pressure_kpa for s in c], "s-", color="C3", ms=3, lw=1.2,
+             label=f"ballooning P_crit ({spec.definition})")
+    P_op = np.ma.masked_array([s.pressure_kpa for s in c], mask=~ok)
+    axp.plot(W, P_op, "o-", color="k", ms=3, lw=1.2, label="operating pressure P_op (ok states)")
+    axp.axhline(spec.pressure_limit_kpa, color="k", ls="--", lw=0.8, label="pressure limit")
+    axp.set_ylabel("pressure (kPa)")
+    axp.set_title("pressures", fontsize=10)
+    axp.legend(fontsize=7, loc="upper right")
+    fig.suptitle(f"{spec.name}: width search (requirements '{spec.requirement_set}')", fontsize=10.5)
     fig.tight_layout()
     return fig

@@ -1,0 +1,193 @@
+"""Motion recordings: sensor positions over time, read from CSV and checked.
+
+A recording is what electromagnetic trackers on the hand give: the position of one sensor at the wrist,
+one at each joint and one at the fingertip, sampled at common times while the hand opens and closes.
+
+File format (CSV, long format, one row per sensor and time; lines starting with ``#`` are comments and
+may precede the header)::
+
+    time_s,sensor,x_mm,y_mm,z_mm
+    0.00,wrist,0.0,0.0,0.0
+    0.00,mcp,89.0,0.0,0.0
+    ...
+
+* ``time_s`` in seconds, positions in mm, in one frame fixed to the hand (the wrist sensor's frame for
+  a real recording): ``x`` along the digit's base direction (wrist towards the fingers), the digit
+  bending in the ``x``-``z`` plane towards ``-z`` when it has no twist. Only the thumb's twist and its
+  first bend use this frame (:mod:`softjax.motion.measures`); a finger's links and angles do not
+  depend on it.
+* sensors are named base to tip; the defaults are :data:`FINGER_SENSORS` for a finger and
+  :data:`THUMB_SENSORS` for a thumb (:data:`DIGITS`), any other names may be passed. Rows of sensors
+  not asked for (another digit of the same recording) are skipped and reported in
+  :attr:`Recording.ignored`.
+* every sensor must be sampled at the same times, each sensor's times strictly increasing in file
+  order (refused otherwise: unsorted, duplicated or mismatched times, a missing sensor, a
+  non-finite value, a malformed row, fewer than :data:`MIN_SAMPLES` samples); every error is a
+  :class:`softjax.core.errors.DesignFileError` naming the file, the line and the value.
+"""
+
+from __future__ import annotations
+
+import csv
+import hashlib
+import math
+from pathlib import Path
+from typing import NamedTuple
+
+import numpy as np
+
+from softjax.core.errors import DesignFileError
+
+__all__ = ["HEADER", "FINGER_SENSORS", "THUMB_SENSORS", "DIGITS", "MIN_SAMPLES", "Recording",
+           "read_csv", "write_csv", "digit_kind"]
+
+HEADER = ("time_s", "sensor", "x_mm", "y_mm", "z_mm")
+FINGER_SENSORS = ("wrist", "mcp", "pip", "dip", "tip")
+THUMB_SENSORS = ("wrist", "mcp", "ip", "tip")
+DIGITS = {"index": FINGER_SENSORS, "middle": FINGER_SENSORS, "ring": FINGER_SENSORS,
+          "little": FINGER_SENSORS, "thumb": THUMB_SENSORS}
+"""Default sensor names, base to tip, of each digit."""
+MIN_SAMPLES = 5
+"""Fewest samples (times) a recording may have."""
+
+
+class Recording(NamedTuple):
+    """Sensor positions over time.
+
+    Attributes
+    ----------
+    time_s : numpy.ndarray (T,)
+        Sample times, s, strictly increasing.
+    sensors : tuple of str (S,)
+        Sensor names, base to tip.
+    points_mm : numpy.ndarray (T, S, 3)
+        Positions, mm.
+    source : str
+        Where it came from (file name), for provenance.
+    sha256 : str
+        SHA-256 of the file's bytes ('' when not read from a file).
+    ignored : tuple of str
+        Sensors present in the file but not asked for (skipped).
+    """
+
+    time_s: np.ndarray
+    sensors: tuple
+    points_mm: np.ndarray
+    source: str = ""
+    sha256: str = ""
+    ignored: tuple = ()
+
+
+def digit_kind(digit: str) -> str:
+    """``"thumb"`` or ``"finger"`` for a digit name of :data:`DIGITS` (ValueError naming the allowed
+    names)."""
+    if digit not in DIGITS:
+        raise ValueError(f"digit '{digit}' is not one of {', '.join(DIGITS)}")
+    return "thumb" if digit == "thumb" else "finger"
+
+
+def _err(path, line, msg):
+    return DesignFileError(f"{path}: line {line}: {msg}")
+
+
+def read_csv(path, sensors=FINGER_SENSORS) -> Recording:
+    """Read and check a recording.
+
+    Parameters
+    ----------
+    path : str or Path
+        CSV file (see the module docstring for the format).
+    sensors : sequence of str
+        Sensor names to read, base to tip (at least 3).
+
+    Returns
+    -------
+    Recording
+        Only the sensors asked for, in the order asked.
+
+    Raises
+    ------
+    DesignFileError
+        Naming the file, the line and the value, for any of the faults of the module docstring.
+    FileNotFoundError
+        The file does not exist.
+    """
+    path = Path(path)
+    sensors = tuple(str(s) for s in sensors)
+    if len(sensors) < 3 or len(set(sensors)) != len(sensors):
+        raise ValueError(f"sensors must be at least 3 distinct names, base to tip; got {', '.join(sensors)}")
+    if path.is_dir():
+        raise DesignFileError(f"{path}: is a folder, not a recording (CSV)")
+    raw = path.read_bytes()
+    try:
+        text = raw.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise DesignFileError(f"{path}: not UTF-8 text (byte {exc.start}): not a CSV recording") from None
+    rows: dict[str, list] = {s: [] for s in sensors}
+    ignored: set[str] = set()
+    header_seen = False
+    for line_no, row in enumerate(csv.reader(text.splitlines()), start=1):
+        if not row or (row[0].lstrip().startswith("#")) or not "".join(row).strip():
+            continue
+        cells = [c.strip() for c in row]
+        if not header_seen:
+            if tuple(c.lower() for c in cells) != HEADER:
+                raise _err(path, line_no, f"header must be '{','.join(HEADER)}', got '{','.join(cells)}'")
+            header_seen = True
+            continue
+        if len(cells) != len(HEADER):
+            raise _err(path, line_no, f"expected {len(HEADER)} fields ({','.join(HEADER)}), got {len(cells)}")
+        name = cells[1]
+        if name not in rows:
+            ignored.add(name)
+            continue
+        vals = []
+        for key, c in zip(("time_s", "x_mm", "y_mm", "z_mm"), (cells[0], *cells[2:])):
+            try:
+                v = float(c)
+            except ValueError:
+                raise _err(path, line_no, f"{key} = '{c}' is not a number") from None
+            if not math.isfinite(v):
+                raise _err(path, line_no, f"{key} = {c} is not finite (sensor '{name}')")
+            vals.append(v)
+        if rows[name] and not vals[0] > rows[name][-1][1][0]:
+            what = "duplicated" if vals[0] == rows[name][-1][1][0] else "unsorted"
+            raise _err(path, line_no, f"{what} time: sensor '{name}' at time_s = {vals[0]:g} after "
+                       f"time_s = {rows[name][-1][1][0]:g} (line {rows[name][-1][0]}); each sensor's times "
+                       "must increase strictly")
+        rows[name].append((line_no, vals))
+    if not header_seen:
+        raise DesignFileError(f"{path}: no header '{','.join(HEADER)}' (empty recording)")
+    missing = [s for s in sensors if not rows[s]]
+    if missing:
+        found = sorted({*ignored, *(s for s in sensors if rows[s])})
+        raise DesignFileError(f"{path}: sensor(s) {', '.join(missing)} missing (the recording has "
+                              f"{', '.join(found) or 'no rows'}; asked for {', '.join(sensors)})")
+    t0 = np.array([v[0] for _, v in rows[sensors[0]]])
+    for s in sensors[1:]:
+        t = np.array([v[0] for _, v in rows[s]])
+        if t.shape != t0.shape or not np.array_equal(t, t0):
+            n = min(len(t), len(t0))
+            k = int(np.argmax(t[:n] != t0[:n])) if np.any(t[:n] != t0[:n]) else n
+            where = (f"at sample {k}: {sensors[0]} {t0[k]:g} s, {s} {t[k]:g} s" if k < n
+                     else f"{sensors[0]} has {len(t0)} samples, {s} {len(t)}")
+            raise DesignFileError(f"{path}: sensors must share their sample times; {where}")
+    if len(t0) < MIN_SAMPLES:
+        raise DesignFileError(f"{path}: {len(t0)} samples; a recording needs at least {MIN_SAMPLES}")
+    pts = np.stack([np.array([v[1:] for _, v in rows[s]]) for s in sensors], axis=1)
+    return Recording(t0, sensors, pts, str(path), hashlib.sha256(raw).hexdigest(), tuple(sorted(ignored)))
+
+
+def write_csv(rec: Recording, path, comments=()) -> Path:
+    """Write a recording in the format of :func:`read_csv` (atomically), with ``#`` comment lines first.
+
+    Positions to 0.001 mm, times to 1e-6 s. Returns the path.
+    """
+    from softjax.io.outputs import write_text
+
+    lines = [f"# {c}" if c else "#" for c in comments] + [",".join(HEADER)]
+    for k, t in enumerate(rec.time_s):
+        for j, s in enumerate(rec.sensors):
+            x, y, z = rec.points_mm[k, j]
+            lines.append(f"{t:.6f},{s},{x:.3f},{y:.3f},{z:.3f}")
+    return write_text(path, "\n".join(lines) + "\n")
