@@ -190,3 +190,44 @@ def test_per_finger_widths_option(spec, design, designer):
     little = next(f for f in per.fingers if f.name == "little")
     assert little.op.width_mm == 10.0 and little.op.omega_deg_per_mm > little.required_omega_deg_per_mm
     assert per.thumb.op.width_mm == 10.0
+
+
+def test_figures_name_every_number_with_its_unit(design):
+    import re
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from softjax.glove import plot as gp
+
+    fig = gp.plot_finger(design.fingers[0])
+    ax = fig.axes[0]
+    texts = [t.get_text() for t in ax.texts] + [c.txt._text.get_text() for c in ax.artists
+                                                 if hasattr(c, "txt")]
+    caption = "\n".join(texts)
+    assert re.search(r"width W = \d+\.\d+ mm", caption) and re.search(r"P_crit = \d+ kPa", caption)
+    assert not re.search(r"\bW \d", caption) and not re.search(r"P_crit \d", caption)
+    if design.fingers[0].layout.closure_mm:
+        assert "tip closure (length added so the tip lands on the target tip)" in caption
+    assert {"MCP", "PIP", "DIP"} <= {t.split()[0] for t in texts if t}
+    assert ax.get_xlabel() == "x (mm)" and ax.get_ylabel() == "y (mm)"
+    labels = [t.get_text() for t in ax.get_legend().get_texts()]
+    drawn = [ln.get_label() for ln in ax.get_lines() if not ln.get_label().startswith("_")]
+    assert set(drawn) <= set(labels) and any("base" in lab for lab in labels)
+    fig2 = gp.plot_width_curve(design)
+    for a in fig2.axes:
+        assert a.get_xlabel() == "width W (mm)" and a.get_ylabel().endswith(("(°/mm)", "(kPa)"))
+    plt.close(fig)
+    plt.close(fig2)
+
+
+def test_progress_lines_cover_the_waits_and_change_nothing(spec, design):
+    lines = []
+    again = glove.design_glove(spec, progress=lines.append)
+    assert [f.op.width_mm for f in again.fingers] == [f.op.width_mm for f in design.fingers]
+    assert any("compiling the textile solves" in ln for ln in lines)
+    assert any("sampling omega(W, P_op(W))" in ln and "widths" in ln for ln in lines)
+    names = {ln.split()[1].rstrip(":") for ln in lines if "narrowest width for" in ln}
+    assert names == {f.name for f in spec.fingers}

@@ -193,6 +193,39 @@ def test_the_lm_stops_within_three_iterations_of_the_rounding_floor(runs):
     assert [h[0] for h in hist] == list(range(1, len(hist) + 1))
     assert len(hist) == rec["optimiser"]["iterations"]
     assert floor_tail(f) <= 3
-    # the log prints an iteration only when something changed: no two progress lines alike
-    prog = [ln.split("objective")[1] for ln in lines if ln.strip().startswith("iter ")]
-    assert len(prog) == len(set(prog)) and len(prog) < len(hist)
+    # the log prints an iteration only when something changed (or as a heartbeat): fewer lines than
+    # iterations, every line with its elapsed time, the compile phase announced and timed
+    prog = [ln for ln in lines if ln.strip().startswith("iter ")]
+    assert len(prog) < len(hist) and all(ln.rstrip().endswith(" s") for ln in prog)
+    assert any("compiling the design program" in ln for ln in lines)
+    assert any(ln.strip().startswith("compiled and evaluated in ") for ln in lines)
+
+
+# ---- the log: a legend once, lines on changes, a heartbeat on waits -----------------------------------
+
+
+def test_the_lm_log_explains_its_columns_and_prints_changes_only():
+    lines = []
+    res = least_squares(rosenbrock, [[-1.2, 1.0], [2.0, 2.0]], verbose=lines.append)
+    for text in ("sum of squared residuals", "accepted k/n = ", "active k = starts still iterating"):
+        assert sum(text in ln for ln in lines) == 1  # the legend of the columns, once
+    prog = [ln for ln in lines if ln.strip().startswith("iter ")]
+    assert prog and len(prog) < len(res.history)  # not every iteration
+    assert all(" s" in ln and "/100" in ln for ln in prog)  # elapsed time, iteration of the limit
+    assert sum("stopped:" in ln for ln in lines) == 2  # each start's outcome once
+
+
+def test_heartbeat_reports_a_long_wait_and_is_silent_when_quiet():
+    import time
+
+    from softjax.core.optim import Heartbeat
+
+    lines = []
+    with Heartbeat(lines.append, "compiling the program", "compiled in {s:.1f} s", every=0.05,
+                   short="compiling"):
+        time.sleep(0.3)
+    assert lines[0] == "  compiling the program ..." and lines[-1].startswith("  compiled in 0.")
+    assert any(ln.strip().startswith("... compiling, ") for ln in lines[1:-1])
+    with Heartbeat(None, "x", "y", every=0.01) as hb:
+        time.sleep(0.05)
+    assert hb.elapsed >= 0.05

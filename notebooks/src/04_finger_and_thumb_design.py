@@ -42,7 +42,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 import softjax  # noqa: F401  (enables float64)
-from softjax.design import chain, designfile, recipe, targets
+from softjax.design import designfile, recipe, targets
 from softjax.design.run import design as run_design
 from softjax.design.segments import ElastomerModels
 
@@ -95,67 +95,37 @@ def print_recipe(rec):
 print_recipe(rec)
 
 # %% [markdown]
-# ## 3. The 3-D configurations
+# ## 3. The configurations
 #
-# The followed line of the designed actuator at each configuration pressure (solid) with its joints at
-# the middles of the bending segments (squares). Since the targets were generated from the published
-# design, the exact target shape is that design's line at the target pressures (`targets.simulate`;
-# dashed, joints as open circles). `chain.polyline` samples a line from the segment lengths and angles.
+# `recipe.figures` draws what `softjax design` writes (`configurations_2d.png`, `configurations_3d.png`,
+# `errors.png`). Since the targets were generated from the published design, the exact target shape is
+# that design's line at the target pressures (`targets.simulate`), passed as `reference`: it is drawn as
+# a broad pale band with its joints as open circles, and the designed line as a thin line of the same
+# colour on top, with its joints as dots. A design that meets its targets lies inside the bands with its
+# dots inside the circles; a miss leaves the band. (Without `reference`, as in the CLI, the target is
+# drawn from its link lengths along the line, bend and twist angles; for this design the two coincide.)
 
 
 # %%
-def line_of(act, sim, c):
-    return chain.polyline(act, sim.ell_mm[c], np.radians(sim.psi_deg[c]), np.radians(sim.theta_deg[c]))
-
-
-def plot_configurations(design_file, models, pb, sim, title):
-    act, tg = pb.actuator, pb.targets
+def plot_configurations(design_file, models, pb, sim, which="configurations_2d.png"):
     alpha_pub, len_pub = targets.published(design_file.actuator)
-    ref = targets.simulate(models, design_file.actuator, alpha_pub, len_pub, tg.pressures_kpa)
-    colors = plt.cm.viridis(np.linspace(0.0, 0.85, tg.n))
-    curves = [line_of(act, sim, c) for c in range(tg.n)]
-    refs = [line_of(design_file.actuator, ref, c) for c in range(tg.n)]
-    fig = plt.figure(figsize=(14, 4.8), layout="constrained")
-    gs = fig.add_gridspec(1, 3, width_ratios=[1.25, 1, 1])
-    ax3 = fig.add_subplot(gs[0], projection="3d")
-    views = [fig.add_subplot(gs[1]), fig.add_subplot(gs[2])]
-    for c in range(tg.n):
-        lab = f"{sim.pressures_kpa[c]:.1f} kPa (target {tg.pressures_kpa[c]:g})"
-        J, Jr = np.asarray(sim.pose.joints[c]), np.asarray(ref.pose.joints[c])
-        ax3.plot(*curves[c].T, color=colors[c], lw=2.5, label=lab)
-        ax3.plot(*refs[c].T, "--", color="k", lw=0.9)
-        ax3.plot(*J.T, "ks", ms=3)
-        for ax, (i, j) in zip(views, ((0, 2), (0, 1))):
-            ax.plot(curves[c][:, i], curves[c][:, j], color=colors[c], lw=3, alpha=0.8, label=lab)
-            ax.plot(refs[c][:, i], refs[c][:, j], "--", color="k", lw=0.9)
-            ax.plot(J[:, i], J[:, j], "ks", ms=4)
-            ax.plot(Jr[:, i], Jr[:, j], "o", mfc="none", mec="r", ms=8)
-    pts = np.vstack(curves + refs)
-    mid, r = 0.5 * (pts.max(0) + pts.min(0)), 0.5 * np.max(pts.max(0) - pts.min(0))
-    ax3.set(xlim=(mid[0] - r, mid[0] + r), ylim=(mid[1] - r, mid[1] + r), zlim=(mid[2] - r, mid[2] + r),
-            xlabel="x [mm]", ylabel="y [mm]", zlabel="z [mm]")
-    ax3.set_box_aspect((1, 1, 1))
-    ax3.view_init(elev=20, azim=-60)
-    ax3.legend(fontsize=7, loc="upper left")
-    ax3.set_title("3-D: designed line (solid), joints (■); target (dashed)", fontsize=9)
-    for ax, name, yl in zip(views, ("side view (x–z)", "top view (x–y)"), ("z [mm]", "y [mm]")):
-        ax.set_aspect("equal", adjustable="datalim")
-        ax.grid(alpha=0.3)
-        ax.set(xlabel="x [mm]", ylabel=yl, title=name + ": target joints ○")
-    views[0].legend(fontsize=7, loc="lower left")
-    fig.suptitle(title)
-    return fig
+    ref = targets.simulate(models, design_file.actuator, alpha_pub, len_pub, pb.targets.pressures_kpa)
+    figs = dict(recipe.figures(pb, sim, reference=ref, title=design_file.name))
+    for name, f in figs.items():
+        if name != which:
+            plt.close(f)
+    return figs[which]
 
 
-fig = plot_configurations(index, models, pb, sim,
-                          "Index-finger actuator: top line at the 4 configuration pressures")
+fig = plot_configurations(index, models, pb, sim)
 plt.show()
 
 # %% [markdown]
-# The actuator starts along +x and curls towards −z (the finger closes); all motion is in the x–z plane
-# (the top view is a straight line) because the index actuator has no twisting segment. At every pressure
-# the designed line lies on the target line and its joints (■) sit in the target joints (○): the
-# optimiser has recovered the published design (table above) from the source's initial guess.
+# The actuator starts along +x and curls towards −z (the finger closes). The index actuator has no
+# twisting segment, so all motion is in the x–z plane and the figure shows one side view. At every
+# pressure the designed line lies inside the target band and its joints (dots) sit in the target joints
+# (circles) of MCP, PIP and DIP: the optimiser has recovered the published design (table above) from the
+# source's initial guess.
 #
 # ## 4. The thumb: a twist turns the bending plane
 #
@@ -175,13 +145,16 @@ rec_t = recipe.build(pb_t, thumb, ev_t, sim_t, res_t, "default", softjax.__versi
 print_recipe(rec_t)
 
 # %%
-fig = plot_configurations(thumb, models_t, pb_t, sim_t,
-                          "Thumb actuator: top line at the 4 configuration pressures")
+fig = plot_configurations(thumb, models_t, pb_t, sim_t)
+plt.show()
+fig = plot_configurations(thumb, models_t, pb_t, sim_t, "configurations_3d.png")
 plt.show()
 
 # %% [markdown]
 # The twisting segment at the base turns the whole chain about x as pressure rises, so the later bends
-# leave the x–z plane (top view) — the out-of-plane motion a thumb needs to oppose the fingers. After
+# leave the x–z plane: the figure has a side view and a top view (x–y), and the 3-D view shows the
+# twisted bending planes — the out-of-plane motion a thumb needs to oppose the fingers. The joints are
+# named after the design file's bending segments (CMC, MCP, IP). After
 # one start and 40 iterations the optimiser has not fully converged (objective ≈ 3e-3 against 1e-4 for
 # the index): the twisting segment is still ≈ 1 mm short of the published 25 mm, although every link,
 # bend and twist already matches its target to better than 0.03 mm / 0.03°. The full run of the CLI

@@ -121,7 +121,11 @@ print(f"\ngoverning finger: {gov.name} ({gov.governing_joint}); sensitivities of
 # ## 3. The actuators
 #
 # The cutting pattern of every actuator (flat, width × segment lengths) and their side views at the
-# operating pressure; then the index finger over its target skeleton, and the thumb.
+# operating pressure; then the index finger over its target skeleton (grey band, joints MCP, PIP, DIP
+# with their bend angles), and the thumb. The finger's caption names every number: the width W (mm), the
+# operating pressure P and the ballooning pressure P_crit (kPa), the bend per length ω (°/mm), the
+# dropped straight segment and the *tip closure*: the lengths added to (or, negative, taken from) the
+# straight segments next to the merged bend so that the tip lands exactly on the target tip.
 
 # %%
 fig = glove_plot.plot_overview(design)

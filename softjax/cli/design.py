@@ -7,8 +7,10 @@ DIR/fabrication.png and DIR/fabrication.svg (softjax/design/drawing.py) and DIR/
 DIR/configurations_2d.png, DIR/errors.png (``--whole-fibres``: design with whole fibre
 counts); ``"pipe_crawler"`` (designs/pipe_crawler.toml) designs every
 crawler segment on its own and writes DIR/recipe.json (schema ``softjax.pipe_crawler/1``,
-softjax/design/pipe_crawler_report.py) and DIR/crawler.png. Prints the optimiser's progress per
-iteration. A pipe crawler whose segments miss a requirement is reported (segment, needed, achieved),
+softjax/design/pipe_crawler_report.py) and DIR/crawler.png. Prints progress on every wait (compiling
+the design program, the optimiser's log with a legend of its columns, a line when something changes or
+every 2 s, evaluating the rounded recipe, drawing, writing; each with the elapsed time); ``--quiet``
+silences it. A pipe crawler whose segments miss a requirement is reported (segment, needed, achieved),
 written with ``requirements_met = false``, and the command exits with status 1.
 
 The last line states the optimiser's outcome (``RESULT: converged (relative change 3e-13 < 1e-10) after
@@ -71,7 +73,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--no-plots", action="store_true",
                         help="write recipe.json only (no PNG, no fabrication drawing)")
-    parser.add_argument("--quiet", action="store_true", help="no per-iteration progress")
+    parser.add_argument("--quiet", action="store_true",
+                        help="no progress lines (compiling, the optimiser's log, evaluating, drawing, "
+                             "writing); the summary and the RESULT line are still printed")
 
 
 def run(args) -> int:
@@ -159,9 +163,15 @@ def run_crawler(args) -> int:
     return 1 if bad or rec["failures"] else 0
 
 
+def _say(line: str) -> None:
+    """A progress line, flushed at once (the CLI's ``verbose``)."""
+    print(line, flush=True)
+
+
 def run_actuator(args) -> int:
     t0 = time.perf_counter()
     from softjax import __version__
+    from softjax.core.optim import Heartbeat
     from softjax.design import designfile, drawing, recipe
     from softjax.design.run import design, evaluate_rounded
     from softjax.design.segments import ElastomerModels
@@ -172,10 +182,10 @@ def run_actuator(args) -> int:
     if getattr(args, "whole_fibres", None):
         df = df.with_whole_fibres(True)
     models = ElastomerModels(df.actuator.materials)
-    say = None if args.quiet else print
+    say = None if args.quiet else _say
     print(
         f"softjax design: {df.name} ({args.file}), targets '{args.targets}', follow "
-        f"{args.follow or df.actuator.follow}; compiling the objective and its Jacobian ..."
+        f"{args.follow or df.actuator.follow}", flush=True
     )
     pb, ev, sim, res = design(
         df,
@@ -188,11 +198,19 @@ def run_actuator(args) -> int:
         args.max_iter,
         verbose=say,
     )
-    rounded = evaluate_rounded(pb, ev, df.fabrication)
+    with Heartbeat(say, "evaluating the rounded recipe (whole fibres) at the design pressures",
+                   "rounded recipe evaluated in {s:.1f} s", short="evaluating"):
+        rounded = evaluate_rounded(pb, ev, df.fabrication)
     total = time.perf_counter() - t0
     rec = recipe.build(pb, df, ev, sim, res, args.targets, __version__, total, rounded=rounded)
-    figs = [] if args.no_plots else recipe.figures(pb, sim)
-    with OutputSet(args.out) as tmp:
+    figs = []
+    if not args.no_plots:
+        with Heartbeat(say, "drawing the figures", "figures drawn in {s:.1f} s", short="drawing"):
+            figs = recipe.figures(pb, sim, title=df.name)
+    n_files = 1 + (0 if args.no_plots else 2 + len(figs))
+    with Heartbeat(say, f"writing {n_files} file(s) to {args.out}", "written in {s:.1f} s",
+                   short="writing"), \
+            OutputSet(args.out) as tmp:
         written(write_json(rec, tmp / "recipe.json"))
         pngs = [] if args.no_plots else [written(p) for p in drawing.save(rec, tmp)]
         pngs += save_figures(figs, tmp, recipe.DPI)

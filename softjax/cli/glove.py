@@ -5,7 +5,9 @@ type and length, dropped segments, maximum bending length per joint; the sampled
 schema ``softjax.glove-result/1``, see :mod:`softjax.glove.file` and the README), DIR/<finger>.png per
 finger (and thumb.png), DIR/width_curve.png (omega(W, P_op(W)) with the requirements, the chosen width,
 the maximum and the kink) and DIR/overview.png. ``--requirements NAME`` (alias ``--targets``, as for the
-elastomer design files) selects a ``[requirement_sets.NAME]`` table of the glove file.
+elastomer design files) selects a ``[requirement_sets.NAME]`` table of the glove file. Progress on every
+wait (compiling, sampling the width curve with the time left, refining its maximum, each finger,
+drawing, writing) with elapsed times; ``--quiet`` silences it.
 
 ``--out`` and the glove file are checked before any work; DIR is written as one complete set
 (:class:`softjax.io.outputs.OutputSet`): an interrupted or failed run leaves the previous set, or
@@ -35,6 +37,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="requirement set: 'default' ([requirements]) or a name under [requirement_sets] "
                              "(e.g. source)")
     parser.add_argument("--no-plots", action="store_true", help="write glove.json only")
+    parser.add_argument("--quiet", action="store_true",
+                        help="no progress lines (compiling, sampling, refining, drawing, writing); the "
+                             "summary is still printed")
 
 
 def run(args) -> int:
@@ -42,6 +47,7 @@ def run(args) -> int:
     out = check_out(args.out, ("glove.json", "*.png"))
     check_input_file(args.file, "glove file")
     from softjax import glove
+    from softjax.core.optim import Heartbeat
     from softjax.glove import file as glove_file
     from softjax.io import jsonio as _io
     from softjax.io.outputs import OutputSet
@@ -52,7 +58,8 @@ def run(args) -> int:
          f"limit {spec.pressure_limit_kpa:g} kPa, width {spec.width_range_mm[0]:g}-"
          f"{spec.width_range_mm[1]:g} mm, requirements '{spec.requirement_set}', bending-length rule "
          f"'{spec.bending_length_rule}', margin {spec.balloon_margin:g})")
-    design = glove.design_glove(spec, shared_width=args.shared)
+    say = None if getattr(args, "quiet", False) else note
+    design = glove.design_glove(spec, shared_width=args.shared, progress=say)
     om_max, W_max, P_max = design.max_bend
     note(f"  omega(W, P_op) peaks at {om_max:.4f} deg/mm (W {W_max:.4f} mm, {P_max:.1f} kPa); kink "
          f"{design.kink_mm:.4f} mm; {sum(s.ok for s in design.curve)}/{len(design.curve)} sampled widths ok")
@@ -77,12 +84,14 @@ def run(args) -> int:
         from softjax.plots import use_agg
 
         use_agg()
-        figs = [(f"{f.name}.png", glove_plot.plot_finger(f)) for f in design.fingers]
-        if design.thumb is not None:
-            figs.append(("thumb.png", glove_plot.plot_thumb(design.thumb)))
-        figs.append(("width_curve.png", glove_plot.plot_width_curve(design)))
-        figs.append(("overview.png", glove_plot.plot_overview(design)))
-    with OutputSet(out) as tmp:
+        with Heartbeat(say, "drawing the figures", "figures drawn in {s:.1f} s", short="drawing"):
+            figs = [(f"{f.name}.png", glove_plot.plot_finger(f)) for f in design.fingers]
+            if design.thumb is not None:
+                figs.append(("thumb.png", glove_plot.plot_thumb(design.thumb)))
+            figs.append(("width_curve.png", glove_plot.plot_width_curve(design)))
+            figs.append(("overview.png", glove_plot.plot_overview(design)))
+    with Heartbeat(say, f"writing {1 + len(figs)} file(s) to {out}", None, short="writing"), \
+            OutputSet(out) as tmp:
         names = [written(_io.write_json(result, tmp / "glove.json")).name]
         names += [p.name for p in save_figures(figs, tmp, DPI)]
     note(f"wrote {', '.join(names)} to {out} ({time.perf_counter() - t0:.1f} s)")

@@ -13,6 +13,7 @@ so replacing it is a one-file change.
 
 from __future__ import annotations
 
+import threading
 import time
 import warnings
 from collections.abc import Callable
@@ -31,6 +32,53 @@ def _jaxopt():
         warnings.simplefilter("ignore", FutureWarning)
         import jaxopt
     return jaxopt
+
+class Heartbeat:
+    """Progress on a wait: ``with Heartbeat(say, "compiling the design program"):``.
+
+    Prints ``what ...`` on entry, then ``  ... short, 4 s`` every ``every`` seconds (from a daemon
+    thread) while the block runs, and ``done`` (with ``{s}`` the elapsed seconds, e.g.
+    ``"compiled in {s:.1f} s"``) on a normal exit. Silent when ``say`` is None. ``elapsed`` is the time
+    spent in the block. No effect on what the block computes.
+    """
+
+    def __init__(self, say: Callable | None, what: str, done: str | None = None, every: float = 4.0,
+                 indent: str = "  ", short: str = "still working"):
+        self.say, self.what, self.done, self.every, self.indent = say, what, done, float(every), indent
+        self.short = short
+        self.elapsed = 0.0
+        self._stop = threading.Event()
+        self._thread = None
+
+    def _tick(self):
+        while not self._stop.wait(self.every):
+            self.say(f"{self.indent}  ... {self.short}, {time.perf_counter() - self._t0:.0f} s")
+
+    def __enter__(self):
+        self._t0 = time.perf_counter()
+        if self.say is not None:
+            self.say(f"{self.indent}{self.what} ...")
+            self._thread = threading.Thread(target=self._tick, daemon=True)
+            self._thread.start()
+        return self
+
+    def __exit__(self, exc_type, exc, tb):
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join()
+        self.elapsed = time.perf_counter() - self._t0
+        if self.say is not None and exc_type is None and self.done:
+            self.say(f"{self.indent}{self.done.format(s=self.elapsed)}")
+        return False
+
+
+LOG_LEGEND = (
+    "log: a line when the best objective falls by more than {rel:.0%}, when the number of active starts "
+    "changes, or every {every:g} s\n"
+    "  columns: iter = iteration/limit; objective = sum of squared residuals (best start);\n"
+    "           |grad| = its gradient norm; accepted k/n = starts whose last step was accepted;\n"
+    "           active k = starts still iterating; s = elapsed time")
+"""The column legend the Levenberg-Marquardt log prints once (``verbose`` of :func:`least_squares`)."""
 
 STOP_REASONS = ("f_abs", "ftol", "gtol", "xtol", "stalled", "max_iter", "nonfinite")
 """Why a start of :func:`least_squares` stopped (``OptResult.stopped_by``, the test that fired first); the
@@ -284,9 +332,10 @@ def least_squares(
         A compiled ``(U, args) -> (J, r)`` from :func:`residual_and_jacobian` to reuse (built here from
         ``residual_fun`` otherwise).
     verbose : callable, optional
-        Called with a progress line (e.g. ``print``) at every iteration where the best objective or
-        the number of active starts changed, and once per start when it stops (its outcome); None:
-        silent.
+        Called with progress lines (e.g. ``print``): once a legend of the columns (:data:`LOG_LEGEND`),
+        then a line at an iteration where the best objective fell by more than 10 % since the last line or the
+        number of active starts changed, or at least every 2 s (a heartbeat), and once per start when it
+        stops (its outcome); None: silent. Logging only: the iterations are the same either way.
     infeasible : callable, optional
         ``r (S, m) ndarray -> (S,) int``: the number of infeasible (penalised) configurations in each
         start's residuals, 0 when feasible. None: every point counts as feasible.
@@ -318,7 +367,10 @@ def least_squares(
     evals = S
     history = []
     f_hist = [f.copy()]
-    shown = None  # (best objective, active starts) of the last progress line
+    shown, t_shown = None, t0  # (best objective, active starts) of the last progress line, and when
+    if verbose is not None:
+        for line in LOG_LEGEND.format(rel=_LOG_REL, every=_LOG_EVERY_S).splitlines():
+            verbose("  " + line)
     it = 0
     for it in range(1, max_iter + 1):
         active = ~done
@@ -361,10 +413,12 @@ def least_squares(
         history.append((it, float(f[b]), float(gn[b])))
         if verbose is not None:
             now = (float(f[b]), int((~done).sum()))
-            if now != shown:
-                verbose(f"  iter {it:3d}  objective {f[b]:.6e}  |grad| {gn[b]:.3e}  "
-                        f"accepted {int(acc.sum())}/{S}  active {now[1]}")
-                shown = now
+            tick = time.perf_counter()
+            if (shown is None or now[1] != shown[1] or now[0] < shown[0] * (1.0 - _LOG_REL)
+                    or tick - t_shown >= _LOG_EVERY_S or np.all(done)):
+                verbose(f"  iter {it:3d}/{max_iter}  objective {f[b]:.6e}  |grad| {gn[b]:.2e}  "
+                        f"accepted {int(acc.sum())}/{S}  active {now[1]}  {tick - t0:6.1f} s")
+                shown, t_shown = now, tick
             for s in np.flatnonzero(active & done):
                 verbose(f"  start {s} stopped: " + _describe_lm(reason[s], it, f[s], gn[s], relchg[s], 0,
                                                                   ftol, gtol, xtol, f_abs, max_iter))
@@ -388,6 +442,10 @@ def least_squares(
     converged = np.array([x == "converged" for x in status])
     return OptResult(U, f, gn, it, evals, history, time.perf_counter() - t0, "lm", int(np.argmin(f)),
                      converged, stopped, status, criterion, relchg, stop_it, message, np.array(f_hist))
+
+
+_LOG_REL = 0.1  # a new best objective is logged when it falls by more than this, relative
+_LOG_EVERY_S = 2.0  # ... and at least this often (s)
 
 
 def _lm_status(reason: str, n_infeasible: int) -> str:

@@ -26,7 +26,8 @@ Measures, decided here (and used by the objective):
 
 Chord distances between joints are reported by :func:`forward` as well. Every chain drawn or measured
 here is a walk of :func:`walk` (the one walker): :func:`forward` (the segments), :func:`polyline` (the
-segments with sub-divided arcs, for plots) and :func:`skeleton` (the stick figure of a set of measures).
+segments with sub-divided arcs, for plots), :func:`skeleton` (the stick figure of a set of measures) and
+:func:`measured_line` (a set of target measures drawn the way they are defined: arcs along the line).
 """
 
 from __future__ import annotations
@@ -256,3 +257,96 @@ def skeleton(links, bends_deg, twists_deg, first_link: str) -> np.ndarray:
     keep = [0] + [j + 1 for j, kind in enumerate(kinds) if kind == "straight"]
     pts = pts[keep]
     return pts[1:] if first_link == "first_joint" else pts
+
+
+def measured_pieces(actuator: Actuator, ell_mm, links_mm, bends_deg, twists_deg):
+    """The pieces of a chain whose measures are given, built the way the measures are defined (eager).
+
+    Every joint is an arc of the line of the given bending segment's line length ``ell_mm[j]`` (usually
+    an achieved design's) and of the measured bend angle; the straight piece between two joints is
+    the link length less half of each arc, and it turns the frame by the twist increment between the
+    joints. The first link starts at the base (``first_link = "base"``) or at the first joint; in the
+    latter case the chain before the first joint is one straight piece of the segments' total line
+    length ``sum(ell_mm[:j0])`` turning by the twist at the first joint. So a design whose measures
+    equal the given ones walks exactly the same line (:func:`walk`), and a design that misses them
+    walks visibly elsewhere.
+
+    Parameters
+    ----------
+    actuator : Actuator
+        The segment layout (kinds, joints, first_link).
+    ell_mm : array (n_seg,)
+        Line lengths per segment, mm (only the bending segments' and, for ``"first_joint"``, those
+        before the first joint are used).
+    links_mm : array (n_links,)
+        Link lengths, mm.
+    bends_deg, twists_deg : array (n_joints,)
+        Bend angles and accumulated twists before the joints, degrees (twists None: zero).
+
+    Returns
+    -------
+    kinds : tuple of str
+        ``"straight"`` or ``"bending"`` per piece.
+    ell, psi, theta : numpy.ndarray (k,)
+        Piece lengths (mm), bends and end twists (rad), as :func:`walk` takes them.
+    arcs : list of int
+        Index of each joint's arc among the pieces.
+    """
+    ell = np.asarray(ell_mm, float)
+    L = [float(v) for v in links_mm]
+    B = [float(units.deg_to_rad(v)) for v in bends_deg]
+    T = [0.0] * len(B) if twists_deg is None else [float(units.deg_to_rad(v)) for v in twists_deg]
+    j = list(actuator.joints)
+    kinds, e, s, t, arcs = [], [], [], [], []
+
+    def add(kind, length, psi=0.0, theta=0.0):
+        kinds.append(kind)
+        e.append(float(length))
+        s.append(float(psi))
+        t.append(float(theta))
+
+    if actuator.first_link == "base":
+        add("straight", L[0] - 0.5 * ell[j[0]], theta=T[0])
+        between = L[1:-1]
+    else:
+        add("straight", float(np.sum(ell[: j[0]])), theta=T[0])
+        between = L[:-1]
+    for k, seg in enumerate(j):
+        arcs.append(len(kinds))
+        add("bending", ell[seg], B[k])
+        if k + 1 < len(j):
+            add("straight", between[k] - 0.5 * ell[seg] - 0.5 * ell[j[k + 1]], theta=T[k + 1] - T[k])
+    add("straight", L[-1] - 0.5 * ell[j[-1]])
+    return tuple(kinds), np.array(e), np.array(s), np.array(t), arcs
+
+
+def measured_line(actuator: Actuator, ell_mm, links_mm, bends_deg, twists_deg, n_arc: int = 16):
+    """Points and joints of :func:`measured_pieces` for plotting (eager).
+
+    Parameters
+    ----------
+    actuator, ell_mm, links_mm, bends_deg, twists_deg
+        As in :func:`measured_pieces` (mm, degrees).
+    n_arc : int
+        Sub-arcs per joint arc.
+
+    Returns
+    -------
+    line : numpy.ndarray (m, 3)
+        Points along the line, mm.
+    joints : numpy.ndarray (n_joints, 3)
+        The middles of the joint arcs, mm (where :func:`forward` puts a design's joints).
+    """
+    kinds, e, s, t, arcs = measured_pieces(actuator, ell_mm, links_mm, bends_deg, twists_deg)
+    pts, frames = walk(kinds, jnp.asarray(e), jnp.asarray(s), jnp.asarray(t))
+    pts, frames = np.asarray(pts), np.asarray(frames)
+    joints = np.stack([pts[i] + frames[i] @ np.asarray(_arc_offset(e[i] / 2.0, s[i] / 2.0)) for i in arcs])
+    fk, fe, fs, ft = [], [], [], []
+    for kind, a, b, c in zip(kinds, e, s, t):
+        m = n_arc if kind == "bending" else 1
+        fk += [kind] * m
+        fe += [a / m] * m
+        fs += [b / m] * m
+        ft += [c / m] * m
+    line = np.asarray(walk(tuple(fk), jnp.asarray(fe), jnp.asarray(fs), jnp.asarray(ft))[0])
+    return line, joints

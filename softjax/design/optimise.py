@@ -30,7 +30,14 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from softjax.core.optim import OptResult, describe, least_squares, minimize_bounded, residual_and_jacobian
+from softjax.core.optim import (
+    Heartbeat,
+    OptResult,
+    describe,
+    least_squares,
+    minimize_bounded,
+    residual_and_jacobian,
+)
 from softjax.core.transforms import to_bounded
 
 OptimiseResult = OptResult
@@ -130,7 +137,20 @@ def levenberg_marquardt(problem, U0, max_iter: int = 100, verbose: Callable | No
         ``method = "lm"``, with ``status``, ``criterion``, ``message`` per start.
     """
     fun = fun or _res_and_jac(problem)
-    return least_squares(None, U0, max_iter=max_iter, jacobian=lambda U, args: fun(U), verbose=verbose,
+    first = [True]
+
+    def jacobian(U, args):
+        if not first[0]:
+            return fun(U)
+        first[0] = False  # the first call compiles the program (or loads it from JAX's cache)
+        S = len(np.atleast_2d(U))
+        with Heartbeat(verbose, "compiling the design program (first run; cached afterwards) and "
+                       f"evaluating {S} start(s)", "compiled and evaluated in {s:.1f} s", short="compiling"):
+            return jax.block_until_ready(fun(U))
+
+    if verbose is not None:
+        verbose(f"  Levenberg-Marquardt, {len(np.atleast_2d(U0))} start(s), at most {max_iter} iterations")
+    return least_squares(None, U0, max_iter=max_iter, jacobian=jacobian, verbose=verbose,
                          infeasible=getattr(problem, "infeasible_configurations", None), **tolerances)
 
 
@@ -207,7 +227,10 @@ def lbfgsb(problem, U0, max_iter: int = 500, tol: float = 1e-9, verbose: Callabl
     for k, u0 in enumerate(np.atleast_2d(np.asarray(U0, float))):
         s0 = (np.asarray(to_bounded(V, jnp.asarray(u0))) - offset) / scale
         seen.clear()
-        res, pgn = run(jnp.asarray(s0))
+        what = (f"L-BFGS-B start {k}: compiling (first run; cached afterwards) and iterating" if k == 0
+                else f"L-BFGS-B start {k}: iterating")
+        with Heartbeat(verbose, what, None, short="iterating"):
+            res, pgn = jax.block_until_ready(run(jnp.asarray(s0)))
         x = offset + scale * np.asarray(res.params)
         U.append(np.asarray(to_unconstrained(V, x, margin=0.0)))
         val.append(float(res.value))
@@ -229,7 +252,7 @@ def lbfgsb(problem, U0, max_iter: int = 500, tol: float = 1e-9, verbose: Callabl
         msg.append(describe(st, c, its[-1], val[-1], gn[-1], rel[-1], t, n_inf))
         history.append((its[-1], val[-1], gn[-1]))
         if verbose is not None:
-            verbose(f"  L-BFGS-B start {k}: {msg[-1]}")
+            verbose(f"  L-BFGS-B start {k}: {msg[-1]} ({time.perf_counter() - t0:.1f} s)")
     val = np.array(val)
     return OptResult(
         np.array(U), val, np.array(gn), max(its), evals[0], history, time.perf_counter() - t0, "lbfgsb",

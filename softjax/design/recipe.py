@@ -1,9 +1,10 @@
 """recipe.json and the PNG plots of a finished design.
 
 :func:`build` makes the recipe dictionary; write it with :func:`softjax.io.jsonio.write_json` (atomic,
-standard JSON). :func:`figures` draws the configurations (:func:`softjax.design.chain.polyline`, the
-stick figures of :func:`softjax.design.chain.skeleton`) and the errors; :func:`plot` saves them, each
-PNG atomically (complete or absent).
+standard JSON). :func:`figures` draws the configurations (the design's line,
+:func:`softjax.design.chain.polyline`, on its target drawn the way the measures are defined,
+:func:`softjax.design.chain.measured_line`) and the errors per named link and joint; :func:`plot` saves
+them, each PNG atomically (complete or absent).
 
 recipe.json (schema ``softjax.recipe/1``, user units mm, kPa, degrees; documented in the README):
 ``softjax_version``, ``design_file``, ``name``, ``target_set``, ``follow``, ``first_link``;
@@ -40,8 +41,9 @@ from pathlib import Path
 import numpy as np
 
 from softjax.core import units
-from softjax.design.chain import BASE_FRAME, polyline, skeleton
+from softjax.design.chain import BASE_FRAME, measured_line, polyline
 from softjax.design.segments import segment_elastomer, segment_modulus_kpa
+from softjax.plots import style
 
 
 @dataclass(frozen=True)
@@ -517,9 +519,140 @@ def build(problem, design_file, ev, sim, opt, target_set: str, version: str, tot
 #: dots per inch of the saved PNGs
 DPI = 110
 
+#: legend labels of the elements of the configuration figures (each drawn line carries its label as ``gid``)
+TARGET_LINE = "target (band): its link lengths along the line,\nbend and twist angles, drawn as arcs"
+TARGET_REF_LINE = "target (band): the reference design's line\nat the target pressure"
+DESIGN_LINE = "design (thin line): the model's followed line"
+TARGET_JOINT = "target joint (open circle)"
+DESIGN_JOINT = "design joint (dot): middle of a bending segment"
+BASE = "base (actuator fixed here)"
 
-def figures(problem, sim) -> list:
+
+def joint_names(actuator) -> list[str]:
+    """Names of the joints (the bending segments' names, upper case: MCP, PIP, DIP)."""
+    return [actuator.segments[i].name.upper() for i in actuator.joints]
+
+
+def link_names(actuator) -> list[str]:
+    """Names of the links, from joint to joint: ``base–MCP``, ``MCP–PIP``, ..., ``DIP–tip``."""
+    j = joint_names(actuator)
+    ends = (["base"] if actuator.first_link == "base" else []) + j + ["tip"]
+    return [f"{a}–{b}" for a, b in zip(ends[:-1], ends[1:])]
+
+
+def is_planar(problem, sim, tol_deg: float = 1e-6) -> bool:
+    """True when neither the targets nor the design twist (every twist below ``tol_deg``): the whole
+    motion then lies in the x-z plane and one side view shows all of it."""
+    t = problem.targets
+    tw = [np.asarray(sim.twists_deg, float), np.asarray(sim.theta_deg, float)]
+    if t.twists_deg is not None:
+        tw.append(np.asarray(t.twists_deg, float))
+    return all(float(np.max(np.abs(a))) < tol_deg if a.size else True for a in tw)
+
+
+def configuration_lines(problem, sim, reference=None) -> list[dict]:
+    """What the configuration figures draw, per configuration (mm).
+
+    Parameters
+    ----------
+    problem : Problem
+        The design problem (actuator, targets).
+    sim : Simulation
+        The design at its pressures (mm, degrees, kPa).
+    reference : Simulation, optional
+        A design that defines the target (e.g. the published design at the target pressures,
+        :func:`softjax.design.targets.simulate`): the target is then its line and joints. Default: the
+        target measures drawn as they are defined (:func:`softjax.design.chain.measured_line`, with the
+        design's bending-segment line lengths as arc lengths), so a design with zero error coincides
+        with its target.
+
+    Returns
+    -------
+    list of dict
+        ``pressure_kpa``, ``design_line`` (m, 3), ``design_joints`` (nj, 3), ``target_line``,
+        ``target_joints``.
+    """
+    act, t = problem.actuator, problem.targets
+    tw_t = np.asarray(t.twists_deg) if t.twists_deg is not None else None
+    out = []
+    for c in range(t.n):
+        psi, theta = units.deg_to_rad(sim.psi_deg[c]), units.deg_to_rad(sim.theta_deg[c])
+        d = {"pressure_kpa": sim_p(problem, sim, c),
+             "design_line": polyline(act, sim.ell_mm[c], psi, theta),
+             "design_joints": np.asarray(sim.pose.joints[c], float)}
+        if reference is not None:
+            rp, rt = units.deg_to_rad(reference.psi_deg[c]), units.deg_to_rad(reference.theta_deg[c])
+            d["target_line"] = polyline(act, reference.ell_mm[c], rp, rt)
+            d["target_joints"] = np.asarray(reference.pose.joints[c], float)
+        else:
+            d["target_line"], d["target_joints"] = measured_line(
+                act, sim.ell_mm[c], t.links_mm[c], t.bends_deg[c], None if tw_t is None else tw_t[c])
+        out.append(d)
+    return out
+
+
+def _max_error_lines(problem, sim) -> list[str]:
+    mx = max_errors(problem, sim)
+    out = [f"largest |design − target| over {problem.targets.n} configurations:",
+           f"link length {style.fmt(mx['link_mm'], 'mm', 2)}, "
+           f"bend angle {style.fmt(mx['bend_deg'], 'deg', 2)}"]
+    if "twist_deg" in mx:
+        out[-1] += f", twist angle {style.fmt(mx['twist_deg'], 'deg', 2)}"
+    return out
+
+
+def _legend_handles(colors, lines, reference):
+    from matplotlib.lines import Line2D
+
+    h = [Line2D([], [], color=colors[c], lw=2.2,
+                label=f"configuration {c + 1}: P = {d['pressure_kpa']:.1f} kPa") for c, d in enumerate(lines)]
+    h += [Line2D([], [], color="0.45", lw=7, alpha=0.3, solid_capstyle="round",
+                 label=TARGET_REF_LINE if reference is not None else TARGET_LINE),
+          Line2D([], [], color="0.2", lw=1.4, label=DESIGN_LINE),
+          Line2D([], [], ls="none", marker="o", ms=9, mfc="none", mec="0.2", mew=1.3, label=TARGET_JOINT),
+          Line2D([], [], ls="none", marker="o", ms=3.5, color="0.2", label=DESIGN_JOINT),
+          Line2D([], [], ls="none", marker=">", ms=8, color="k", label=BASE)]
+    return h
+
+
+def _legend_column(fig, rect, handles, caption):
+    """A column of ``fig`` (an axes without frame at ``rect``) holding the legend and the caption."""
+    lax = fig.add_axes(rect)
+    lax.axis("off")
+    lax.legend(handles=handles, loc="upper left", borderaxespad=0.0)
+    style.caption(lax, caption, loc="lower left")
+    return lax
+
+
+def _draw_configurations(ax, lines, colors, axes_ij, names):
+    """Target bands, design lines and both sets of joints of every configuration on ``ax``; ``axes_ij``
+    (i, j[, k]) the coordinates drawn (0 x, 1 y, 2 z)."""
+    for c, d in enumerate(lines):
+        col = colors[c]
+        T, D = d["target_line"], d["design_line"]
+        ax.plot(*(T[:, i] for i in axes_ij), color=col, lw=7, alpha=0.3, solid_capstyle="round", zorder=1,
+                gid=TARGET_REF_LINE if d.get("reference") else TARGET_LINE)
+        ax.plot(*(D[:, i] for i in axes_ij), color=col, lw=1.4, zorder=3, gid=DESIGN_LINE)
+        ax.plot(*(d["target_joints"][:, i] for i in axes_ij), ls="none", marker="o", ms=9, mfc="none",
+                mec=col, mew=1.3, zorder=4, gid=TARGET_JOINT)
+        ax.plot(*(d["design_joints"][:, i] for i in axes_ij), ls="none", marker="o", ms=3.5, color=col,
+                zorder=5, gid=DESIGN_JOINT)
+    ax.plot(*([0.0] for _ in axes_ij), ls="none", marker=">", ms=8, color="k", zorder=6, gid=BASE)
+    if names is not None and len(axes_ij) == 2:  # joint names at the first (least bent) configuration
+        i, j = axes_ij
+        for name, p in zip(names, lines[0]["target_joints"]):
+            ax.annotate(name, (p[i], p[j]), xytext=(0, 9), textcoords="offset points", ha="center",
+                        va="bottom", fontsize=8, fontweight="bold", color="0.15", zorder=7)
+
+
+def figures(problem, sim, reference=None, title: str | None = None) -> list:
     """The figures of a finished design, not saved.
+
+    The target of every configuration is drawn as what it is (:func:`configuration_lines`): its link
+    lengths measured along the followed line, its bend angles as arcs and its twists as turns of the
+    bending plane (or, with ``reference``, that design's line), as a broad pale band; the design's line
+    is a thin line of the same colour on top, so a design that meets its targets lies inside the band
+    and one that misses leaves it. Target joints are open circles, the design's joints dots inside them.
 
     Parameters
     ----------
@@ -527,109 +660,103 @@ def figures(problem, sim) -> list:
         The design problem (actuator and targets).
     sim : softjax.design.targets.Simulation
         The simulation at the optimised pressures (mm, degrees).
+    reference : Simulation, optional
+        A design that defines the targets (see :func:`configuration_lines`).
+    title : str, optional
+        Name of the design, for the titles.
 
     Returns
     -------
     list of (str, matplotlib.figure.Figure)
         ``("configurations_3d.png", fig)`` (the followed line in 3-D, mm), ``("configurations_2d.png",
-        fig)`` (x-z side view and x-y top view, mm) and ``("errors.png", fig)`` (achieved - target per
-        link, mm, and per joint, degrees). The caller saves and closes them (:func:`plot` does both).
+        fig)`` (a planar design: one side view x-z; a design that twists: side view x-z and top view x-y,
+        mm) and ``("errors.png", fig)`` (design - target per link, mm, and per joint, degrees, by name).
+        The caller saves and closes them (:func:`plot` does both).
     """
     import matplotlib.pyplot as plt  # the backend is the caller's (the CLI selects Agg)
 
     act, t = problem.actuator, problem.targets
-    tw_t = np.asarray(t.twists_deg) if t.twists_deg is not None else np.zeros_like(np.asarray(t.bends_deg))
-    colors = plt.cm.viridis(np.linspace(0.0, 0.85, t.n))
-    curves, tsk, ask = [], [], []
-    for c in range(t.n):
-        psi, theta = units.deg_to_rad(sim.psi_deg[c]), units.deg_to_rad(sim.theta_deg[c])
-        curves.append(polyline(act, sim.ell_mm[c], psi, theta))
-        tsk.append(skeleton(t.links_mm[c], t.bends_deg[c], tw_t[c], act.first_link))
-        ask.append(skeleton(sim.links_mm[c], sim.bends_deg[c], sim.twists_deg[c], act.first_link))
-    if act.first_link == "first_joint":  # align the skeletons with the curve at the first joint
-        for c in range(t.n):
-            j0 = sim.pose.joints[c][0]
-            tsk[c] = _align(tsk[c], j0, sim.pose, c, act)
-            ask[c] = _align(ask[c], j0, sim.pose, c, act)
+    name = title or "design"
+    lines = configuration_lines(problem, sim, reference)
+    for d in lines:
+        d["reference"] = reference is not None
+    colors = [style.CYCLE[c % (len(style.CYCLE) - 1)] for c in range(t.n)]  # no yellow
+    names = joint_names(act)
+    planar = is_planar(problem, sim)
+    handles = _legend_handles(colors, lines, reference)
+    caption = _max_error_lines(problem, sim)
+    what = "a design that meets its targets lies inside the bands, its dots inside the circles"
+    pts = np.vstack([d[k] for d in lines for k in ("target_line", "design_line")] + [np.zeros((1, 3))])
     figs = []
-    fig = plt.figure(figsize=(7, 6))
-    ax = fig.add_subplot(projection="3d")
-    for c in range(t.n):
-        lab = f"{sim_p(problem, sim, c):.1f} kPa"
-        ax.plot(*curves[c].T, color=colors[c], lw=2, label=f"achieved line, {lab}")
-        ax.plot(*tsk[c].T, "o--", color=colors[c], ms=4, lw=1, alpha=0.8)
-        ax.plot(*sim.pose.joints[c].T, "s", color="k", ms=3)
-    ax.set_xlabel("x (mm)")
-    ax.set_ylabel("y (mm)")
-    ax.set_zlabel("z (mm)")
-    ax.set_title(
-        f"{act.follow} line of the model (solid), joints (squares);\n"
-        "target stick figure from link lengths + angles (dashed o)",
-        fontsize=9,
-    )
-    ax.legend(fontsize=7, loc="upper left")
-    _equal3d(ax, np.vstack(curves + tsk))
-    figs.append(("configurations_3d.png", fig))
-    fig, axs = plt.subplots(1, 2, figsize=(12, 5))
-    for k, (i, j, name) in enumerate(((0, 2, "side view x-z"), (0, 1, "top view x-y"))):
-        ax = axs[k]
-        for c in range(t.n):
-            ax.plot(
-                curves[c][:, i],
-                curves[c][:, j],
-                color=colors[c],
-                lw=2,
-                label=f"achieved, {sim_p(problem, sim, c):.1f} kPa",
-            )
-            ax.plot(tsk[c][:, i], tsk[c][:, j], "o--", color=colors[c], ms=5, mfc="none", lw=1)
-            ax.plot(ask[c][:, i], ask[c][:, j], "x", color="k", ms=5)
-            ax.plot(sim.pose.joints[c][:, i], sim.pose.joints[c][:, j], "s", color=colors[c], ms=4)
-        ax.set_aspect("equal", adjustable="datalim")
-        ax.set_xlabel("x (mm)")
-        ax.set_ylabel(("z" if j == 2 else "y") + " (mm)")
-        ax.set_title(
-            f"{name}: model line (solid), joints on it (squares);\n"
-            "stick figure from link lengths + angles: target (o, dashed), achieved (x)",
-            fontsize=9,
-        )
-        ax.grid(alpha=0.3)
-    axs[0].legend(fontsize=7)
-    fig.tight_layout()
-    figs.append(("configurations_2d.png", fig))
-    fig, axs = plt.subplots(1, 3 if t.twists_deg is not None else 2, figsize=(13, 4))
-    eL = sim.links_mm - np.asarray(t.links_mm)
-    eB = sim.bends_deg - np.asarray(t.bends_deg)
-    groups = [(eL, "link length error (mm)", "link"), (eB, "bend angle error (deg)", "joint")]
-    if t.twists_deg is not None:
-        groups.append((sim.twists_deg - tw_t, "twist angle error (deg)", "joint"))
-    for ax, (e, lab, what) in zip(axs, groups):
-        n = e.shape[1]
-        wdt = 0.8 / t.n
-        for c in range(t.n):
-            ax.bar(
-                np.arange(n) + (c - (t.n - 1) / 2) * wdt,
-                e[c],
-                wdt,
-                color=colors[c],
-                label=f"{sim_p(problem, sim, c):.1f} kPa",
-            )
-        ax.axhline(0.0, color="k", lw=0.8)
-        ax.set_xticks(np.arange(n), [f"{what} {k + 1}" for k in range(n)])
-        ax.set_ylabel(lab)
-        ax.grid(axis="y", alpha=0.3)
-    axs[0].legend(fontsize=7)
-    fig.suptitle("achieved - target, per configuration")
-    fig.tight_layout()
-    figs.append(("errors.png", fig))
+    with style.context():
+        # --- 3-D
+        fig = plt.figure(figsize=(10.5, 6.4))
+        ax = fig.add_axes((0.0, 0.02, 0.62, 0.86), projection="3d")
+        _draw_configurations(ax, lines, colors, (0, 1, 2), None)
+        ax.set_xlabel(style.label("x", "mm"))
+        ax.set_ylabel(style.label("y", "mm"))
+        ax.set_zlabel(style.label("z", "mm"))
+        _equal3d(ax, pts)
+        ax.set_box_aspect((1, 1, 1))
+        ax.view_init(elev=18, azim=-62)
+        fig.suptitle(f"{name}: {act.follow} line in 3-D at the {t.n} configuration pressures\n{what}")
+        _legend_column(fig, (0.62, 0.06, 0.37, 0.82), handles, caption)
+        figs.append(("configurations_3d.png", fig))
+        # --- side view (planar) or side and top views (a design that twists)
+        views = [((0, 2), "side view (x–z): the bending plane")]
+        if not planar:
+            views.append(((0, 1), "top view (x–y): the twist turns the bending plane out of x–z"))
+        fig, axs = plt.subplots(1, len(views) + 1, figsize=(10.5 if planar else 15.0, 6.0), squeeze=False,
+                                width_ratios=[1.0] * len(views) + [0.62 if planar else 0.5])
+        for ax, ((i, j), vname) in zip(axs[0], views):
+            _draw_configurations(ax, lines, colors, (i, j), names)
+            ax.set_aspect("equal", adjustable="datalim")
+            ax.set_xlabel(style.label("x", "mm"))
+            ax.set_ylabel(style.label("zy"[j == 1], "mm"))
+            ax.set_title(vname)
+        lax = axs[0][-1]
+        lax.axis("off")
+        lax.legend(handles=handles, loc="upper left", borderaxespad=0.0)
+        style.caption(lax, caption, loc="lower left")
+        fig.suptitle(f"{name}: {act.follow} line at the {t.n} configuration pressures\n{what}"
+                     + ("\n(planar: no segment twists, so one side view shows the whole motion)"
+                        if planar else ""))
+        fig.tight_layout()
+        figs.append(("configurations_2d.png", fig))
+        # --- errors per link and per joint, by name
+        groups = [(sim.links_mm - np.asarray(t.links_mm), "link length", "mm", link_names(act), "link"),
+                  (sim.bends_deg - np.asarray(t.bends_deg), "bend angle", "°", names, "joint")]
+        if t.twists_deg is not None:
+            groups.append((sim.twists_deg - np.asarray(t.twists_deg), "twist angle", "°", names, "joint"))
+        fig, axs = plt.subplots(1, len(groups), figsize=(4.6 * len(groups) + 1.6, 4.2), squeeze=False)
+        axs = axs[0]
+        for ax, (e, q, unit, labels, what_) in zip(axs, groups):
+            n = e.shape[1]
+            wdt = 0.8 / t.n
+            for c in range(t.n):
+                ax.bar(np.arange(n) + (c - (t.n - 1) / 2) * wdt, e[c], wdt, color=colors[c],
+                       label=f"configuration {c + 1}: P = {lines[c]['pressure_kpa']:.1f} kPa")
+            ax.axhline(0.0, color="k", lw=0.8)
+            ax.set_xticks(np.arange(n), labels)
+            ax.set_xlabel(what_)
+            ax.set_ylabel(style.label(f"{q} error, design − target", "deg" if unit == "°" else unit))
+            big = float(np.max(np.abs(e))) if e.size else 0.0
+            ax.set_ylim(-1.25 * big - 1e-12, 1.25 * big + 1e-12)
+            ax.set_title(f"{q}: largest |error| {style.fmt(big, 'deg' if unit == '°' else unit, 2)}")
+            ax.grid(axis="x", visible=False)
+        fig.legend(*axs[0].get_legend_handles_labels(), loc="lower center", ncol=min(t.n, 4))
+        fig.suptitle(f"{name}: design − target per link and joint, at each configuration pressure")
+        fig.tight_layout(rect=(0.0, 0.1, 1.0, 1.0))
+        figs.append(("errors.png", fig))
     return figs
 
 
-def plot(problem, sim, out) -> list[Path]:
+def plot(problem, sim, out, reference=None, title: str | None = None) -> list[Path]:
     """Save :func:`figures` into the folder ``out`` (each PNG atomically: complete or absent).
 
     Parameters
     ----------
-    problem, sim
+    problem, sim, reference, title
         As for :func:`figures`.
     out : str or Path
         Output folder (created if needed).
@@ -643,7 +770,7 @@ def plot(problem, sim, out) -> list[Path]:
 
     from softjax.io.outputs import save_figure
 
-    figs = figures(problem, sim)
+    figs = figures(problem, sim, reference, title)
     try:
         return [save_figure(fig, Path(out) / name, dpi=DPI) for name, fig in figs]
     finally:
@@ -664,6 +791,7 @@ def _align(sk, j0, pose, c, act):
 
 
 def _equal3d(ax, pts):
+    """Equal axis limits in 3-D: a cube around ``pts`` (n, 3), mm."""
     c = 0.5 * (pts.max(0) + pts.min(0))
     r = 0.5 * np.max(pts.max(0) - pts.min(0))
     ax.set_xlim(c[0] - r, c[0] + r)

@@ -28,7 +28,8 @@ def design_file(path, targets="default", follow=None, objective=None, method=Non
     starts, max_iter : int, optional
         Override the file's ``[optimiser]`` (the source's initial guess is the first start).
     verbose : callable, optional
-        ``print`` for per-iteration progress; None: silent.
+        ``print`` for progress (the compile phase, the optimiser's log, the evaluation of the best
+        design, each with its elapsed time); None: silent.
     whole_fibres : bool, optional
         Design with whole fibre counts ``round(fibre_density sin|alpha|)`` (default: the file's
         ``[materials] whole_fibres``, itself false by default).
@@ -91,6 +92,7 @@ def design(df, models, targets="default", follow=None, objective=None, method=No
     import jax.numpy as jnp
     import numpy as np
 
+    from softjax.core.optim import Heartbeat
     from softjax.core.transforms import random_starts, to_bounded
     from softjax.design.optimise import compiled, optimise
 
@@ -101,8 +103,12 @@ def design(df, models, targets="default", follow=None, objective=None, method=No
     max_iter = df.max_iter if max_iter is None else max_iter
     res = optimise(pb, U0, method or df.method, max_iter=max_iter, verbose=verbose)
     x = to_bounded(pb.variables, jnp.asarray(res.u[res.best]))
-    ev = jax.tree_util.tree_map(np.asarray, compiled(pb, "evaluate", lambda: jax.jit(pb.evaluate))(x))
-    return pb, ev, simulation_of(pb, ev), res
+    with Heartbeat(verbose, f"optimiser done ({res.wall_s:.1f} s); evaluating the best design and its "
+                   "3-D poses (compiles on the first run)", "evaluated in {s:.1f} s",
+                   short="compiling / evaluating"):
+        ev = jax.tree_util.tree_map(np.asarray, compiled(pb, "evaluate", lambda: jax.jit(pb.evaluate))(x))
+        sim = simulation_of(pb, ev)
+    return pb, ev, sim, res
 
 
 def simulation_of(pb, ev):

@@ -51,6 +51,7 @@ the ``ok`` flag) and :func:`softjax.core.roots.bracketed_root`.
 from __future__ import annotations
 
 import math
+import time
 from typing import NamedTuple
 
 import jax
@@ -361,6 +362,7 @@ class TextileDesigner:
         self._curve = None
         self._max = None
         self._solved = {}  # width -> ok state y (5,), warm starts
+        self.progress = None  # callable(line) for progress lines (design_glove sets it), or None
 
     def critical_mpa(self, W):
         """P_crit(W) (MPa), first maximum of the definition's pressure on the volume path."""
@@ -456,10 +458,23 @@ class TextileDesigner:
 
     def samples(self):
         """omega_max(W) on the grid: a tuple of :class:`CurveSample` (widths ascending: ``width_samples``
-        equally spaced on [W_lo, W_hi] and the kink), each solve warm-started from the ok state nearest."""
+        equally spaced on [W_lo, W_hi] and the kink), each solve warm-started from the ok state nearest.
+        With ``progress`` set (a callable), a line every 2 s: widths done, elapsed and remaining time."""
         if self._samples is None:
             grid = set(np.linspace(self.w_lo, self.w_hi, self.width_samples).tolist()) | {self.kink()}
-            self._samples = tuple(self._sample(W) for W in sorted(grid))
+            ws = sorted(grid)
+            t0 = last = time.perf_counter()
+            out = []
+            for k, W in enumerate(ws):
+                out.append(self._sample(W))
+                now = time.perf_counter()
+                if self.progress is not None and (now - last >= 2.0 or k + 1 == len(ws)):
+                    el = now - t0
+                    left = el / (k + 1) * (len(ws) - k - 1)
+                    self.progress(f"  sampling omega(W, P_op(W)): {k + 1}/{len(ws)} widths, {el:.1f} s"
+                                  + (f", about {left:.0f} s left" if k + 1 < len(ws) else ""))
+                    last = now
+            self._samples = tuple(out)
         return self._samples
 
     def curve(self):
@@ -647,9 +662,36 @@ def source_max_lengths(fingers, omega_deg_per_mm):
 
 
 def design_glove(spec, shared_width: bool | None = None,
-                 designer: TextileDesigner | None = None) -> GloveDesign:
-    """Design every finger (and the thumb) of ``spec``; ``shared_width`` overrides the file's option."""
+                 designer: TextileDesigner | None = None, progress=None) -> GloveDesign:
+    """Design every finger (and the thumb) of ``spec``; ``shared_width`` overrides the file's option.
+
+    ``progress``: a callable taking one line (e.g. ``print``) for progress on every wait (compiling the
+    textile solves, sampling the width curve, refining its maximum, each finger's width), with the
+    elapsed time; None: silent. It changes nothing computed (the same solves in the same order)."""
+    from softjax.core.optim import Heartbeat
+
     d = designer or designer_for(spec)
+    t_start = time.perf_counter()
+    d.progress = progress
+    try:
+        if progress is not None:  # the first solves, in the order the search would make them anyway
+            with Heartbeat(progress, "compiling the textile solves (first run; cached afterwards): "
+                           "ballooning pressure, kink, pressure ramp at the narrowest width",
+                           "compiled and solved in {s:.1f} s", short="compiling"):
+                d.kink()
+                d._lower_state()
+            d.samples()
+            with Heartbeat(progress, "refining the maximum of omega(W, P_op(W)) (implicit derivatives; "
+                           "compiles on the first run)", "maximum refined in {s:.1f} s", short="refining"):
+                d.curve()
+        return _design_glove(spec, shared_width, d, progress, t_start)
+    finally:
+        d.progress = None
+
+
+def _design_glove(spec, shared_width, d, progress, t_start) -> GloveDesign:
+    from softjax.core.optim import Heartbeat
+
     shared = spec.shared_width if shared_width is None else bool(shared_width)
     rule = getattr(spec, "bending_length_rule", "fixed")
     omega_given = getattr(spec, "bend_per_length_deg_per_mm", None)
@@ -663,7 +705,12 @@ def design_glove(spec, shared_width: bool | None = None,
             what = (f"finger '{f.name}', joint {joint} ({f.joint_angles_deg[j]:g} deg over at most "
                     f"{f.max_bending_lengths_mm[j]:g} mm)")
         try:
-            own.append((req, joint, d.narrowest_width(req, what)))
+            with Heartbeat(progress, f"finger {f.name}: narrowest width for {req:.4g} deg/mm ({joint})",
+                           None, short="solving"):
+                own.append((req, joint, d.narrowest_width(req, what)))
+            if progress is not None:
+                progress(f"  finger {f.name}: width W = {own[-1][2].width_mm:.4f} mm "
+                         f"({time.perf_counter() - t_start:.1f} s elapsed)")
         except GloveDesignError as exc:
             exc.finger, exc.joint = f.name, joint
             raise

@@ -19,8 +19,9 @@ import numpy as np
 
 from softjax.core import units
 from softjax.glove.layout import SIGN, actuator_curve, skeleton_points
+from softjax.plots import style
 
-C_STRAIGHT, C_BEND, C_SKEL = "#1f4e9c", "#e07b00", "#9a9a9a"
+C_STRAIGHT, C_BEND, C_SKEL = style.PALETTE["blue"], style.PALETTE["orange"], "#9a9a9a"
 
 
 def _draw_actuator(ax, segments, offset=(0.0, 0.0), labels=True, lw=3.0, legend=True):
@@ -41,7 +42,7 @@ def _draw_actuator(ax, segments, offset=(0.0, 0.0), labels=True, lw=3.0, legend=
             mid = seg[len(seg) // 2]
             d = seg[-1] - seg[0]
             n = np.array([-d[1], d[0]]) / (np.linalg.norm(d) + 1e-12)  # left normal (outside of the curl)
-            txt = f"{s.name} {s.length_mm:.1f}" + (f"\n{s.bend_deg:.0f}°" if s.kind == "bending" else "")
+            txt = f"{s.name} {s.length_mm:.1f} mm" + (f"\n{s.bend_deg:.0f}°" if s.kind == "bending" else "")
             off = 14.0 if s.kind == "bending" else 9.0
             ax.annotate(txt, mid, mid + off * n, fontsize=7.5, ha="center", va="center", color=color,
                         arrowprops=dict(arrowstyle="-", color=color, lw=0.6), zorder=5)
@@ -50,13 +51,13 @@ def _draw_actuator(ax, segments, offset=(0.0, 0.0), labels=True, lw=3.0, legend=
 
 def _style(ax, title):
     ax.set_aspect("equal")
-    ax.set_xlabel("x (mm)")
-    ax.set_ylabel("y (mm)")
+    ax.set_xlabel(style.label("x", "mm"))
+    ax.set_ylabel(style.label("y", "mm"))
     ax.grid(True, lw=0.3, alpha=0.5)
     ax.set_title(title, fontsize=10)
 
 
-def plot_finger(finger):
+def _plot_finger(finger):
     """Figure of one :class:`softjax.glove.FingerDesign`."""
     import matplotlib.pyplot as plt
 
@@ -65,26 +66,28 @@ def plot_finger(finger):
     sk = skeleton_points(spec.link_lengths_mm, spec.joint_angles_deg)
     ax.plot(sk[:, 0], sk[:, 1], color=C_SKEL, lw=7, alpha=0.45, solid_capstyle="round",
             label="target skeleton (Table B.1)", zorder=1)
-    ax.plot(sk[1:-1, 0], sk[1:-1, 1], "o", color="#555555", ms=6, zorder=2)
+    ax.plot(sk[1:-1, 0], sk[1:-1, 1], "o", color="#555555", ms=6, zorder=2,
+            label="target joint (MCP, PIP, DIP: bend angle)")
     h = SIGN * units.deg_to_rad(np.concatenate([[0.0], np.cumsum(spec.joint_angles_deg)]))
     for j, (p, name, a) in enumerate(zip(sk[1:-1], spec.joint_names, spec.joint_angles_deg)):
         hm = 0.5 * (h[j] + h[j + 1])  # bisector; its right normal points into the curl
         q = p + 11.0 * np.array([np.sin(hm), -np.cos(hm)])
-        ax.text(*q, f"{name} {a:g}°", fontsize=7.5, color="#444444", ha="center", va="center")
+        ax.text(*q, f"{name.upper()} {a:g}°", fontsize=7.5, color="#444444", ha="center", va="center")
     _draw_actuator(ax, lay.segments)
     ax.plot(*lay.target_tip_mm, "s", mfc="none", mec="k", ms=11, label="target tip", zorder=6)
     ax.plot(*lay.tip_mm, "x", color="crimson", ms=9, mew=2,
             label=f"actuator tip (off by {lay.tip_error_mm:.1e} mm)", zorder=7)
-    ax.plot(0, 0, "k>", ms=8, zorder=6)
-    notes = [f"W = {op.width_mm:.3f} mm, P = {op.pressure_kpa:.0f} kPa "
-             f"(P_crit {op.critical_pressure_kpa:.0f}), "
-             f"ω = {op.omega_deg_per_mm:.4f} °/mm"]
+    ax.plot(0, 0, "k>", ms=8, zorder=6, label="base (actuator fixed here)")
+    notes = [f"width W = {op.width_mm:.3f} mm, operating pressure P = {op.pressure_kpa:.0f} kPa",
+             f"(ballooning pressure P_crit = {op.critical_pressure_kpa:.0f} kPa), "
+             f"bend per length ω = {op.omega_deg_per_mm:.4f} °/mm"]
     for d in lay.dropped:
-        notes.append(f"dropped {d.name} ({d.length_mm:.2f} mm < min) between {'/'.join(d.between)}: merged")
+        notes.append(f"dropped {d.name} ({d.length_mm:.2f} mm, below the shortest straight segment) between "
+                     f"{'/'.join(n.upper() for n in d.between)}: the bends merged")
     if lay.closure_mm:
-        notes.append("tip closure: " + ", ".join(f"{k} {v:+.2f} mm" for k, v in lay.closure_mm.items()))
-    ax.text(0.01, 0.01, "\n".join(notes), transform=ax.transAxes, fontsize=7.5, va="bottom",
-            bbox=dict(fc="white", ec="#cccccc", alpha=0.9))
+        notes.append("tip closure (length added so the tip lands on the target tip): "
+                     + ", ".join(f"{k} {v:+.2f} mm" for k, v in lay.closure_mm.items()))
+    style.caption(ax, notes, loc="lower left")
     _style(ax, f"{finger.name} finger: textile actuator at {op.pressure_kpa:.0f} kPa over the target")
     allp = np.concatenate([sk, actuator_curve(lay.segments)[0]])
     ax.set_ylim(allp[:, 1].min() - 32.0, 22.0)
@@ -94,7 +97,7 @@ def plot_finger(finger):
     return fig
 
 
-def plot_thumb(thumb):
+def _plot_thumb(thumb):
     """Figure of the :class:`softjax.glove.ThumbDesign` (a single arc)."""
     import matplotlib.pyplot as plt
 
@@ -103,10 +106,12 @@ def plot_thumb(thumb):
     seg = Segment("bending", "thumb", thumb.length_mm, thumb.bend_deg, ())
     fig, ax = plt.subplots(figsize=(5.5, 4.5))
     ax.plot([0, thumb.length_mm], [0, 0], color=C_SKEL, lw=2, ls="--", label="unpressurised (straight)")
+    ax.plot(0, 0, "k>", ms=8, zorder=6, label="base (actuator fixed here)")
     _draw_actuator(ax, (seg,), labels=False)
     op = thumb.op
-    _style(ax, f"thumb: plain bending actuator, {thumb.length_mm:g} mm, bends {thumb.bend_deg:.1f}°\n"
-               f"W = {op.width_mm:.3f} mm, P = {op.pressure_kpa:.0f} kPa, ω = {op.omega_deg_per_mm:.4f} °/mm")
+    _style(ax, f"thumb: plain bending actuator, length {thumb.length_mm:g} mm, bends {thumb.bend_deg:.1f}°\n"
+               f"width W = {op.width_mm:.3f} mm, pressure P = {op.pressure_kpa:.0f} kPa, "
+               f"ω = {op.omega_deg_per_mm:.4f} °/mm")
     ax.set_xlim(-8, thumb.length_mm + 12)
     ax.set_ylim(-thumb.length_mm * 0.9, 15)
     ax.legend(loc="upper right", fontsize=7.5)
@@ -114,7 +119,7 @@ def plot_thumb(thumb):
     return fig
 
 
-def plot_overview(design):
+def _plot_overview(design):
     """Flat cutting pattern (left) and side views at the operating pressure (right) of the whole glove."""
     import matplotlib.pyplot as plt
     from matplotlib.patches import Rectangle
@@ -138,15 +143,17 @@ def plot_overview(design):
                      va="center", fontsize=7, color="white" if s.kind == "straight" else "k")
             x += s.length_mm
         ax1.text(-4, y0 + op.width_mm / 2, name, ha="right", va="center", fontsize=9)
-        ax1.text(x + 4, y0 + op.width_mm / 2, f"{x:.1f} mm, W {op.width_mm:.2f}", va="center", fontsize=7.5)
+        ax1.text(x + 4, y0 + op.width_mm / 2, f"{x:.1f} mm long,\nwidth W = {op.width_mm:.2f} mm",
+                 va="center", fontsize=7)
     ax1.add_patch(Rectangle((0, 0), 0, 0, fc=C_STRAIGHT, alpha=0.6, label="straight (stiffened)"))
     ax1.add_patch(Rectangle((0, 0), 0, 0, fc=C_BEND, alpha=0.85, label="bending"))
     n = len(items)
-    ax1.set_xlim(-45, 265)
+    ax1.set_xlim(-45, 285)
     ax1.set_ylim(-(n - 1) * (items[0][2].width_mm + gap) - 12, 38)
-    _style(ax1, "flat pattern (unpressurised), lengths in mm")
+    _style(ax1, "flat pattern (unpressurised); segment lengths in mm")
+    ax1.set_ylabel(style.label("across the sheet", "mm"))
     ax1.legend(loc="upper left", fontsize=8, ncol=2)
-    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    colors = style.CYCLE
     for k, (name, segs, _) in enumerate(items):
         pts, _ = actuator_curve(segs)
         ax2.plot(pts[:, 0], pts[:, 1], lw=2.5, color=colors[k % len(colors)], label=name)
@@ -154,11 +161,13 @@ def plot_overview(design):
     for f, c in zip(design.fingers, colors):
         sk = skeleton_points(f.spec.link_lengths_mm, f.spec.joint_angles_deg)
         ax2.plot(sk[:, 0], sk[:, 1], color=c, lw=6, alpha=0.18)
+    ax2.plot([], [], color="0.5", lw=6, alpha=0.3, label="target skeletons (pale bands)")
+    ax2.plot([], [], "o", color="0.3", ms=4, label="actuator tips")
     op0 = items[0][2]
     shared = "shared" if design.shared_width_mm is not None else "per finger"
     _style(ax2, "at the operating pressure (lines: actuators, pale bands: target skeletons)\n"
                 f"width {shared}, "
-                f"P = {op0.pressure_kpa:.0f} kPa")
+                f"pressure P = {op0.pressure_kpa:.0f} kPa")
     ax2.legend(loc="lower left", fontsize=8)
     fig.suptitle(f"{design.spec.name}", fontsize=11)
     fig.tight_layout()
@@ -184,7 +193,7 @@ def _not_ok_spans(widths, ok):
     return spans
 
 
-def plot_width_curve(design):
+def _plot_width_curve(design):
     """Figure of the width search of a :class:`softjax.glove.GloveDesign`: omega(W, P_op(W)) (left) and the
     pressures (right) over the width range."""
     import matplotlib.pyplot as plt
@@ -221,22 +230,49 @@ def plot_width_curve(design):
         if design.kink_mm is not None:
             a_.axvline(design.kink_mm, color="0.35", ls=":", lw=1.3,
                        label=f"kink W = {design.kink_mm:.3f} mm (m P_crit = P_limit)" if a_ is ax else None)
-        a_.set_xlabel("width W (mm)")
+        a_.set_xlabel(style.label("width W", "mm"))
         a_.grid(True, lw=0.3, alpha=0.5)
         a_.set_xlim(W[0] - 0.05 * (W[-1] - W[0]), W[-1] + 0.05 * (W[-1] - W[0]))
-    ax.set_ylabel("bend per unit length ω (°/mm)")
+    ax.set_ylabel(style.label("bend per unit length ω", "°/mm"))
     spec = design.spec
     ax.set_title(f"bend at the operating pressure P_op = min({spec.pressure_limit_kpa:g} kPa, "
                  f"{spec.balloon_margin:g} P_crit), {spec.definition} pressure", fontsize=10)
     ax.legend(fontsize=7, loc="best", framealpha=0.85)
     axp.plot(W, [s.critical_pressure_kpa for s in c], "s-", color="C3", ms=3, lw=1.2,
-             label=f"ballooning P_crit ({spec.definition})")
+             label=f"ballooning pressure P_crit ({spec.definition} definition)")
     P_op = np.ma.masked_array([s.pressure_kpa for s in c], mask=~ok)
     axp.plot(W, P_op, "o-", color="k", ms=3, lw=1.2, label="operating pressure P_op (ok states)")
-    axp.axhline(spec.pressure_limit_kpa, color="k", ls="--", lw=0.8, label="pressure limit")
-    axp.set_ylabel("pressure (kPa)")
+    axp.axhline(spec.pressure_limit_kpa, color="k", ls="--", lw=0.8,
+                label=f"pressure limit P_limit = {spec.pressure_limit_kpa:g} kPa")
+    axp.set_ylabel(style.label("pressure", "kPa"))
     axp.set_title("pressures", fontsize=10)
     axp.legend(fontsize=7, loc="upper right")
     fig.suptitle(f"{spec.name}: width search (requirements '{spec.requirement_set}')", fontsize=10.5)
     fig.tight_layout()
     return fig
+
+
+def plot_finger(finger):
+    """Figure of one :class:`softjax.glove.FingerDesign`: the actuator at its operating pressure over the
+    target skeleton, joints by name, every number with its unit."""
+    with style.context():
+        return _plot_finger(finger)
+
+
+def plot_thumb(thumb):
+    """Figure of the :class:`softjax.glove.ThumbDesign` (a single arc)."""
+    with style.context():
+        return _plot_thumb(thumb)
+
+
+def plot_overview(design):
+    """Flat cutting pattern (left) and side views at the operating pressure (right) of the whole glove."""
+    with style.context():
+        return _plot_overview(design)
+
+
+def plot_width_curve(design):
+    """Figure of the width search of a :class:`softjax.glove.GloveDesign`: omega(W, P_op(W)) (left) and the
+    pressures (right) over the width range."""
+    with style.context():
+        return _plot_width_curve(design)
