@@ -29,6 +29,27 @@ def test_fit_recovers_mu_and_phi_bar_from_noisy_synthetic_data():
     np.testing.assert_allclose(fit.residuals, np.asarray(km) - K, rtol=1e-8, atol=1e-14)
 
 
+def test_fit_of_noisy_single_angle_data_converges_at_a_stationary_point():
+    """4 % noise at one fibre angle (notebook 02): the fit stops by its step criterion with a gradient of
+    round-off size; that is convergence, and the derivative of the sum of squares in mu is ~0 there."""
+    rng = np.random.default_rng(7)
+    P = np.linspace(5.0, 60.0, 12)
+    K = np.asarray(b.curvature(b.make_params(mu_kpa=66.0), P).kappa_rad_per_mm)
+    K = K * (1.0 + 0.04 * rng.standard_normal(P.size))
+    fit = fit_modulus(P, K, params=b.make_params(), mu0_kpa=78.0)
+    assert fit.converged
+    assert abs(fit.mu_kpa - 66.0) < 3.0
+
+    def ssq(mu):
+        km = np.asarray(b.curvature(b.make_params(mu_kpa=mu), P).kappa_rad_per_mm)
+        return float(np.sum((km - K) ** 2))
+
+    h = 1e-3 * fit.mu_kpa
+    slope = (ssq(fit.mu_kpa + h) - ssq(fit.mu_kpa - h)) / (2 * h)
+    curvature = (ssq(fit.mu_kpa + h) - 2 * ssq(fit.mu_kpa) + ssq(fit.mu_kpa - h)) / h**2
+    assert abs(slope / curvature) < 1e-3 * fit.mu_kpa  # the minimum is within 0.1 % of mu
+
+
 @pytest.mark.parametrize("P, K, kw, match", [
     ([10.0, 20.0, 30.0], [0.01, 0.02], {}, "equal length"),
     ([10.0, float("nan"), 30.0], [0.01, 0.02, 0.03], {}, "pressures_kpa"),

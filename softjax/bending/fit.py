@@ -86,9 +86,11 @@ def fit_modulus(pressures_kpa, kappas_rad_per_mm, params: BendingParams | None =
     pressures_kpa (N,): applied pressures, kPa (>= 0); kappas_rad_per_mm (N,): measured curvatures;
     params: the tube (default :func:`make_params`), its mu / phi_bar are the starting values unless
     ``mu0_kpa`` / ``phi_bar0_deg`` are given; alpha_deg (N,) optional per-point symmetric fibre angle
-    (+-alpha, deg). Residuals are scaled by the rms of the data. ``converged`` requires the norm of
-    the gradient of the sum of squared scaled residuals <= ``gtol``, the Levenberg-Marquardt loop
-    stopped by a tolerance within ``maxiter`` iterations and every forward solve converged.
+    (+-alpha, deg). Residuals are scaled by the rms of the data. ``converged`` requires the
+    Levenberg-Marquardt loop to have stopped by one of its convergence criteria within ``maxiter``
+    iterations (gradient norm of the sum of squared scaled residuals <= ``gtol``, or a step below its
+    tolerance: :func:`softjax.core.optim.least_squares`) and every forward solve at the fit to have
+    converged.
     Raises ``ValueError`` for malformed data.
     """
     P = np.atleast_1d(np.asarray(pressures_kpa, dtype=float))
@@ -129,6 +131,6 @@ def fit_modulus(pressures_kpa, kappas_rad_per_mm, params: BendingParams | None =
                         jacobian=_JACOBIAN[fit_phi_bar], max_iter=maxiter, ftol=0.0, gtol=gtol)
     p_fit, km, ok = _fitted(jnp.asarray(res.u[0]), base, data, fit_phi_bar)
     r = np.asarray(km) - K
-    conv = bool(np.all(ok)) and bool(res.converged[0]) and float(res.grad_norm[0]) <= gtol
+    conv = bool(np.all(ok)) and bool(res.converged[0])
     return BendFit(float(units.mpa_to_kpa(mu_bar(p_fit))), float(units.rad_to_deg(p_fit.phi_bar)), r,
                    float(np.sqrt(np.mean(r**2))), conv, int(res.iterations), p_fit)
