@@ -30,13 +30,15 @@ def test_plot_map_draws_mask_limit_and_highlight(tmp_path):
     assert res.beyond_limit.sum() > 0 and res.not_converged.sum() == 1
     fig = plots.plot_map(res, highlight=(30.0, 20.0, "chosen"))
     ax = fig.axes[0]
-    assert ax.get_xlabel() == "fibre angle α [°]" and ax.get_ylabel() == "pressure P [kPa]"
-    assert fig.axes[1].get_ylabel() == "twist per unit length τ [°/mm]"  # colour bar with units
-    labels = [t.get_text() for t in ax.get_legend().get_texts()]
-    assert "limit pressure" in labels and "chosen" in labels
-    assert any("past limit point" in t for t in labels)
-    assert any("no converged stable state" in t for t in labels)
-    assert ax.patch.get_hatch() == "///"  # masked cells show the hatched background
+    assert ax.get_xlabel() == "fibre angle α (°)" and ax.get_ylabel() == "pressure P (kPa)"
+    mesh = [c for c in ax.collections if c.get_gid() == "data"][0]
+    assert mesh.colorbar.ax.get_ylabel() == "twist per unit length τ (°/mm)"  # colour bar with units
+    labels = [t.get_text() for a in fig.axes if a.get_legend() for t in a.get_legend().get_texts()]
+    assert any(t.startswith("limit pressure P") for t in labels) and "chosen" in labels
+    assert any("past the limit point" in t for t in labels)
+    assert any("no converged stable state" in t and "1 cells" in t for t in labels)
+    gids = {c.get_gid() for c in ax.collections}
+    assert {"mask:beyond_limit", "mask:not_converged"} <= gids  # masked cells: their own artists
     line = [ln for ln in ax.get_lines() if ln.get_linestyle() == "--"][0]
     np.testing.assert_allclose(line.get_ydata(), lc)
     written = plots.save_map(res, fig, tmp_path, "m")

@@ -106,7 +106,13 @@ def test_progress_callback_and_stderr():
     buf = io.StringIO()
     sweeps.ramp_sweep(ramp, A, P, chunk_size=22, progress=sweeps.Progress("toy", after_s=0.0, stream=buf))
     text = buf.getvalue()
-    assert "softjax toy" in text and "100.0 %" in text and f"{A.size * P.size}/{A.size * P.size}" in text
+    n = A.size * P.size  # 22 states per chunk: 2 ramps of 11 pressures, 4 chunks
+    assert "softjax toy: compiling the chunk function" in text or "solving chunk 1/4" in text
+    assert f"solving chunk 4/4 (cells 67-{n} of {n})" in text and f"done, {n} cells" in text
+    # the older call form (done, total) still prints a percentage line
+    buf = io.StringIO()
+    sweeps.Progress("toy", after_s=0.0, stream=buf)(n, n)
+    assert "100.0 %" in buf.getvalue() and f"{n}/{n}" in buf.getvalue()
 
 
 def test_bad_grid_is_rejected():

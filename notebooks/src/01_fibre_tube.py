@@ -146,7 +146,10 @@ plt.show()
 #
 # `softjax.maps` sweeps one parameter against pressure (a warm-started ramp per angle, vmapped and
 # chunked), masks every cell without a state and overlays the limit curve; `softjax.plots.plot_map`
-# draws it. A small 25 × 21 grid keeps this notebook fast (the defaults are 81 × 81).
+# draws it: only cells whose state is `ok` are coloured (the colour bar spans those cells only); every
+# other cell is drawn as its own hatched grey category, named in the legend with its count; the
+# caption box lists the parameters (elastomer, geometry, fibres, grid). A small 25 × 21 grid keeps this
+# notebook fast (the defaults are 81 × 81).
 
 # %%
 alphas = np.linspace(5.0, 80.0, 25)
@@ -157,10 +160,12 @@ fig = plots.plot_map(ext, "lambda_z", highlight=(40.0, 40.0, "±40° at 40 kPa")
 plt.show()
 
 # %% [markdown]
-# Below the magic angle (≈ 35°, the λz = 1 contour) the symmetric tube **extends**, above it it
-# **contracts**; it never twists (τ = 0 by symmetry) and has no limit point below 60 kPa. The few dark-red
-# cells at 80° and high pressure are states the solver did not converge to: they are flagged and left
-# blank, never filled in.
+# Below the magic angle (≈ 35°, the λz = 1 contour, white in the diverging colour map) the symmetric
+# tube **extends** (orange), above it it **contracts** (purple); it never twists (τ = 0 by symmetry) and
+# has no limit point below 60 kPa. The grey cross-hatched cells at α ≥ 77° above ≈ 33 kPa are
+# **inadmissible**: there the near-axial tube swells past ri = 4 Ri, the end of the range the limit
+# search covers, so no trustworthy state is reported. They are drawn as their own category (legend:
+# 17 cells), outside the colour scale, and no contour line crosses them.
 
 # %%
 tw = maps.twist_map(alphas, pressures, progress=False)        # single family at +α
@@ -170,7 +175,8 @@ plt.show()
 
 # %% [markdown]
 # A single family twists (more strongly as pressure rises), and every angle has a limit pressure
-# (dashed curve): hatched cells have no equilibrium on the loaded branch. Steep fibres (large α)
+# (dashed curve): the white, ///-hatched cells above it have no equilibrium on the loaded branch
+# (legend: past the limit point, with the number of cells). Steep fibres (large α)
 # give little hoop support and balloon early, near 23 kPa.
 #
 # ## 4. Choosing a fibre angle with a gradient step
@@ -241,7 +247,7 @@ print(f"\nsingle {alpha_tw:.3f}° family at 15 kPa: τ = {check.tau_deg_per_mm:.
       f"limit pressure {check.limit_kpa:.1f} kPa")
 
 # %%
-fig, ax = plt.subplots(1, 2, figsize=(11, 3.8), layout="constrained")
+fig, ax = plt.subplots(1, 2, figsize=(11, 5.4), layout="constrained")
 plots.plot_map(ext, "lambda_z", ax=ax[0], contours=[target_lambda],
                highlight=(alpha_ext, 40.0, f"±{alpha_ext:.1f}°: λz = 1.2 at 40 kPa"))
 plots.plot_map(tw, "tau", ax=ax[1], contours=[target_tau],

@@ -48,6 +48,61 @@ def _why(states, i, p, limit) -> str:
     return "rejected"
 
 
+def _props(kind):
+    from softjax.plots import style
+
+    return {k: v for k, v in style.MASKS[kind].items() if k != "label"}
+
+
+def _figure(p_kpa, lam, tau, ok, limit, args, angles):
+    """Stretch and twist against pressure over the whole requested range 0..--pmax: the region past
+    the limit pressure (no equilibrium on the loaded branch) is a shaded, labelled band up to --pmax
+    with the limit marked; other states that are not ok are hatched grey spans."""
+    import matplotlib.pyplot as plt
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+
+    from softjax.plots import style
+
+    with style.context():
+        fig, axs = plt.subplots(1, 2, figsize=style.SIZES["wide"], layout="constrained")
+        series = [(axs[0], lam, style.label(r"axial stretch $\lambda_z$", None), style.CYCLE[0]),
+                  (axs[1], tau, style.label(r"twist per unit length $\tau$", "°/mm"), style.CYCLE[1])]
+        beyond = limit is not None and limit < args.pmax
+        other = ~ok & ~(p_kpa > limit) if limit is not None else ~ok
+        step = 0.5 * (p_kpa[1] - p_kpa[0])
+        handles = []
+        for a, y, ylabel, color in series:
+            branch = ylabel.split(" (")[0] + ", loaded branch (states that are ok)"
+            a.plot(p_kpa, y, "o-", color=color, ms=4)
+            handles.append(Line2D([], [], color=color, marker="o", ms=4, label=branch))
+            if limit is not None:
+                a.axvline(limit, color="k", ls="--", lw=1.2)
+            if beyond:
+                a.axvspan(limit, args.pmax, lw=0, zorder=0, **_props("beyond_limit"))
+                a.text(0.5 * (limit + args.pmax), 0.5, "no equilibrium\n(past the limit point)",
+                       transform=a.get_xaxis_transform(), ha="center", va="center", fontsize=8.5,
+                       bbox=dict(boxstyle="round,pad=0.3", facecolor="white", edgecolor="0.6"))
+            for pk in p_kpa[other]:
+                a.axvspan(pk - step, pk + step, lw=0, zorder=0, **_props("not_converged"))
+            a.set_xlim(0.0, args.pmax)
+            a.set(xlabel=style.label("pressure P", "kPa"), ylabel=ylabel)
+        if limit is not None:
+            handles.append(Line2D([], [], color="k", ls="--", lw=1.2,
+                                  label=f"limit pressure {style.fmt(limit, 'kPa')}"))
+        if beyond:
+            handles.append(Patch(**_props("beyond_limit"), label="no equilibrium past the limit, "
+                                 f"{style.fmt(limit, 'kPa')} to {style.fmt(args.pmax, 'kPa')}"))
+        if other.any():
+            handles.append(Patch(**_props("not_converged"),
+                                 label="no converged stable, admissible state at this step"))
+        fig.legend(handles=handles, loc="outside lower center", ncols=2)
+        fig.suptitle(f"Tube demo: {args.elastomer}, Ri = {style.fmt(args.Ri, 'mm')}, "
+                     f"wall {style.fmt(args.wall, 'mm')}, fibres at {angles}°, "
+                     f"0 to {style.fmt(args.pmax, 'kPa')} in {len(p_kpa)} steps")
+    return fig
+
+
 def run(args) -> int:
     """Run the demo (parsed ``args`` from :func:`add_arguments`); returns the exit code 0."""
     out = check_out(args.out, ("tube_demo.png",))
@@ -56,7 +111,6 @@ def run(args) -> int:
     import matplotlib
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
 
     from softjax import tube
     from softjax.core import units
@@ -87,17 +141,7 @@ def run(args) -> int:
 
     lam = np.where(ok, np.asarray(states.lambda_z), np.nan)
     tau = np.where(ok, np.asarray(units.rad_to_deg(states.tau)), np.nan)
-    fig, ax = plt.subplots(1, 2, figsize=(9, 3.6), constrained_layout=True)
-    ax[0].plot(p_kpa, lam, "o-")
-    ax[0].set(xlabel="pressure P [kPa]", ylabel=r"axial stretch $\lambda_z$ [-]")
-    ax[1].plot(p_kpa, tau, "o-", color="C1")
-    ax[1].set(xlabel="pressure P [kPa]", ylabel=r"twist $\tau$ [°/mm]")
-    for a in ax:
-        if limit is not None:
-            a.axvline(limit, color="k", ls="--", lw=1, label=f"limit {limit:.1f} kPa")
-            a.legend(loc="best")
-        a.grid(alpha=0.3)
-    fig.suptitle(f"{args.elastomer} tube, fibres {angles}°")
+    fig = _figure(p_kpa, lam, tau, ok, limit, args, angles)
     from softjax.io.outputs import OutputSet
 
     with OutputSet(out) as tmp:

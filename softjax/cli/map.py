@@ -8,7 +8,7 @@ Examples::
 
     softjax map extension                                   # -> out/map_extension/map_extension.png, .npz
     softjax map twist --x 5 85 61 --y 0 60 61 --out twist    # -> twist/map_twist.png, .npz
-    softjax map bending --mu 78 --highlight 5 40
+    softjax map bending --mu 78 --highlight 5 40             # alpha 2..32 deg x 0..80 kPa by default
     softjax map textile --x 10 30 41 --y 0 300 61 --data csv
     softjax map custom --model tube --xparam Ri --x 4 10 31 --yparam pressure --y 0 60 41 \\
         --alpha 30 -30 --output ro
@@ -26,14 +26,26 @@ UNITS_HELP = """units: lengths mm, pressures and moduli kPa (fibre modulus E in 
 fibre angle alpha is measured from the hoop (circumferential) direction: 0 = hoop, 90 = axial.
 Outputs: lambda_z [-] axial stretch, tau [deg/mm] twist per unit deformed length, kappa [deg/mm]
 bend per unit length, psi_per_L [deg/mm] textile bend per unit length, ri/ro [mm] radii,
-ri_over_Ri [-]. Light grey hatched cells: no equilibrium past the limit point (dashed: the limit
-pressure); dark grey cross-hatched cells: not physically admissible or outside the range the limit
-search covered; dark red cells: no converged stable state."""
+ri_over_Ri [-]. Only cells whose state is ok are coloured; the others are drawn as their own hatched
+grey category, named in the legend with their count, never in the colour scale: white, hatched ///:
+no equilibrium past the limit point (dashed line: the limit pressure); light grey dotted: no
+converged stable state; dark grey cross-hatched: not physically admissible or outside the range the
+limit search covered. The caption box lists the parameters (material, geometry, fibres, grid).
+
+Default ranges: extension and twist alpha 5..85 deg x 0..80 kPa (81 x 81); bending alpha 2..32 deg
+x 0..80 kPa (61 x 81): a +-alpha bending tube bends where its fibres are near the hoop direction (at
+80 kPa kappa is 3.4 deg/mm at 2-5 deg, 1.1 at 20 deg, 0.43 at 30 deg, 0.19 at 40 deg and 0.1 at
+50 deg), so the older 5..85 deg range spent two thirds of the map on near-zero values; textile width
+10..30 mm x 0..300 kPa (41 x 61).
+
+Progress (stderr, unless --quiet): a line when the chunk function compiles, one per chunk ("solving
+chunk k/n (cells a-b of N), elapsed, about s left") and, during a long compile or chunk, a line at
+least every 2 s."""
 
 DEFAULT_AXES = {  # standard map -> (x param, x range, y param, y range)
     "extension": ("alpha", (5.0, 85.0, 81), "pressure", (0.0, 80.0, 81)),
     "twist": ("alpha", (5.0, 85.0, 81), "pressure", (0.0, 80.0, 81)),
-    "bending": ("alpha", (5.0, 85.0, 81), "pressure", (0.0, 80.0, 81)),
+    "bending": ("alpha", (2.0, 32.0, 61), "pressure", (0.0, 80.0, 81)),  # where the tube bends
     "textile": ("width", (10.0, 30.0, 41), "pressure", (0.0, 300.0, 61)),
 }
 MODEL_OF = {"extension": "tube", "twist": "tube", "bending": "bending", "textile": "textile"}
@@ -79,9 +91,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     o.add_argument("--data", choices=["npz", "csv", "none"], default="npz", help="data file format")
     o.add_argument("--highlight", nargs=2, type=float, metavar=("X", "Y"), help="mark a design (axis units)")
     o.add_argument("--title", help="figure title")
-    o.add_argument("--chunk", type=count("--chunk"), default=16384,
-                   help="states per chunk, a positive integer (bounds memory; default 16384)")
-    o.add_argument("--quiet", action="store_true", help="no progress messages")
+    o.add_argument("--chunk", type=count("--chunk"), default=None,
+                   help="states per chunk, a positive integer (bounds memory; default: automatic, at "
+                   "least 8 chunks so that progress is real, at most 1024 states on CPU and 16384 on "
+                   "a GPU)")
+    o.add_argument("--quiet", action="store_true",
+                   help="no progress messages (by default: compiling, each chunk, elapsed and time left)")
 
 
 def _axis(spec, default, option):
@@ -142,7 +157,15 @@ def run(args) -> int:
     from softjax import maps, plots
 
     plots.use_agg()
-    kw = dict(params=params, chunk_size=args.chunk, progress=False if args.quiet else None)
+    from softjax.maps import sweeps
+
+    n_states = xv.size * (yv.size if yv is not None else 1)
+    progress = False
+    if not args.quiet:
+        note(f"softjax map {name}: {model} model, {xp} x {yp or 'pressure'}, {n_states} cells",
+             file=sys.stderr)
+        progress = sweeps.Progress(f"map {name}", after_s=0.0, every_s=2.0)
+    kw = dict(params=params, chunk_size=args.chunk, progress=progress)
     if model == "textile":
         from softjax import textile
 
@@ -152,6 +175,8 @@ def run(args) -> int:
         res.meta["standard"], res.meta["primary"] = name, maps.STANDARD_OUTPUT[name]
     elif args.output is None:
         res.meta["primary"] = next(iter(res.outputs))
+    if not args.quiet:
+        note(f"softjax map {name}: drawing the figure and writing {out}", file=sys.stderr)
     fig = plots.plot_map(res, args.output, highlight=tuple(args.highlight) if args.highlight else None,
                          title=args.title)
     import matplotlib.pyplot as plt

@@ -40,7 +40,7 @@ from softjax.core.validation import check_nonnegative, check_range
 from softjax.maps import sweeps
 
 __all__ = ["MODELS", "STANDARD_MAPS", "STANDARD_OUTPUT", "sweep_map", "extension_map", "twist_map",
-           "bending_map", "textile_map", "standard_map", "model_of"]
+           "bending_map", "textile_map", "standard_map", "model_of", "describe"]
 
 MODELS = {"tube": tube, "bending": bending, "textile": textile}
 PRESSURE_LABEL, PRESSURE_UNIT = "pressure P", "kPa"
@@ -123,15 +123,107 @@ def _check_axis(m, name, values):
     return v
 
 
+AXIS_NAMES = {  # (model, parameter) -> axis name without the unit (when the model gives none)
+    ("tube", "alpha"): "fibre angle α from the hoop",
+    ("tube", "Ri"): "inner radius Ri",
+    ("tube", "wall"): "wall thickness",
+    ("tube", "mu"): "elastomer shear modulus μ",
+    ("tube", "E"): "fibre modulus E",
+    ("tube", "fibre_density"): "fibre density",
+    ("bending", "alpha"): "fibre angle α from the hoop",
+    ("bending", "Ri"): "inner radius Ri",
+    ("bending", "Ro"): "outer radius Ro",
+    ("bending", "mu"): "effective modulus μ̄",
+    ("bending", "phi_bar"): "neutral-axis angle φ̄",
+    ("bending", "E"): "fibre modulus E",
+    ("textile", "width"): "width W",
+    ("textile", "length"): "length L",
+    ("textile", "thickness"): "thickness T",
+}
+
+
 def _axis_text(m, name):
+    """(label "name (unit)", unit) of an axis."""
     if name == "pressure":
-        return f"{PRESSURE_LABEL} [{PRESSURE_UNIT}]", PRESSURE_UNIT
+        return f"{PRESSURE_LABEL} ({PRESSURE_UNIT})", PRESSURE_UNIT
     sw = m.SWEEPABLE[name]
-    return f"{sw.label or name} [{sw.unit or '-'}]", sw.unit or "-"
+    text = sw.label or AXIS_NAMES.get((_name(m), name), name)
+    return f"{text} ({sw.unit or '-'})", sw.unit or "-"
+
+
+def _g(v, digits=4):
+    return f"{float(v):.{digits}g}"
+
+
+def _material_name(law, params):
+    """Library name of a material whose parameters equal ``params`` (None for a custom one)."""
+    from softjax.materials.laws import LIBRARY
+
+    try:
+        want = [float(v) for v in params]
+    except TypeError:
+        return None
+    for mat in LIBRARY.values():
+        if mat.law == law and np.allclose([float(v) for v in mat.params], want, rtol=1e-9, atol=0):
+            return mat.name
+    return None
+
+
+def describe(model, params, opts=None, swept=()) -> list:
+    """Caption lines naming a map's fixed parameters (user units): material, geometry, fibres; the
+    swept parameters are named as such. Used by :func:`softjax.plots.plot_map`'s caption box."""
+    from softjax.materials.laws import NeoHookean
+
+    m = model_of(model)
+    name = _name(m)
+    sw = set(swept)
+
+    def val(param, text):  # "Ri = 6.35 mm", or "Ri swept" when the map varies it
+        return text.split(" =")[0] + " swept" if param in sw else text
+
+    lines = []
+    if name in ("tube", "bending"):
+        fib = _material_name("linear fibre", (params.E, params.r_f)) or "custom fibre"
+        a = np.degrees(np.asarray(params.alpha, float))
+        if "alpha" in sw:
+            pattern = "±α" if a.size == 2 and a[0] * a[1] < 0 else ("+α" if a.size == 1 else "α per family")
+        else:
+            pattern = " / ".join(f"{v:+.3g}°" for v in a)
+        fam = "1 family" if a.size == 1 else f"{a.size} families"
+        lines.append(f"fibres: {fib} (E = {_g(float(params.E) / 1e3)} GPa), {fam} at {pattern}")
+    if name == "tube":
+        mu = float(params.mu) * 1e3
+        el = _material_name("neo-hookean", NeoHookean(float(params.mu))) or "custom elastomer"
+        lines.insert(0, "elastomer: " + ("μ swept" if "mu" in sw else f"{el}, neo-Hookean μ = {_g(mu)} kPa"))
+        lines.insert(1, "geometry: " + ", ".join([val("Ri", f"Ri = {_g(params.Ri)} mm"),
+                                                  val("wall", f"wall = {_g(params.wall)} mm")]))
+        if opts is not None and getattr(opts, "mode", "free") != "free":
+            lines.append(f"mode: {opts.mode}")
+    elif name == "bending":
+        lim, ext = float(params.mu_limited) * 1e3, float(params.mu_extensible) * 1e3
+        mub = f"μ̄ = {_g(lim)} kPa" if np.isclose(lim, ext) else f"μ̄ = {_g(lim)} / {_g(ext)} kPa " \
+            "(strain-limited / extensible)"
+        lines.insert(0, "elastomer (effective): " + val("mu", mub) + "; neutral axis " + val(
+            "phi_bar", f"φ̄ = {_g(np.degrees(float(params.phi_bar)))}°"))
+        lines.insert(1, "geometry: " + ", ".join([val("Ri", f"Ri = {_g(params.Ri)} mm"),
+                                                  val("Ro", f"Ro = {_g(params.Ro)} mm"),
+                                                  f"wall = {_g(float(params.Ro) - float(params.Ri))} mm"]))
+    else:
+        top = _material_name("hgo", params.top) or "custom HGO"
+        bot = _material_name("hgo", params.bottom) or "custom HGO"
+        lines.append(f"textiles: top {top}, bottom {bot}")
+        lines.append("geometry: " + ", ".join([val("width", f"W = {_g(params.W)} mm"),
+                                               val("length", f"L = {_g(params.L)} mm"),
+                                               val("thickness", f"T = {_g(params.T)} mm")]))
+        if opts is not None:
+            d = getattr(opts, "definition", "hoop")
+            lines.append("pressure definition: " + ("hoop (as the source)" if d == "hoop"
+                                                    else "energy, P = dU/dV"))
+    return lines
 
 
 def sweep_map(model, x, y=None, *, params=None, opts=None, pressure_kpa: float | None = None, outputs=None,
-              chunk_size: int = sweeps.DEFAULT_CHUNK, mesh=None, progress=None,
+              chunk_size: int | None = None, mesh=None, progress=None,
               warm_start: bool = True) -> sweeps.SweepResult:
     """Map ``model`` over one or two parameters.
 
@@ -152,7 +244,9 @@ def sweep_map(model, x, y=None, *, params=None, opts=None, pressure_kpa: float |
     outputs : sequence of str, optional
         Keys of ``model.OUTPUTS`` to keep (default all).
     chunk_size, mesh, progress
-        Passed to :func:`softjax.maps.sweeps.batch_map`.
+        Passed to :func:`softjax.maps.sweeps.batch_map` (chunk_size None: at least 8 chunks, at most
+        1024 states each on CPU, :func:`softjax.maps.sweeps.auto_chunk`; progress None: lines on stderr
+        once the map has taken 2 s).
     warm_start : bool
         False solves every cell on its own (an independent check of the ramps).
 
@@ -210,8 +304,10 @@ def sweep_map(model, x, y=None, *, params=None, opts=None, pressure_kpa: float |
     meta = {"model": name, "opts": repr(opts), "pressure_kpa": pressure_kpa, "warm_start": ramp,
             "seconds": elapsed, "states": int(xv.size * yv.size),
             "states_per_second": xv.size * yv.size / max(elapsed, 1e-12),
-            "devices": int(mesh.devices.size if mesh is not None else len(jax.devices()))}
-    labels = {k: f"{m.OUTPUTS[k].label} [{m.OUTPUTS[k].unit or '-'}]" for k in keep}
+            "devices": int(mesh.devices.size if mesh is not None else len(jax.devices())),
+            "caption": describe(m, params, opts, swept=(x_name, y_name)),
+            "grid": f"{xv.size} × {yv.size} = {xv.size * yv.size} cells"}
+    labels = {k: f"{m.OUTPUTS[k].label} ({m.OUTPUTS[k].unit or '-'})" for k in keep}
     unit_map = {k: m.OUTPUTS[k].unit or "-" for k in keep}
     for ax in (x_name, y_name):
         labels[ax], unit_map[ax] = _axis_text(m, ax)
@@ -219,6 +315,12 @@ def sweep_map(model, x, y=None, *, params=None, opts=None, pressure_kpa: float |
                            admissible=raw["admissible"], limit_curve=lim, critical=critical,
                            y_is_load=y_name == "pressure", load_value=pressure_kpa, units=unit_map,
                            labels=labels, meta=meta)
+
+
+def _tag(res, name):
+    """Name the standard map in ``res.meta`` (its title and primary output in figures)."""
+    res.meta["standard"], res.meta["primary"] = name, STANDARD_OUTPUT[name]
+    return res
 
 
 def _grid(lo, hi, n):
@@ -235,7 +337,7 @@ def extension_map(alpha_deg=None, pressure_kpa=None, params=None, **kw) -> sweep
     p = _grid(0, 80, 81) if pressure_kpa is None else pressure_kpa
     params = tube.make_params((40.0, -40.0)) if params is None else params
     kw.setdefault("outputs", ["lambda_z", "tau", "ri", "ro"])
-    return sweep_map("tube", ("alpha", a), ("pressure", p), params=params, **kw)
+    return _tag(sweep_map("tube", ("alpha", a), ("pressure", p), params=params, **kw), "extension")
 
 
 def twist_map(alpha_deg=None, pressure_kpa=None, params=None, **kw) -> sweeps.SweepResult:
@@ -248,18 +350,22 @@ def twist_map(alpha_deg=None, pressure_kpa=None, params=None, **kw) -> sweeps.Sw
     p = _grid(0, 80, 81) if pressure_kpa is None else pressure_kpa
     params = tube.make_params((40.0,)) if params is None else params
     kw.setdefault("outputs", ["tau", "lambda_z", "ri", "ro"])
-    return sweep_map("tube", ("alpha", a), ("pressure", p), params=params, **kw)
+    return _tag(sweep_map("tube", ("alpha", a), ("pressure", p), params=params, **kw), "twist")
 
 
 def bending_map(alpha_deg=None, pressure_kpa=None, params=None, **kw) -> sweeps.SweepResult:
     """kappa [deg/mm] over fibre angle (deg, +-alpha) x pressure (kPa) (§3).
 
-    Defaults: alpha 5..85 deg, P 0..80 kPa; params ``bending.make_params()`` (mu_bar 78 kPa).
+    Defaults: alpha 5..85 deg (81), P 0..80 kPa (81); params ``bending.make_params()`` (mu_bar 78 kPa).
+    The response lives at small angles (at 80 kPa kappa is 3.4 deg/mm at 5 deg, 1.1 at 20, 0.43 at
+    30 and 0.1 at 50 deg), so ``softjax map bending`` uses alpha 2..32 deg (61) instead; these
+    function defaults stay as they are because the golden map data (``tests/data``) are computed on
+    them. Pass ``alpha_deg=np.linspace(2, 32, 61)`` for the CLI's map.
     """
     a = _grid(5, 85, 81) if alpha_deg is None else alpha_deg
     p = _grid(0, 80, 81) if pressure_kpa is None else pressure_kpa
     params = bending.make_params() if params is None else params
-    return sweep_map("bending", ("alpha", a), ("pressure", p), params=params, **kw)
+    return _tag(sweep_map("bending", ("alpha", a), ("pressure", p), params=params, **kw), "bending")
 
 
 def textile_map(width_mm=None, pressure_kpa=None, params=None, definition="hoop", **kw) -> sweeps.SweepResult:
@@ -272,7 +378,7 @@ def textile_map(width_mm=None, pressure_kpa=None, params=None, definition="hoop"
     p = _grid(0, 300, 61) if pressure_kpa is None else pressure_kpa
     params = textile.make_params() if params is None else params
     kw.setdefault("opts", textile.Options(definition=definition))
-    return sweep_map("textile", ("width", w), ("pressure", p), params=params, **kw)
+    return _tag(sweep_map("textile", ("width", w), ("pressure", p), params=params, **kw), "textile")
 
 
 STANDARD_MAPS = {"extension": extension_map, "twist": twist_map, "bending": bending_map,

@@ -39,8 +39,10 @@ result (write files from ``jax.process_index() == 0`` only).
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import sys
+import threading
 import time
 from collections.abc import Callable
 from typing import Any
@@ -55,6 +57,7 @@ from softjax.core.cache import compilation_cache
 __all__ = [
     "Progress",
     "SweepResult",
+    "auto_chunk",
     "batch_map",
     "enable_compilation_cache",
     "finalize",
@@ -64,7 +67,9 @@ __all__ = [
     "ramp_sweep",
 ]
 
-DEFAULT_CHUNK = 16384  # states per chunk (grid) / per chunk of ramps (ramp: chunk // ny ramps)
+DEFAULT_CHUNK = 16384  # most states per chunk on an accelerator (ramps: chunk // ny ramps per chunk)
+CPU_CHUNK = 1024  # most states per chunk on CPU (see auto_chunk)
+MIN_CHUNKS = 8  # the automatic chunk splits a sweep into at least this many chunks (real progress)
 
 
 def enable_compilation_cache(path: str | None = None) -> str | None:
@@ -86,40 +91,151 @@ def make_mesh(devices=None) -> Mesh:
 
 
 class Progress:
-    """Progress feedback: silent for the first ``after_s`` seconds, then a line on stderr at most
-    every ``every_s`` seconds (``done/total`` states, elapsed, estimated time left).
+    """Progress feedback on stderr: what is happening (compiling, solving chunk k of n), elapsed time
+    and, once a chunk has been solved, the time left.
 
-    ``callback(done, total, elapsed_s)``, if given, is called after every chunk instead.
+    Silent for the first ``after_s`` seconds (a quick call prints nothing); after that a line when the
+    chunk function is compiled, one when each chunk starts (``softjax <label>: solving chunk 3/8 (cells
+    1297-1944 of 6561), 4.1 s elapsed, about 3 s left``; every chunk when there are at most
+    ``every_chunk_upto`` of them, else lines at least ``min_gap_s`` apart, never skipping the first and
+    the last), and, while one compilation or one chunk takes long, a line at least every ``every_s``
+    seconds from a background thread (so no wait over ``every_s`` is silent).
+
+    ``callback(done, total, elapsed_s)``, if given, is called after every chunk instead (no lines).
+    Calling the object as ``progress(done, total)`` prints a one-line percentage (the older form).
     """
 
-    def __init__(self, label: str = "sweep", after_s: float = 3.0, every_s: float = 2.0,
-                 callback: Callable[[int, int, float], Any] | None = None, stream=None):
+    def __init__(self, label: str = "sweep", after_s: float = 2.0, every_s: float = 2.0,
+                 callback: Callable[[int, int, float], Any] | None = None, stream=None,
+                 min_gap_s: float = 0.5, every_chunk_upto: int = 40):
         self.label, self.after_s, self.every_s, self.callback = label, after_s, every_s, callback
-        self.stream = stream
+        self.stream, self.min_gap_s, self.every_chunk_upto = stream, min_gap_s, every_chunk_upto
         self.t0 = time.perf_counter()
         self._last = -np.inf
         self.printed = False
+        self.lines: list[str] = []
+        self._lock = threading.Lock()
+        self._status = None  # text of the current phase, for the heartbeat
+        self._phase_t0 = self.t0
+        self._solve_s = 0.0  # seconds spent solving (compilation excluded), for the time left
+        self._solved = 0  # states solved so far
+        self._total = 0
+        self._stop = None
+
+    # -- output -----------------------------------------------------------------------------
+    def elapsed(self) -> float:
+        return time.perf_counter() - self.t0
+
+    def _emit(self, text: str, force: bool = False):
+        el = self.elapsed()
+        if el < self.after_s and not force:
+            return
+        with self._lock:
+            self._last = el
+            self.printed = True
+            self.lines.append(text)
+            stream = sys.stderr if self.stream is None else self.stream
+            print(f"softjax {self.label}: {text}", file=stream, flush=True)
+
+    def _left(self) -> str:
+        if self._solved <= 0 or self._total <= self._solved:
+            return ""
+        left = self._solve_s / self._solved * (self._total - self._solved)
+        left = max(left - (time.perf_counter() - self._phase_t0), 0.0)  # the current chunk's time so far
+        return f", about {left:.0f} s left" if left >= 1.0 else ", under 1 s left"
+
+    def _beat(self, stop: threading.Event):
+        while not stop.wait(0.1):
+            status = self._status
+            if status is None:
+                continue
+            el = self.elapsed()
+            if el >= self.after_s and el - self._last >= self.every_s:
+                self._emit(f"{status()} ({el:.1f} s elapsed)")
+
+    # -- the interface batch_map drives -------------------------------------------------------
+    def start(self, total: int):
+        """A sweep of ``total`` states begins: the heartbeat thread starts."""
+        self._total, self._solved, self._solve_s = int(total), 0, 0.0
+        if self.callback is None and self.every_s is not None and self._stop is None:
+            self._stop = threading.Event()
+            threading.Thread(target=self._beat, args=(self._stop,), daemon=True).start()
+
+    def compiling(self, what: str):
+        """``with progress.compiling("..."):`` around a compilation (a line, then heartbeats)."""
+        return _Phase(self, lambda: "still compiling", f"compiling {what} ...",
+                      lambda s: f"compiled in {s:.1f} s" if s >= 0.5 else None)
+
+    def chunk(self, k: int, n_chunks: int, first: int, last: int, total: int):
+        """``with progress.chunk(...)`` around solving chunk ``k`` (1-based) of states first..last
+        (1-based, inclusive) of ``total``."""
+        cells = f"cells {first}-{last} of {total}"
+        self._phase_t0 = time.perf_counter()
+        text = f"solving chunk {k}/{n_chunks} ({cells}), {self.elapsed():.1f} s elapsed{self._left()}"
+        show = (k in (1, n_chunks) or n_chunks <= self.every_chunk_upto
+                or self.elapsed() - self._last >= self.min_gap_s)
+        return _Phase(self, lambda: f"still solving chunk {k}/{n_chunks} ({cells}){self._left()}",
+                      text if show else None, None, solved=last - first + 1)
+
+    def finish(self):
+        """The sweep is over: a closing line (if anything was printed) and the heartbeat stops."""
+        if self._stop is not None:
+            self._stop.set()
+            self._stop = None
+        self._status = None
+        if self.printed and self.callback is None:
+            self._emit(f"done, {self._total} cells in {self.elapsed():.1f} s "
+                       f"({self._solve_s:.1f} s solving)", force=True)
 
     def __call__(self, done: int, total: int):
-        el = time.perf_counter() - self.t0
+        el = self.elapsed()
         if self.callback is not None:
             self.callback(done, total, el)
             return
         if el < self.after_s or (el - self._last < self.every_s and done < total):
             return
-        self._last = el
         left = el / max(done, 1) * (total - done)
-        stream = sys.stderr if self.stream is None else self.stream
-        print(f"softjax {self.label}: {100.0 * done / total:5.1f} % ({done}/{total} states, "
-              f"{el:.1f} s elapsed, ~{left:.0f} s left)", file=stream, flush=True)
-        self.printed = True
+        self._emit(f"{100.0 * done / total:5.1f} % ({done}/{total} states, {el:.1f} s elapsed, "
+                   f"about {left:.0f} s left)")
+
+
+class _Phase:
+    """One phase of a :class:`Progress` (compiling, or solving one chunk): a line when it starts
+    (``begin``), heartbeats while it lasts, an optional line when it ends (``end(seconds)``)."""
+
+    def __init__(self, prog, status, begin, end, solved=0):
+        self.prog, self.status, self.begin, self.end, self.solved = prog, status, begin, end, solved
+
+    def __enter__(self):
+        self.t = self.prog._phase_t0 = time.perf_counter()
+        if self.prog.callback is None:
+            if self.begin:
+                self.prog._emit(self.begin)
+            self.prog._status = self.status
+        return self
+
+    def __exit__(self, exc_type, *_):
+        self.prog._status = None
+        dt = time.perf_counter() - self.t
+        if exc_type is not None:
+            return False
+        if self.solved:
+            self.prog._solve_s += dt
+            self.prog._solved += self.solved
+            if self.prog.callback is not None:
+                self.prog.callback(self.prog._solved, self.prog._total, self.prog.elapsed())
+        elif self.end is not None and self.prog.callback is None:
+            text = self.end(dt)
+            if text:
+                self.prog._emit(text)
+        return False
 
 
 def _make_progress(progress, label) -> Progress | None:
     if progress is False:
         return None
     if progress is None or progress is True:
-        return Progress(label, after_s=0.0 if progress is True else 3.0)
+        return Progress(label, after_s=0.0 if progress is True else 2.0)
     if isinstance(progress, Progress):
         return progress
     if callable(progress):
@@ -159,16 +275,36 @@ def _get(arr) -> np.ndarray:
     return np.asarray(multihost_utils.process_allgather(arr, tiled=True))
 
 
-def batch_map(fn: Callable, batch, shared=None, *, chunk_size: int = DEFAULT_CHUNK, mesh: Mesh | None = None,
+def auto_chunk(n: int, weight: int = 1, mesh: Mesh | None = None) -> int:
+    """Elements per chunk when ``chunk_size`` is None: at most :data:`CPU_CHUNK` states on CPU
+    (:data:`DEFAULT_CHUNK` on an accelerator), and small enough for at least :data:`MIN_CHUNKS`
+    chunks, so that progress is reported while the map is solved (then rounded up to a multiple of the
+    device count by :func:`batch_map`).
+
+    Why small chunks on CPU: a vmapped Newton ``while_loop`` runs until its slowest element is done,
+    so a chunk of 8 ramps solves the 81 x 81 extension map in about 2 s where one chunk of all 81 ramps
+    takes about 17 s (2 CPU cores); the results do not depend on the chunking."""
+    mesh = make_mesh() if mesh is None else mesh
+    platform = next(iter(mesh.devices.flat)).platform
+    cap_states = CPU_CHUNK if platform == "cpu" else DEFAULT_CHUNK
+    cap = max(1, cap_states // max(int(weight), 1))
+    return max(1, min(cap, -(-int(n) // MIN_CHUNKS)))
+
+
+_SEEN: set = set()  # (fn, devices, chunk avals) compiled (or loaded) in this process
+
+
+def batch_map(fn: Callable, batch, shared=None, *, chunk_size: int | None = None, mesh: Mesh | None = None,
               progress=None, label: str = "sweep", weight: int = 1):
     """``fn(element, shared)`` for every element of ``batch`` -> NumPy pytree with leading axis N.
 
     batch: pytree of arrays with a common leading axis N (host data; float64); shared: pytree
     passed unbatched (replicated on every device); fn: pure and vmappable, returning a pytree of
     arrays; chunk_size: elements per chunk (rounded up to a multiple of the device count; capped at
-    N rounded up); mesh: from :func:`make_mesh` (default: all devices); progress: None (auto: stderr
-    after 3 s), True (always), False (silent), a :class:`Progress` or ``callback(done, total, s)``;
-    weight: states per element, for progress counts (a ramp over ny pressures has weight ny).
+    N rounded up; None: :func:`auto_chunk`); mesh: from :func:`make_mesh` (default: all devices);
+    progress: None (auto: stderr once the sweep has taken 2 s), True (always), False (silent), a
+    :class:`Progress` or ``callback(done, total, s)``; weight: states per element, for progress
+    counts and the automatic chunk (a ramp over ny pressures has weight ny).
 
     Pass a module-level ``fn`` (not a fresh lambda) to reuse the compiled chunk across calls.
     """
@@ -181,29 +317,46 @@ def batch_map(fn: Callable, batch, shared=None, *, chunk_size: int = DEFAULT_CHU
         raise ValueError("batch: every leaf needs the same leading length")
     if n == 0:
         raise ValueError("batch: empty")
-    c = max(1, min(int(chunk_size), n))
+    c = auto_chunk(n, weight, mesh) if chunk_size is None else int(chunk_size)
+    c = max(1, min(c, n))
     c = -(-c // nd) * nd
     f = _compiled(fn, mesh)
     bsh = NamedSharding(mesh, PartitionSpec("batch"))
     shared_dev = jax.device_put(shared, NamedSharding(mesh, PartitionSpec())) if shared is not None else None
     prog = _make_progress(progress, label)
+    n_chunks = -(-n // c)
     out_host = None
     out_tree = None
-    for start in range(0, n, c):
-        stop = min(start + c, n)
-        idx = np.arange(start, start + c)
-        idx = np.minimum(idx, n - 1)  # pad with copies of the last element (valid input)
-        chunk = [_put(v[idx], bsh) for v in leaves]
-        res = f(jax.tree_util.tree_unflatten(treedef, chunk), shared_dev)
-        res_leaves, out_tree_ = jax.tree_util.tree_flatten(res)
-        res_np = [_get(r) for r in res_leaves]
-        if out_host is None:
-            out_tree = out_tree_
-            out_host = [np.empty((n,) + r.shape[1:], r.dtype) for r in res_np]
-        for h, r in zip(out_host, res_np):
-            h[start:stop] = r[: stop - start]
+    if prog is not None:
+        prog.start(n * weight)
+    try:
+        for k, start in enumerate(range(0, n, c)):
+            stop = min(start + c, n)
+            idx = np.arange(start, start + c)
+            idx = np.minimum(idx, n - 1)  # pad with copies of the last element (valid input)
+            chunk = jax.tree_util.tree_unflatten(treedef, [_put(v[idx], bsh) for v in leaves])
+            if k == 0 and prog is not None:
+                key = (fn, tuple(d.id for d in mesh.devices.flat),
+                       tuple((v.shape[1:], str(v.dtype)) for v in leaves), c)
+                if key not in _SEEN:
+                    what = f"the chunk function ({c * weight} states per chunk, {n_chunks} chunks)"
+                    with prog.compiling(what):
+                        f.lower(chunk, shared_dev).compile()  # fills f's cache: the call below reuses it
+                    _SEEN.add(key)
+            phase = prog.chunk(k + 1, n_chunks, start * weight + 1, stop * weight, n * weight) \
+                if prog is not None else contextlib.nullcontext()
+            with phase:
+                res = f(chunk, shared_dev)
+                res_leaves, out_tree_ = jax.tree_util.tree_flatten(res)
+                res_np = [_get(r) for r in res_leaves]
+            if out_host is None:
+                out_tree = out_tree_
+                out_host = [np.empty((n,) + r.shape[1:], r.dtype) for r in res_np]
+            for h, r in zip(out_host, res_np):
+                h[start:stop] = r[: stop - start]
+    finally:
         if prog is not None:
-            prog(stop * weight, n * weight)
+            prog.finish()
     return jax.tree_util.tree_unflatten(out_tree, out_host)
 
 
@@ -265,15 +418,16 @@ class _Ramp:
         return isinstance(other, _Ramp) and other.fn == self.fn
 
 
-def ramp_sweep(ramp_fn: Callable, x, y, shared=None, *, chunk_size: int = DEFAULT_CHUNK, **kw) -> dict:
+def ramp_sweep(ramp_fn: Callable, x, y, shared=None, *, chunk_size: int | None = None, **kw) -> dict:
     """``ramp_fn(x_i, ys, shared) -> dict of (ny,)`` vmapped over x (nx,): warm-started along ``y``.
 
-    ``chunk_size`` counts states: a chunk holds ``max(1, chunk_size // ny)`` ramps. Returns a dict of
+    ``chunk_size`` counts states: a chunk holds ``max(1, chunk_size // ny)`` ramps (None:
+    :func:`auto_chunk`, at least :data:`MIN_CHUNKS` chunks). Returns a dict of
     the output pytree with NumPy leaves of leading shape (nx, ...): (nx, ny) for per-pressure
     outputs, (nx,) for per-ramp scalars (e.g. a limit pressure).
     """
     x, y = _as_grid_axis("x", x), _as_grid_axis("y", y)
-    per = max(1, int(chunk_size) // y.size)
+    per = None if chunk_size is None else max(1, int(chunk_size) // y.size)
     return batch_map(_Ramp(ramp_fn), x, (jnp.asarray(y), shared), chunk_size=per, weight=y.size, **kw)
 
 
