@@ -8,7 +8,8 @@ module name. Rules (the README's "Layout" section):
 * a model package (``tube``, ``bending``, ``textile``) imports only ``core``, ``materials`` and itself;
 * nothing outside a model package imports that package's internals (``softjax.tube.model``,
   ``from softjax.tube import model``, ...): only the package's public names;
-* nothing but ``softjax.cli`` imports ``softjax.cli``.
+* nothing but ``softjax.cli`` imports ``softjax.cli`` (and ``softjax.__main__``, which is only
+  ``python -m softjax`` calling it).
 """
 
 from __future__ import annotations
@@ -88,7 +89,7 @@ def test_imports_respect_the_layers(path):
             if here in ALLOWED:
                 assert t in ALLOWED[here], f"{mod} (layer {here!r}) imports {name} {names or ''}"
             if t == "cli":
-                assert here == "cli", f"{mod} imports the command line ({name})"
+                assert here == "cli" or mod == "softjax.__main__", f"{mod} imports the command line ({name})"
 
 
 @pytest.mark.parametrize("path", FILES, ids=lambda p: str(p.relative_to(ROOT)))

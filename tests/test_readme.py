@@ -53,6 +53,8 @@ def _shorten(argv: list[str]) -> tuple[list[str], set[int]]:
         ok = {0, 1}
     elif cmd in ("glove", "targets"):
         argv += ["--no-plots"]
+    elif cmd == "tolerance":
+        argv += ["--samples", "50", "--no-plots", "--quiet"]
     elif cmd == "map":
         kind = argv[1]
         if kind in SMALL:
@@ -107,7 +109,11 @@ def _section(start: str, end: str) -> str:
 
 
 def _documented(section: str) -> set[str]:
-    return set(re.findall(r"`([A-Za-z_][A-Za-z0-9_]*)", section))
+    """Every identifier inside the section's inline code spans (`name`, `{a, b, c}`, `x: [lo, hi]`)."""
+    prose = re.sub(r"```.*?```", "", section, flags=re.S)  # fenced examples are not the schema
+    spans = re.findall(r"`([^`]+)`", prose)
+    groups = re.findall(r"[\[{]([^\]}`]*)[\]}]", prose)  # field lists written as {a, b} or [{a, b}]
+    return {w for span in spans + groups for w in re.findall(r"[A-Za-z_][A-Za-z0-9_]*", span)}
 
 
 def _keys(obj, depth=2) -> set[str]:
@@ -126,7 +132,9 @@ def _keys(obj, depth=2) -> set[str]:
 SCHEMAS = [
     # (output file under the command's --out, README section start, section end, keys not named there)
     ("out/index_finger/recipe.json", "`recipe.json` (schema", "### Textile glove", set()),
-    ("out/glove/glove.json", "`glove.json` (schema", "### Targets from a motion recording", set()),
+    # tip_closure_mm is keyed by the names of the segments the glove file's fingers get
+    ("out/glove/glove.json", "`glove.json` (schema", "### Targets from a motion recording",
+     {"s1", "s2", "s3", "s4", "s5"}),
     ("out/targets/targets.json", "Outputs (one complete set in `--out`)", "## Notebooks", set()),
 ]
 

@@ -29,6 +29,9 @@ COMMANDS = {
     "map": ("softjax.cli.map", "design-space heat maps (angle/width x pressure, or any two parameters)"),
     "targets": ("softjax.cli.targets",
                 "design targets from a recorded hand motion (CSV of sensor positions)"),
+    "tolerance": ("softjax.cli.tolerance",
+                  "fabrication tolerances of a design: scatter of its motion, feasible fraction, "
+                  "sensitivities"),
 }
 
 

@@ -5,7 +5,9 @@ DIR/recipe.json (schema ``softjax.recipe/1``, softjax/design/recipe.py: the exac
 fabrication-rounded recipe, the rounded one re-evaluated by the forward model), the fabrication drawing
 DIR/fabrication.png and DIR/fabrication.svg (softjax/design/drawing.py) and DIR/configurations_3d.png,
 DIR/configurations_2d.png, DIR/errors.png (``--whole-fibres``: design with whole fibre
-counts); ``"pipe_crawler"`` (designs/pipe_crawler.toml) designs every
+counts; ``--tolerance``: recipe.json gains ``tolerance`` and the configuration figures the fabrication
+bands; ``--robust``: the robust design, with ``tolerance`` and ``robust_comparison``, docs/physics.md
+section 5.8); ``"pipe_crawler"`` (designs/pipe_crawler.toml) designs every
 crawler segment on its own and writes DIR/recipe.json (schema ``softjax.pipe_crawler/1``,
 softjax/design/pipe_crawler_report.py) and DIR/crawler.png. Prints progress on every wait (compiling
 the design program, the optimiser's log with a legend of its columns, a line when something changes or
@@ -70,6 +72,18 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--whole-fibres", action="store_true", default=None,
         help="design with whole fibre counts round(fibre_density sin|alpha|) (overrides the file's "
              "[materials] whole_fibres)",
+    )
+    parser.add_argument(
+        "--tolerance", action="store_true",
+        help="also analyse the design's fabrication tolerances (the file's [tolerances], else the "
+             "defaults): recipe.json gains 'tolerance' (1 sigma per configuration, linearised and Monte "
+             "Carlo, feasible fraction, sensitivity table) and the configuration figures show the bands",
+    )
+    parser.add_argument(
+        "--robust", action="store_true",
+        help="after the nominal design, minimise the expected squared error over the tolerances "
+             "([tolerances] robust_mode); the recipe is the robust design's, with 'tolerance' and "
+             "'robust_comparison' (nominal against robust under the same samples); implies --tolerance",
     )
     parser.add_argument("--no-plots", action="store_true",
                         help="write recipe.json only (no PNG, no fabrication drawing)")
@@ -198,15 +212,38 @@ def run_actuator(args) -> int:
         args.max_iter,
         verbose=say,
     )
+    tol_block = comparison = bands = None
+    if getattr(args, "robust", False) or getattr(args, "tolerance", False):
+        from softjax.design import tolerance
+        from softjax.design.run import robust, tolerance_of
+
+        tol = df.tolerances or tolerance.Tolerances()
+        if getattr(args, "robust", False):
+            ev_nom, res_nom = ev, res
+            rp, ev, sim, res = robust(pb, res, tol, df.robust_mode, args.max_iter, verbose=say)
+            comparison = tolerance.compare(pb, ev_nom, ev, tol, robust=rp)
+            comparison["cost_s"] = {"nominal_optimisation": float(res_nom.wall_s),
+                                    "robust_optimisation": float(res.wall_s)}
+            a, b = comparison["nominal"], comparison["robust"]
+            print(f"robust ({df.robust_mode}) vs nominal under the same {comparison['samples']} samples: "
+                  f"expected squared error {b['expected_sq_error']:.4g} vs {a['expected_sq_error']:.4g}, "
+                  f"nominal error {b['nominal_sq_error']:.4g} vs {a['nominal_sq_error']:.4g}, feasible "
+                  f"{b['feasible_fraction']:.3f} vs {a['feasible_fraction']:.3f}", flush=True)
+        an = tolerance_of(pb, ev, tol, verbose=say)
+        tol_block = tolerance.report(an)
+        if not args.no_plots:
+            bands = tolerance.sample_chains(an)
+        print(tolerance.summary_line(tol_block), flush=True)
     with Heartbeat(say, "evaluating the rounded recipe (whole fibres) at the design pressures",
                    "rounded recipe evaluated in {s:.1f} s", short="evaluating"):
         rounded = evaluate_rounded(pb, ev, df.fabrication)
     total = time.perf_counter() - t0
-    rec = recipe.build(pb, df, ev, sim, res, args.targets, __version__, total, rounded=rounded)
+    rec = recipe.build(pb, df, ev, sim, res, args.targets, __version__, total, rounded=rounded,
+                       tolerance=tol_block, robust_comparison=comparison)
     figs = []
     if not args.no_plots:
         with Heartbeat(say, "drawing the figures", "figures drawn in {s:.1f} s", short="drawing"):
-            figs = recipe.figures(pb, sim, title=df.name)
+            figs = recipe.figures(pb, sim, title=df.name, bands=bands)
     n_files = 1 + (0 if args.no_plots else 2 + len(figs))
     with Heartbeat(say, f"writing {n_files} file(s) to {args.out}", "written in {s:.1f} s",
                    short="writing"), \

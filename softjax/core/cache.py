@@ -13,6 +13,11 @@ compiling again. Importing softjax turns that cache on, in
 ``--no-cache`` does that). The cache holds only compiled code, keyed by the program and the JAX/XLA
 version; deleting the folder is always safe. A folder that cannot be created is reported once
 (``RuntimeWarning``) and the cache stays off.
+
+The cache is bounded (:data:`MAX_BYTES`, least recently used entries evicted). That also makes JAX
+read and write every entry under a file lock (``filelock``): without it an entry is written in place,
+and a second process (a parallel test worker, a notebook beside the CLI) that reads it half-written
+loads a truncated executable, which crashed a CI worker with a segmentation fault.
 """
 
 from __future__ import annotations
@@ -23,6 +28,7 @@ import warnings
 import jax
 
 MIN_COMPILE_SECONDS = 0.05  # cache every executable that took longer than this to compile
+MAX_BYTES = 4 * 1024**3  # 4 GiB; a bound turns on JAX's file lock around every read and write
 _TRUE = ("1", "true", "yes", "on")
 
 
@@ -54,6 +60,7 @@ def compilation_cache(path: str | None = "default") -> str | None:
     jax.config.update("jax_compilation_cache_dir", path)
     jax.config.update("jax_persistent_cache_min_compile_time_secs", MIN_COMPILE_SECONDS)
     jax.config.update("jax_persistent_cache_min_entry_size_bytes", 0)
+    jax.config.update("jax_compilation_cache_max_size", MAX_BYTES)
     return path
 
 

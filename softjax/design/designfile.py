@@ -29,7 +29,16 @@ past them is almost always a unit mistake):
   ``twist_angles_deg`` in [-360, 360] deg, one row per configuration, one column per link / joint;
   ``pressures_kpa`` in [0, 1e4] kPa, one per configuration;
 * ``[objective]``: weights in [0, 1e6] per mm / per deg, not all zero;
-* ``[optimiser]``: ``starts`` in [1, 1000], ``max_iter`` in [1, 1e6], ``seed`` in [0, 2**63).
+* ``[optimiser]``: ``starts`` in [1, 1000], ``max_iter`` in [1, 1e6], ``seed`` in [0, 2**63);
+* ``[tolerances]`` (softjax.design.tolerance, docs/physics.md section 5.8; every key optional, the
+  defaults of :class:`softjax.design.tolerance.Tolerances`): per quantity either a standard deviation
+  (``*_sd_*``, normal) or a half width (``*_bound_*``, uniform), not both: ``alpha_sd_deg`` /
+  ``alpha_bound_deg`` in [0, 10] deg and ``length_sd_mm`` / ``length_bound_mm`` in [0, 20] mm, a number
+  for every segment or a list of one per segment; ``winding_sd_mm`` / ``winding_bound_mm`` in [0, 20] mm,
+  a number or one per boundary between consecutive segments; ``winding_mean_mm`` in [-20, 20] mm;
+  ``elastomer_mu_sd_rel`` / ``elastomer_mu_bound_rel`` and ``bending_mu_sd_rel`` / ``bending_mu_bound_rel``
+  in [0, 0.5] (fractions); ``samples`` in [10, 1e6], ``seed``; ``robust_mode`` ``"linearised"`` or
+  ``"samples"``, ``robust_samples`` in [1, 1e4], ``robust_seed``.
 """
 
 from __future__ import annotations
@@ -51,6 +60,7 @@ from softjax.io.toml import (  # noqa: F401  (re-exported: the CLI and older cal
     check_in_range,
     check_keys,
     check_schema,
+    check_type,
     read_toml,
     tomllib,
 )
@@ -75,6 +85,7 @@ TOP = {
     "objective": Key("table"),
     "optimiser": Key("table"),
     "fabrication": Key("table"),
+    "tolerances": Key("table"),
 }
 MATERIALS = {
     "elastomer": Key("str"),
@@ -111,6 +122,23 @@ FABRICATION = {
     "angle_step_deg": Key("num", False, 0.0, 10.0, "deg", lo_inc=False),
     "base_allowance_mm": Key("num", False, 0.0, LMAX, "mm"),
     "tip_allowance_mm": Key("num", False, 0.0, LMAX, "mm"),
+}
+TOLERANCE_SPREADS = {  # quantity -> (sd key, bound key, unit, upper end, entries: "seg" / "boundary" / 1)
+    "alpha": ("alpha_sd_deg", "alpha_bound_deg", "deg", 10.0, "seg"),
+    "length": ("length_sd_mm", "length_bound_mm", "mm", 20.0, "seg"),
+    "winding": ("winding_sd_mm", "winding_bound_mm", "mm", 20.0, "boundary"),
+    "elastomer_mu": ("elastomer_mu_sd_rel", "elastomer_mu_bound_rel", "", 0.5, 1),
+    "bending_mu": ("bending_mu_sd_rel", "bending_mu_bound_rel", "", 0.5, 1),
+}
+TOLERANCES = {
+    **{k: Key("num", False, 0.0, hi, unit) for (sd, bd, unit, hi, _) in TOLERANCE_SPREADS.values()
+       for k in (sd, bd)},
+    "winding_mean_mm": Key("num", False, -20.0, 20.0, "mm"),
+    "samples": Key("int", False, 10, 1_000_000),
+    "seed": Key("int", False, 0, 2**63, hi_inc=False),
+    "robust_mode": Key("str"),
+    "robust_samples": Key("int", False, 1, 10_000),
+    "robust_seed": Key("int", False, 0, 2**63, hi_inc=False),
 }
 TARGETS = {
     "provenance": Key("str", True),
@@ -151,6 +179,8 @@ class DesignFile:
     seed: int = 0
     raw: dict = field(default_factory=dict, repr=False)
     fabrication: Fabrication = field(default_factory=Fabrication)
+    tolerances: object = None
+    robust_mode: str = "linearised"
 
     def with_whole_fibres(self, whole: bool = True) -> DesignFile:
         """This file with ``[materials] whole_fibres = whole`` (design with whole fibre counts)."""
@@ -362,7 +392,55 @@ def load(path) -> DesignFile:
         op.get("seed", 0),
         d,
         fab,
+        *_tolerances(path, d.get("tolerances"), act),
     )
+
+
+def _tolerances(path, t, act: Actuator):
+    """(Tolerances or None, robust mode) of the ``[tolerances]`` table (None: no table)."""
+    from softjax.design.tolerance import ROBUST_MODES, Tolerances
+
+    if t is None:
+        return None, "linearised"
+    if not isinstance(t, dict):
+        raise DesignFileError(f"{path}: 'tolerances' must be a table, got {t!r}")
+    n = len(act.segments)
+    lists = {}
+    for sd, bd, unit, hi, per in TOLERANCE_SPREADS.values():
+        for k in (sd, bd):
+            if isinstance(t.get(k), list):
+                if per == 1:
+                    raise DesignFileError(f"{path}: key 'tolerances.{k}' must be a number (one spread for "
+                                          f"the actuator), got a list {t[k]!r}")
+                want = n if per == "seg" else n - 1
+                what = "segment" if per == "seg" else "winding between consecutive segments"
+                check_type(path, f"tolerances.{k}", t[k], Key("list", False, 0.0, hi, unit))
+                if len(t[k]) != want:
+                    raise DesignFileError(f"{path}: key 'tolerances.{k}' has {len(t[k])} entries; the layout "
+                                          f"needs one per {what} ({want}) or one number for all")
+                lists[k] = tuple(float(x) for x in t[k])
+    check_keys(path, "tolerances", {k: v for k, v in t.items() if k not in lists}, TOLERANCES)
+    kw, dist = {}, []
+    field_of = {"alpha": "alpha_deg", "length": "length_mm", "winding": "winding_mm",
+                "elastomer_mu": "elastomer_mu_rel", "bending_mu": "bending_mu_rel"}
+    for q, (sd, bd, _, _, _) in TOLERANCE_SPREADS.items():
+        if sd in t and bd in t:
+            raise DesignFileError(f"{path}: keys 'tolerances.{sd}' and 'tolerances.{bd}' both given: a "
+                                  "quantity is either normal (standard deviation) or uniform (± bound)")
+        k = bd if bd in t else sd
+        dist.append((q, "uniform" if bd in t else "normal"))
+        if k in t:
+            kw[field_of[q]] = lists.get(k, float(t[k]) if not isinstance(t[k], list) else None)
+    mode = t.get("robust_mode", "linearised")
+    if mode not in ROBUST_MODES:
+        raise DesignFileError(f"{path}: key 'tolerances.robust_mode' = {mode!r}; allowed: "
+                              f"{', '.join(ROBUST_MODES)}")
+    for k in ("samples", "seed", "robust_samples", "robust_seed"):
+        if k in t:
+            kw[k] = int(t[k])
+    if "winding_mean_mm" in t:
+        kw["winding_mean_mm"] = float(t["winding_mean_mm"])
+    return Tolerances(distributions=tuple(dist), **kw), mode
 
 
 def _check_material(path, key: str, name, law: str) -> str:

@@ -111,8 +111,28 @@ class Weights:
     twist_deg: float = 1.0
 
 
+class LeastSquaresObjective:
+    """What the optimisers call on a design problem, from its ``residuals_of_x(x)`` and ``variables``:
+    the residuals and the objective sum r^2 at unconstrained ``u`` (through the bound transforms of
+    :mod:`softjax.core.transforms`) or at the bounded design ``x``. Shared by :class:`Problem` and
+    :class:`softjax.design.tolerance.RobustProblem`."""
+
+    def residuals(self, u):
+        """Residual vector (m,) of the objective at unconstrained ``u`` (n,). Pure JAX."""
+        return self.residuals_of_x(to_bounded(self.variables, u))
+
+    def value_of_x(self, x):
+        """Objective sum r^2 at the bounded design ``x`` (n,). Pure JAX."""
+        r = self.residuals_of_x(x)
+        return jnp.sum(r * r)
+
+    def value(self, u):
+        """Objective sum r^2 at unconstrained ``u`` (n,). Pure JAX."""
+        return self.value_of_x(to_bounded(self.variables, u))
+
+
 @dataclass(frozen=True)
-class Problem:
+class Problem(LeastSquaresObjective):
     """A complete design problem. ``models``: an object with ``respond``, ``line_length`` and
     ``bend_pressure`` (see :mod:`.segments`); ``objective``: ``"links"`` or ``"source"``."""
 
@@ -207,19 +227,6 @@ class Problem:
         if self.objective == "source":
             return source_residuals(self, x)
         return self.evaluate(x).residuals
-
-    def residuals(self, u):
-        """Residual vector (m,) of the chosen objective at unconstrained ``u`` (n,). Pure JAX."""
-        return self.residuals_of_x(to_bounded(self.variables, u))
-
-    def value_of_x(self, x):
-        """Objective sum r^2 at the bounded design ``x`` (n,). Pure JAX."""
-        r = self.residuals_of_x(x)
-        return jnp.sum(r * r)
-
-    def value(self, u):
-        """Objective sum r^2 at unconstrained ``u`` (n,). Pure JAX."""
-        return self.value_of_x(to_bounded(self.variables, u))
 
     def infeasible_configurations(self, r) -> np.ndarray:
         """Number of infeasible configurations in residual vectors: those whose residuals are all the
@@ -324,9 +331,15 @@ class Evaluation(NamedTuple):
     residuals: jnp.ndarray
 
 
-def _safe_responses(problem: Problem, alpha, P):
+def _safe_responses(problem: Problem, alpha, P, scale=None):
+    """Responses (N, n_seg) at the pressures P (N,) with non-ok states replaced by the unloaded one,
+    and the per-configuration ok (N,). ``scale`` (n_seg,): relative modulus factors
+    (:func:`softjax.design.segments.responses`; None: the moduli as they are)."""
     act, models = problem.actuator, problem.models
-    resp = jax.vmap(lambda p: responses(models, act, alpha, p))(P)  # fields (N, n_seg)
+    if scale is None:
+        resp = jax.vmap(lambda p: responses(models, act, alpha, p))(P)  # fields (N, n_seg)
+    else:
+        resp = jax.vmap(lambda p: responses(models, act, alpha, p, scale))(P)
     ok = resp.feasible
     safe = Response(
         jnp.where(ok, resp.lambda_z, 1.0), jnp.where(ok, resp.tau, 0.0), jnp.where(ok, resp.kappa, 0.0), ok
@@ -367,17 +380,43 @@ def evaluate(problem: Problem, x) -> Evaluation:
 
 
 def _measure(problem: Problem, alpha, l0, P, resp, ok_cfg) -> Evaluation:
-    act, models, t, w = problem.actuator, problem.models, problem.targets, problem.weights
-    L_t = jnp.asarray(t.links_mm, float)
+    act, models = problem.actuator, problem.models
     ell, psi, theta = jax.vmap(lambda r: lines(models, act, alpha, r, l0))(resp)
     m = jax.vmap(lambda e, p, th: measures(act, e, p, th))(ell, psi, theta)
-    parts = [w.link_mm * (m.links - L_t), w.bend_deg * (units.rad_to_deg(m.bends) - jnp.asarray(t.bends_deg))]
+    r = link_residuals(problem, m.links, m.bends, m.twists, ok_cfg, P)
+    return Evaluation(alpha, l0, P, ell, psi, theta, m.links, m.bends, m.twists, resp.feasible, r)
+
+
+def link_residuals(problem: Problem, links, bends, twists, ok_cfg, P):
+    """Residuals (m,) of the ``"links"`` objective from measures at the N configurations.
+
+    Parameters
+    ----------
+    problem : Problem
+        Targets, weights and pressure bounds.
+    links : array (N, n_links)
+        Link lengths, mm.
+    bends, twists : array (N, n_joints)
+        Bend and twist angles, rad.
+    ok_cfg : array (N,) of bool
+        Every state of the configuration is ``ok``; else its residuals are the penalty.
+    P : array (N,)
+        Configuration pressures, MPa.
+
+    Returns
+    -------
+    jax.Array (m,)
+        Weighted errors (mm, deg) configuration by configuration. Pure JAX.
+    """
+    t, w = problem.targets, problem.weights
+    L_t = jnp.asarray(t.links_mm, float)
+    parts = [w.link_mm * (links - L_t), w.bend_deg * (units.rad_to_deg(bends) - jnp.asarray(t.bends_deg))]
     if t.twists_deg is not None:
-        parts.append(w.twist_deg * (units.rad_to_deg(m.twists) - jnp.asarray(t.twists_deg)))
+        parts.append(w.twist_deg * (units.rad_to_deg(twists) - jnp.asarray(t.twists_deg)))
     r = jnp.concatenate(parts, axis=1)  # (N, per-config residuals)
     pen = PENALTY * (1.0 + P / units.kpa_to_mpa(problem.bounds.pressure_kpa[1]))
     r = jnp.where(ok_cfg[:, None], r, pen[:, None])
-    return Evaluation(alpha, l0, P, ell, psi, theta, m.links, m.bends, m.twists, resp.feasible, r.ravel())
+    return r.ravel()
 
 
 def evaluate_design(problem: Problem, alpha, l0, pressures) -> Evaluation:

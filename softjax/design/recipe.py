@@ -31,6 +31,13 @@ the sums of the rounded lengths, so they add up); ``mandrel`` (allowances and to
 ``bounds`` (the bounds used, with the source's bending-length rule when chosen); ``rounded_recipe``:
 the rounded design re-evaluated by the forward model at the same pressures with whole fibre counts
 (:func:`rounded_block`): its errors next to the exact recipe's and whether every state is ``ok``.
+
+With a tolerance analysis (``softjax design --tolerance`` / ``--robust``; docs/physics.md section 5.8):
+``tolerance`` (:func:`softjax.design.tolerance.report`: the tolerances used, per configuration the 1
+sigma of every link length, bend and twist angle, linearised and Monte Carlo, with percentiles, the
+feasible fraction of the samples and the sensitivity table) and, with ``--robust``,
+``robust_comparison`` (:func:`softjax.design.tolerance.compare`: nominal against robust design under the
+same fresh samples).
 """
 
 from __future__ import annotations
@@ -332,7 +339,7 @@ def _int_or_float(v, whole):
 
 
 def build(problem, design_file, ev, sim, opt, target_set: str, version: str, total_s: float,
-          rounded=None) -> dict:
+          rounded=None, tolerance=None, robust_comparison=None) -> dict:
     """The recipe dictionary (the module docstring lists its fields).
 
     Parameters
@@ -356,6 +363,13 @@ def build(problem, design_file, ev, sim, opt, target_set: str, version: str, tot
     rounded : (Problem, Evaluation, Simulation), optional
         :func:`softjax.design.run.evaluate_rounded` of the design (``rounded_recipe``; None: the block
         says it was not evaluated).
+    tolerance : dict, optional
+        :func:`softjax.design.tolerance.report` of the design (``tolerance``: tolerances, 1 sigma of
+        every measure per configuration, linearised and Monte Carlo, feasible fraction, sensitivity
+        table); None: no ``tolerance`` key.
+    robust_comparison : dict, optional
+        :func:`softjax.design.tolerance.compare` of the nominal and this (robust) design
+        (``robust_comparison``); None: no such key.
 
     Returns
     -------
@@ -439,18 +453,9 @@ def build(problem, design_file, ev, sim, opt, target_set: str, version: str, tot
             "link_lengths_mm": list(map(float, t.links_mm[c])),
             "bend_angles_deg": list(map(float, t.bends_deg[c])),
         }
-        pred = {
-            "link_lengths_mm": sim.links_mm[c].tolist(),
-            "bend_angles_deg": sim.bends_deg[c].tolist(),
-            "twist_angles_deg": sim.twists_deg[c].tolist(),
-        }
-        err = {
-            "link_lengths_mm": (sim.links_mm[c] - np.asarray(t.links_mm[c])).tolist(),
-            "bend_angles_deg": (sim.bends_deg[c] - np.asarray(t.bends_deg[c])).tolist(),
-        }
+        pred, err = _errors(problem, sim, c)
         if tw_t is not None:
             tgt["twist_angles_deg"] = tw_t[c].tolist()
-            err["twist_angles_deg"] = (sim.twists_deg[c] - tw_t[c]).tolist()
         cfgs.append(
             {
                 "pressure_kpa": float(units.mpa_to_kpa(ev.pressures[c])),
@@ -513,6 +518,10 @@ def build(problem, design_file, ev, sim, opt, target_set: str, version: str, tot
         },
     }
     out["rounded_recipe"] = rounded_block(problem, sim, rounded, fab)
+    if tolerance is not None:
+        out["tolerance"] = tolerance
+    if robust_comparison is not None:
+        out["robust_comparison"] = robust_comparison
     return out
 
 
@@ -526,6 +535,8 @@ DESIGN_LINE = "design (thin line): the model's followed line"
 TARGET_JOINT = "target joint (open circle)"
 DESIGN_JOINT = "design joint (dot): middle of a bending segment"
 BASE = "base (actuator fixed here)"
+TOLERANCE_BAND = "1σ band (ellipse) of joints and tip of the\nfabricated actuators (Monte Carlo)"
+TOLERANCE_SAMPLES = "fabricated samples (faint lines)"
 
 
 def joint_names(actuator) -> list[str]:
@@ -601,7 +612,34 @@ def _max_error_lines(problem, sim) -> list[str]:
     return out
 
 
-def _legend_handles(colors, lines, reference):
+def _ellipse(points, n: int = 48):
+    """The 1-sigma ellipse (n + 1, 2) of 2-D sample points (s, 2): mean + chol(cov) (cos t, sin t)."""
+    P = np.asarray(points, float)
+    if P.shape[0] < 3:
+        return None
+    c = np.cov(P.T) + 1e-12 * np.eye(2)
+    w, V = np.linalg.eigh(c)
+    t = np.linspace(0.0, 2.0 * np.pi, n + 1)
+    return P.mean(0) + (np.stack([np.cos(t), np.sin(t)], 1) * np.sqrt(np.maximum(w, 0.0))) @ V.T
+
+
+def _draw_bands(ax, bands, colors, axes_ij):
+    """Tolerance bands (see :func:`figures`) on ``ax``: faint sample lines and, in 2-D, the 1-sigma
+    ellipse of every joint and the tip."""
+    for c, b in enumerate(bands):
+        col = colors[c]
+        for ln in b["lines"]:
+            ax.plot(*(ln[:, i] for i in axes_ij), color=col, lw=0.5, alpha=0.18, zorder=2,
+                    gid=TOLERANCE_SAMPLES)
+        if len(axes_ij) == 2:
+            i, j = axes_ij
+            for k in range(b["points"].shape[1] if b["points"].ndim == 3 else 0):
+                e = _ellipse(b["points"][:, k][:, [i, j]])
+                if e is not None:
+                    ax.plot(e[:, 0], e[:, 1], color=col, lw=1.0, ls="--", zorder=4, gid=TOLERANCE_BAND)
+
+
+def _legend_handles(colors, lines, reference, bands=None):
     from matplotlib.lines import Line2D
 
     h = [Line2D([], [], color=colors[c], lw=2.2,
@@ -612,6 +650,9 @@ def _legend_handles(colors, lines, reference):
           Line2D([], [], ls="none", marker="o", ms=9, mfc="none", mec="0.2", mew=1.3, label=TARGET_JOINT),
           Line2D([], [], ls="none", marker="o", ms=3.5, color="0.2", label=DESIGN_JOINT),
           Line2D([], [], ls="none", marker=">", ms=8, color="k", label=BASE)]
+    if bands is not None:
+        h += [Line2D([], [], color="0.2", lw=1.0, ls="--", label=TOLERANCE_BAND),
+              Line2D([], [], color="0.2", lw=0.5, alpha=0.4, label=TOLERANCE_SAMPLES)]
     return h
 
 
@@ -645,7 +686,7 @@ def _draw_configurations(ax, lines, colors, axes_ij, names):
                         va="bottom", fontsize=8, fontweight="bold", color="0.15", zorder=7)
 
 
-def figures(problem, sim, reference=None, title: str | None = None) -> list:
+def figures(problem, sim, reference=None, title: str | None = None, bands=None) -> list:
     """The figures of a finished design, not saved.
 
     The target of every configuration is drawn as what it is (:func:`configuration_lines`): its link
@@ -664,6 +705,10 @@ def figures(problem, sim, reference=None, title: str | None = None) -> list:
         A design that defines the targets (see :func:`configuration_lines`).
     title : str, optional
         Name of the design, for the titles.
+    bands : list of dict, optional
+        Fabrication scatter per configuration (:func:`softjax.design.tolerance.sample_chains`:
+        ``points`` (s, n_joints + 1, 3) joints and tip of feasible Monte Carlo samples, ``lines`` a few
+        sample lines, mm): drawn as faint lines and, in the 2-D views, dashed 1-sigma ellipses.
 
     Returns
     -------
@@ -683,7 +728,7 @@ def figures(problem, sim, reference=None, title: str | None = None) -> list:
     colors = [style.CYCLE[c % (len(style.CYCLE) - 1)] for c in range(t.n)]  # no yellow
     names = joint_names(act)
     planar = is_planar(problem, sim)
-    handles = _legend_handles(colors, lines, reference)
+    handles = _legend_handles(colors, lines, reference, bands)
     caption = _max_error_lines(problem, sim)
     what = "a design that meets its targets lies inside the bands, its dots inside the circles"
     pts = np.vstack([d[k] for d in lines for k in ("target_line", "design_line")] + [np.zeros((1, 3))])
@@ -693,6 +738,8 @@ def figures(problem, sim, reference=None, title: str | None = None) -> list:
         fig = plt.figure(figsize=(10.5, 6.4))
         ax = fig.add_axes((0.0, 0.02, 0.62, 0.86), projection="3d")
         _draw_configurations(ax, lines, colors, (0, 1, 2), None)
+        if bands is not None:
+            _draw_bands(ax, bands, colors, (0, 1, 2))
         ax.set_xlabel(style.label("x", "mm"))
         ax.set_ylabel(style.label("y", "mm"))
         ax.set_zlabel(style.label("z", "mm"))
@@ -710,6 +757,8 @@ def figures(problem, sim, reference=None, title: str | None = None) -> list:
                                 width_ratios=[1.0] * len(views) + [0.62 if planar else 0.5])
         for ax, ((i, j), vname) in zip(axs[0], views):
             _draw_configurations(ax, lines, colors, (i, j), names)
+            if bands is not None:
+                _draw_bands(ax, bands, colors, (i, j))
             ax.set_aspect("equal", adjustable="datalim")
             ax.set_xlabel(style.label("x", "mm"))
             ax.set_ylabel(style.label("zy"[j == 1], "mm"))
@@ -751,12 +800,12 @@ def figures(problem, sim, reference=None, title: str | None = None) -> list:
     return figs
 
 
-def plot(problem, sim, out, reference=None, title: str | None = None) -> list[Path]:
+def plot(problem, sim, out, reference=None, title: str | None = None, bands=None) -> list[Path]:
     """Save :func:`figures` into the folder ``out`` (each PNG atomically: complete or absent).
 
     Parameters
     ----------
-    problem, sim, reference, title
+    problem, sim, reference, title, bands
         As for :func:`figures`.
     out : str or Path
         Output folder (created if needed).
@@ -770,7 +819,7 @@ def plot(problem, sim, out, reference=None, title: str | None = None) -> list[Pa
 
     from softjax.io.outputs import save_figure
 
-    figs = figures(problem, sim, reference, title)
+    figs = figures(problem, sim, reference, title, bands)
     try:
         return [save_figure(fig, Path(out) / name, dpi=DPI) for name, fig in figs]
     finally:

@@ -186,3 +186,70 @@ def evaluate_rounded(pb, ev, fab=None):
     f = compiled(pr, "evaluate_design", lambda: jax.jit(pr.evaluate_design))
     ev_r = jax.tree_util.tree_map(np.asarray, f(alpha, fx["length_rounded_mm"], np.asarray(ev.pressures)))
     return pr, ev_r, simulation_of(pr, ev_r)
+
+
+def tolerance_of(pb, ev, tol=None, verbose=None):
+    """Tolerance analysis of a design (linearised and Monte Carlo, docs/physics.md section 5.8). Eager.
+
+    Parameters
+    ----------
+    pb : Problem
+        The design problem.
+    ev : Evaluation
+        The design (internal units).
+    tol : softjax.design.tolerance.Tolerances, optional
+        The tolerances (default: the documented defaults).
+    verbose : callable, optional
+        Progress printer.
+
+    Returns
+    -------
+    softjax.design.tolerance.Analysis
+        ``tolerance.report(an)`` is recipe.json's ``tolerance`` block.
+    """
+    from softjax.core.optim import Heartbeat
+    from softjax.design import tolerance
+
+    tol = tol or tolerance.Tolerances()
+    with Heartbeat(verbose, f"tolerances: linearised propagation and Monte Carlo of {tol.samples} samples "
+                   "(compiles on the first run)", "tolerance analysis done in {s:.1f} s",
+                   short="propagating tolerances"):
+        return tolerance.analyse(pb, ev, tol, verbose=verbose)
+
+
+def robust(pb, res, tol=None, mode="linearised", max_iter=None, method="lm", verbose=None):
+    """The robust design of ``pb``, started from the nominal optimum ``res`` (its best start). Eager.
+
+    Parameters
+    ----------
+    pb : Problem
+        The nominal problem (objective ``"links"``).
+    res : OptResult
+        The nominal optimisation (``res.u[res.best]`` the start).
+    tol : Tolerances, optional
+        The tolerances (default: the documented defaults).
+    mode : str
+        ``"linearised"`` or ``"samples"`` (:class:`softjax.design.tolerance.RobustProblem`).
+    max_iter : int, optional
+        Iteration limit (default 60).
+    method : str
+        ``"lm"`` or ``"lbfgsb"``.
+    verbose : callable, optional
+        Progress printer.
+
+    Returns
+    -------
+    (RobustProblem, Evaluation, Simulation, OptResult)
+        The robust problem, the robust design's nominal evaluation (delta = 0) and simulation (mm,
+        degrees, kPa), and the optimiser's result (objective: the robust one).
+    """
+    import numpy as np
+
+    from softjax.design import tolerance
+
+    tol = tol or tolerance.Tolerances()
+    if verbose is not None:
+        verbose(f"robust design ({mode}) from the nominal optimum")
+    rp, r_res, ev = tolerance.robust_design(pb, np.asarray(res.u[res.best])[None], tol,
+                                            60 if max_iter is None else max_iter, method, verbose, mode)
+    return rp, ev, simulation_of(pb, ev), r_res

@@ -344,6 +344,24 @@ class ElastomerModels:
         return self._bending.pressure_of_curvature(self._params("bending", alpha, mu), kappa)
 
 
+def base_moduli(models, actuator: Actuator) -> np.ndarray:
+    """Every segment's modulus, MPa, (n_seg,) NumPy: its own (:func:`moduli`) or, where every segment
+    uses the actuator's materials, the models' base parameters (tube wall mu; the bending model's
+    effective modulus). Used by :func:`responses` with relative ``scale`` factors (tolerances)."""
+    mu = moduli(models, actuator)
+    if mu is not None:
+        return np.asarray(mu, float)
+    out = []
+    for k in actuator.kinds:
+        if k == "bending":
+            out.append(float(models.bend_params.mu_limited))
+        elif k == "twisting":
+            out.append(float(models.twist_params.mu))
+        else:
+            out.append(float(models.tube_params.mu))
+    return np.asarray(out, float)
+
+
 def moduli(models, actuator: Actuator):
     """Per-segment moduli (MPa, (n_seg,)) of ``models`` for ``actuator``, or None (every segment uses
     the models' own; also for stand-in models without ``segment_moduli``)."""
@@ -351,14 +369,19 @@ def moduli(models, actuator: Actuator):
     return None if f is None else f(actuator)
 
 
-def responses(models, actuator: Actuator, alpha, pressure) -> Response:
+def responses(models, actuator: Actuator, alpha, pressure, scale=None) -> Response:
     """Equilibrium of every segment at one pressure: alpha (n_seg,) rad, pressure () MPa ->
     :class:`Response` with fields (n_seg,). Pure JAX; vmap over pressure for configurations.
 
     Segments of the same kind go through one vmapped solve (one traced solve per kind keeps the
-    compiled program small); per-segment moduli (:func:`moduli`) are vmapped with the angles."""
+    compiled program small); per-segment moduli (:func:`moduli`) are vmapped with the angles.
+    ``scale`` (n_seg,), optional: relative factors multiplying every segment's modulus
+    (:func:`base_moduli`; traced, so sampled material spreads need no recompilation,
+    softjax.design.tolerance). None (default): the moduli as they are, by the unchanged code path."""
     kinds = actuator.kinds
     mu = moduli(models, actuator)
+    if scale is not None:
+        mu = jnp.asarray(base_moduli(models, actuator)) * scale
     out = [None] * len(kinds)
     for kind in dict.fromkeys(kinds):
         idx = [i for i, k in enumerate(kinds) if k == kind]
