@@ -140,7 +140,8 @@ DESIGN_CASES = [
      "= 0 is outside the allowed range [1, 1000]"),
     ("starts-float", INDEX, "starts = 4 ", "starts = 4.5 ", "optimiser.starts", "must be an integer"),
     ("starts-bool", INDEX, "starts = 4 ", "starts = true ", "optimiser.starts", "got the boolean true"),
-    ("seed-negative", INDEX, "seed = 0", "seed = -1", "optimiser.seed", "= -1 is outside the allowed range"),
+    ("seed-negative", INDEX, "max_iter = 100\nseed = 0", "max_iter = 100\nseed = -1",
+     "optimiser.seed", "= -1 is outside the allowed range"),
     ("name-number", INDEX, 'name = "index finger"', "name = 5", "name", "must be a string, got 5"),
 ]
 
