@@ -87,7 +87,7 @@ def _plot_targets(mt: MotionTargets, title: str = ""):
     ax.legend(fontsize=7, loc="center left", bbox_to_anchor=(1.0, 0.5), frameon=False)
     head = title or f"targets from {rec.source}"
     fig.suptitle(f"{head}\nSavitzky-Golay window {mt.window} samples, order {mt.order}; "
-                 f"{len(mt.time_s)} configurations equally spaced in joint-angle arc length; "
+                 f"{len(mt.time_s)} configurations equally spaced in joint-angle arc length;\n"
                  f"line offset {mt.offset_mm:g} mm; link lengths in mm, angles in degrees", fontsize=9)
     fig.tight_layout()
     return fig
