@@ -10,6 +10,7 @@ converged roots: one more order of rounding).
 
 from __future__ import annotations
 
+import functools
 import pathlib
 import sys
 
@@ -52,14 +53,31 @@ def test_standard_map_unchanged(key):
     np.testing.assert_allclose(lim_new, lim_old, rtol=RTOL, equal_nan=True, err_msg=f"{key}: limit curve")
 
 
+@functools.cache
+def _compiled_point(model, bname, xn, out):
+    """(value, d/dx, d/dP, d limit/dx) at (x, P), compiled once per (model, base, x, output): the cases of
+    a group differ only in their numbers (eager grads through the ramp compiled every loop anew)."""
+    prm = G.base(model, bname)
+
+    def f(x, p):
+        return G.point(model, prm, xn, x, p, out)[0]
+
+    def lim(x):
+        return G.point(model, prm, xn, x, 0.0, out)[1]
+
+    @jax.jit
+    def all_(x, p):
+        val, (gx, gp) = jax.value_and_grad(f, argnums=(0, 1))(x, p)
+        return val, gx, gp, jax.grad(lim)(x)
+
+    return all_
+
+
 @pytest.mark.parametrize("i", range(len(G.GRADS)),
                          ids=[f"{g[0]}-{g[2]}{g[3]:g}-P{g[4]:g}-{g[5]}" for g in G.GRADS])
 def test_gradients_unchanged(i):
     model, bname, xn, xv, pk, out = G.GRADS[i]
-    prm = G.base(model, bname)
-    val = float(G.point(model, prm, xn, xv, pk, out)[0])
-    gx, gp = jax.grad(lambda x, p: G.point(model, prm, xn, x, p, out)[0], argnums=(0, 1))(xv, pk)
-    gl = jax.grad(lambda x: G.point(model, prm, xn, x, 0.0, out)[1])(xv)
+    val, gx, gp, gl = _compiled_point(model, bname, xn, out)(float(xv), float(pk))
     old = GOLD[f"grad{i}"]
-    np.testing.assert_allclose(val, old[0], rtol=RTOL)
+    np.testing.assert_allclose(float(val), old[0], rtol=RTOL)
     np.testing.assert_allclose([float(gx), float(gp), float(gl)], old[1:], rtol=1e-8, atol=1e-12)

@@ -15,9 +15,16 @@ version; deleting the folder is always safe. A folder that cannot be created is 
 (``RuntimeWarning``) and the cache stays off.
 
 The cache is bounded (:data:`MAX_BYTES`, least recently used entries evicted). That also makes JAX
-read and write every entry under a file lock (``filelock``): without it an entry is written in place,
-and a second process (a parallel test worker, a notebook beside the CLI) that reads it half-written
-loads a truncated executable, which crashed a CI worker with a segmentation fault.
+read and write every entry under a file lock (``filelock``), so two processes (a notebook beside the
+CLI) never read an entry half-written.
+
+Long sessions: every executable XLA compiles for the CPU holds a few memory mappings of JIT code
+until it is freed, and JAX keeps compiled programs for the life of the process. A process that
+compiles tens of thousands of programs (eager-mode ``jax.grad`` through softjax's solver loops compiles
+one per primitive; ``jax.jit`` the whole function instead) can exhaust Linux's limit on mappings
+(``vm.max_map_count``, 65,530 by default), and the next compilation then crashes inside XLA with a
+segmentation fault. :func:`memory_maps` counts them; ``jax.clear_caches()`` frees them (the next call
+of each program compiles it again, or loads it from this cache).
 """
 
 from __future__ import annotations
@@ -30,6 +37,17 @@ import jax
 MIN_COMPILE_SECONDS = 0.05  # cache every executable that took longer than this to compile
 MAX_BYTES = 4 * 1024**3  # 4 GiB; a bound turns on JAX's file lock around every read and write
 _TRUE = ("1", "true", "yes", "on")
+
+
+def memory_maps() -> int | None:
+    """Number of memory mappings of this process (Linux ``/proc/self/maps``; None elsewhere).
+
+    Compare with ``/proc/sys/vm/max_map_count`` (65,530 by default): see the module docstring."""
+    try:
+        with open("/proc/self/maps", "rb") as f:
+            return sum(1 for _ in f)
+    except OSError:
+        return None
 
 
 def default_cache_dir() -> str:

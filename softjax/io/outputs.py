@@ -126,6 +126,8 @@ def install_interrupt_handler(message: str = "softjax: interrupted (Ctrl-C)", co
     """
     if threading.current_thread() is not threading.main_thread():
         return
+    if _STATE["stop"] is not None:  # once per process: a second call would only start more threads
+        return
 
     once = threading.Lock()
 
