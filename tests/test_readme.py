@@ -53,6 +53,8 @@ def _shorten(argv: list[str]) -> tuple[list[str], set[int]]:
         ok = {0, 1}
     elif cmd in ("glove", "targets"):
         argv += ["--no-plots"]
+    elif cmd == "crawl":
+        argv += ["--no-plots", "--quiet"]
     elif cmd == "tolerance":
         argv += ["--samples", "50", "--no-plots", "--quiet"]
     elif cmd == "map":

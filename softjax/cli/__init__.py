@@ -7,7 +7,9 @@ Commands (each lives in its own ``softjax/cli/<command>.py`` exposing ``add_argu
 * ``design`` - design a multi-segment elastomer actuator from a design file (the main job);
 * ``glove``  - design every finger's textile actuator of a glove;
 * ``map``    - design-space heat maps;
-* ``targets`` - design targets from a recorded hand motion.
+* ``targets`` - design targets from a recorded hand motion;
+* ``tolerance`` - fabrication tolerances of a design (scatter, feasible fraction, sensitivities);
+* ``crawl``  - gait of a worm-like pipe crawler (anchors on the wall, slip, distance per cycle, figures).
 
 Units on the command line and in every file written: mm, kPa, degrees.
 
@@ -32,6 +34,8 @@ COMMANDS = {
     "tolerance": ("softjax.cli.tolerance",
                   "fabrication tolerances of a design: scatter of its motion, feasible fraction, "
                   "sensitivities"),
+    "crawl": ("softjax.cli.crawl",
+              "gait of a worm-like pipe crawler: anchor grip, slip, distance per cycle, gait diagram, GIF"),
 }
 
 
@@ -64,16 +68,25 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def main(argv: list[str] | None = None) -> int:
+def main(argv: list[str] | None = None, *, handle_interrupt: bool | None = None) -> int:
+    """Run one command; returns its exit code (0 done, 1 finished but not converged, 2 refused).
+
+    ``handle_interrupt`` (default: only when ``argv`` is None, i.e. the real command line) installs the
+    process-wide Ctrl-C handler (:func:`softjax.io.outputs.install_interrupt_handler`); a caller
+    inside a larger program (a test, a notebook) passes ``argv`` and keeps its own signal handling.
+    """
+    if handle_interrupt is None:
+        handle_interrupt = argv is None
     argv = sys.argv[1:] if argv is None else argv
     parser = build_parser()
     args = parser.parse_args(argv)
     if not getattr(args, "command", None):
         parser.print_help()
         return 2
-    from softjax.io.outputs import install_interrupt_handler
+    if handle_interrupt:
+        from softjax.io.outputs import install_interrupt_handler
 
-    install_interrupt_handler(f"softjax {args.command}: interrupted (Ctrl-C); outputs left as they were")
+        install_interrupt_handler(f"softjax {args.command}: interrupted (Ctrl-C); outputs left as they were")
     if args.no_cache:
         from softjax.core.cache import compilation_cache
 

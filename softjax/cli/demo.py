@@ -138,6 +138,12 @@ def run(args) -> int:
                   f"{float(states.ro[i]) / Ro:7.4f} {float(units.rad_to_deg(states.tau[i])):13.5f}  ok")
         else:
             print(f"{p:9.2f} {'-':>9} {'-':>9} {'-':>7} {'-':>13}  {_why(states, i, p, limit)}")
+    from softjax.fe import validity
+
+    p_ok = p_kpa[ok]
+    _, warning = validity(params, units.kpa_to_mpa(float(p_ok.max())) if p_ok.size else None)
+    if warning:  # outside the region checked against finite elements (docs/physics.md section 2.8)
+        print(f"note: {warning}")
 
     lam = np.where(ok, np.asarray(states.lambda_z), np.nan)
     tau = np.where(ok, np.asarray(units.rad_to_deg(states.tau)), np.nan)

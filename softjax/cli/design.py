@@ -15,6 +15,13 @@ every 2 s, evaluating the rounded recipe, drawing, writing; each with the elapse
 silences it. A pipe crawler whose segments miss a requirement is reported (segment, needed, achieved),
 written with ``requirements_met = false``, and the command exits with status 1.
 
+``--search-layouts [--max-segments N]`` (actuator files): the file's segments are replaced by the layout
+and materials a search chooses (softjax/design/layout_search.py: grammar, exact lower bounds, batched
+screening and multi-start design, ranking, Pareto front; budget N segments, default 8). DIR also gets
+DIR/layouts.csv and DIR/layouts.json (the ranked table, softjax/design/layout_report.py) and
+DIR/pareto.png; recipe.json and the figures are those of the chosen layout, designed again by the file's
+optimiser. A chosen layout whose search-stage optimisation did not converge is reported.
+
 The last line states the optimiser's outcome (``RESULT: converged (relative change 3e-13 < 1e-10) after
 23 iterations, objective 1.406e-04`` or ``RESULT: NOT CONVERGED (iteration limit 5 reached; ...)``;
 recipe.json's ``optimiser`` block, per segment for a crawler). Exit status: 0 converged (and, for a
@@ -37,7 +44,7 @@ from softjax.cli._common import check_input_file, check_out, count, save_figures
 
 #: the files this command writes into --out (an existing --out may hold only these)
 OWNS = ("recipe.json", "configurations_3d.png", "configurations_2d.png", "errors.png", "crawler.png",
-        "fabrication.png", "fabrication.svg")
+        "fabrication.png", "fabrication.svg", "layouts.csv", "layouts.json", "pareto.png")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -85,6 +92,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
              "([tolerances] robust_mode); the recipe is the robust design's, with 'tolerance' and "
              "'robust_comparison' (nominal against robust under the same samples); implies --tolerance",
     )
+    parser.add_argument(
+        "--search-layouts", action="store_true",
+        help="choose the segment layout and materials automatically (actuator files): writes layouts.csv, "
+             "layouts.json (ranked table), pareto.png and the chosen layout's recipe",
+    )
+    parser.add_argument("--max-segments", type=count("--max-segments"), default=None,
+                        help="with --search-layouts: budget on the total number of segments (default 8)")
     parser.add_argument("--no-plots", action="store_true",
                         help="write recipe.json only (no PNG, no fabrication drawing)")
     parser.add_argument("--quiet", action="store_true",
@@ -102,11 +116,17 @@ def run(args) -> int:
     use_agg()
 
     kind = read_toml(args.file).get("kind", "actuator")
+    searching = getattr(args, "search_layouts", False)
+    if getattr(args, "max_segments", None) is not None and not searching:
+        raise DesignFileError("--max-segments applies with --search-layouts only")
+    if searching and kind != "actuator":
+        raise DesignFileError(f"{args.file}: --search-layouts applies to actuator files; this file has "
+                              f"kind = {kind!r}")
     if kind == "pipe_crawler":
         return run_crawler(args)
     if kind != "actuator":
         raise DesignFileError(f"{args.file}: key 'kind' = {kind!r}; allowed: actuator, pipe_crawler")
-    return run_actuator(args)
+    return run_layout_search(args) if searching else run_actuator(args)
 
 
 def run_crawler(args) -> int:
@@ -182,19 +202,86 @@ def _say(line: str) -> None:
     print(line, flush=True)
 
 
+def _load_actuator(args):
+    from softjax.design import designfile
+
+    df = designfile.load(args.file)
+    if getattr(args, "whole_fibres", None):
+        df = df.with_whole_fibres(True)
+    return df
+
+
 def run_actuator(args) -> int:
+    return _actuator_job(args, _load_actuator(args), time.perf_counter())
+
+
+def run_layout_search(args) -> int:
+    """The layout search, then the chosen layout's actuator job (see module docstring)."""
     t0 = time.perf_counter()
     from softjax import __version__
+    from softjax.core.errors import DesignFileError
     from softjax.core.optim import Heartbeat
-    from softjax.design import designfile, drawing, recipe
+    from softjax.design import layout_report
+    from softjax.design.layout_search import layout_design_file, search
+    from softjax.design.segments import ElastomerModels
+
+    df = _load_actuator(args)
+    if (args.objective or df.objective) != "links":
+        raise DesignFileError(f"{args.file}: --search-layouts ranks layouts by the 'links' objective; "
+                              f"objective = {(args.objective or df.objective)!r} (use --objective links)")
+    if args.targets not in df.targets:
+        raise DesignFileError(f"{args.file}: no target set {args.targets!r}; available: "
+                              f"{', '.join(df.targets)}")
+    if args.follow is not None:
+        import dataclasses
+
+        df = dataclasses.replace(df, actuator=df.actuator.with_follow(args.follow))
+    say = None if args.quiet else _say
+    n_max = 8 if args.max_segments is None else args.max_segments
+    print(f"softjax design --search-layouts: {df.name} ({args.file}), targets '{args.targets}', at most "
+          f"{n_max} segments", flush=True)
+    with Heartbeat(say, "searching layouts", "layout search done in {s:.1f} s", short="searching"):
+        res = search(df, ElastomerModels(df.actuator.materials), args.targets, n_max, seed=df.seed,
+                     verbose=say)
+    top = res.best
+    table = layout_report.rows(res)
+    print(f"{'rank':>4s}  {'layout':44s} {'stage':9s} {'objective':>10s} {'rms':>7s} {'cost':>4s} "
+          "pareto  status")
+    for r in table[:10]:
+        if r["rank"] is None:
+            break
+        print(f"{r['rank']:4d}  {r['layout']:44s} {r['stage']:9s} {r['objective']:10.4g} "
+              f"{r['rms_error']:7.4f} {r['fabrication_cost']:4d} {'yes' if r['pareto'] else '':6s}  "
+              f"{r['status']}")
+    n_pruned = sum(1 for r in table if r["stage"] == "pruned")
+    print(f"{len(table)} candidates ({res.n_structures} structures): {len(table) - n_pruned} fitted, "
+          f"{n_pruned} pruned by their lower bounds; chosen: {top.layout.code()}", flush=True)
+    if top.status != "converged":
+        print(f"NOTE: the chosen layout's search-stage optimisation did not converge ({top.message}); "
+              "its recipe below is designed again by the file's optimiser", flush=True)
+    rec = layout_report.build(res, args.file, args.targets, __version__)
+
+    def extra(tmp):
+        out = [written(layout_report.write_csv(table, tmp / "layouts.csv")),
+               written(layout_report.write_json(rec, tmp / "layouts.json"))]
+        if not args.no_plots:
+            out += save_figures([("pareto.png", layout_report.figure(res, f"{df.name}: layout search"))], tmp,
+                                layout_report.DPI)
+        return out
+
+    return _actuator_job(args, layout_design_file(df, top), t0, extra)
+
+
+def _actuator_job(args, df, t0, extra=None) -> int:
+    """Design ``df`` and write its output set (``extra(tmp)`` writes further files into it)."""
+    from softjax import __version__
+    from softjax.core.optim import Heartbeat
+    from softjax.design import drawing, recipe
     from softjax.design.run import design, evaluate_rounded
     from softjax.design.segments import ElastomerModels
     from softjax.io.jsonio import write_json
     from softjax.io.outputs import OutputSet
 
-    df = designfile.load(args.file)
-    if getattr(args, "whole_fibres", None):
-        df = df.with_whole_fibres(True)
     models = ElastomerModels(df.actuator.materials)
     say = None if args.quiet else _say
     print(
@@ -244,13 +331,15 @@ def run_actuator(args) -> int:
     if not args.no_plots:
         with Heartbeat(say, "drawing the figures", "figures drawn in {s:.1f} s", short="drawing"):
             figs = recipe.figures(pb, sim, title=df.name, bands=bands)
-    n_files = 1 + (0 if args.no_plots else 2 + len(figs))
+    n_files = 1 + (0 if args.no_plots else 2 + len(figs)) + (0 if extra is None else 3 - bool(args.no_plots))
     with Heartbeat(say, f"writing {n_files} file(s) to {args.out}", "written in {s:.1f} s",
                    short="writing"), \
             OutputSet(args.out) as tmp:
         written(write_json(rec, tmp / "recipe.json"))
         pngs = [] if args.no_plots else [written(p) for p in drawing.save(rec, tmp)]
         pngs += save_figures(figs, tmp, recipe.DPI)
+        if extra is not None:
+            pngs += extra(tmp)
     path = args.out / "recipe.json"
     mx = rec["max_abs_error"]
     print(

@@ -65,6 +65,26 @@ class CrawlerSegment:
 
 
 @dataclass(frozen=True)
+class Gait:
+    """The ``[gait]`` table of a crawler file (:mod:`softjax.design.crawler_gait`; user units).
+
+    friction: anchor-wall Coulomb coefficient (-); load_n: resistance of the front end, N;
+    pipe_length_mm: the pipe to traverse, mm; cycles: cycles drawn and animated; contact_fraction:
+    share of an anchor's deformed length on the wall; min_grip_margin: the gait design's requirement
+    F_hold / F_blocked - 1 >= it; objective: "segments" (each segment on its own, ``softjax design``)
+    or "gait" (``softjax crawl`` optimises the gait from the file's values).
+    """
+
+    friction: float = 0.5
+    load_n: float = 0.0
+    pipe_length_mm: float = 300.0
+    cycles: int = 3
+    contact_fraction: float = 1.0
+    min_grip_margin: float = 0.2
+    objective: str = "segments"
+
+
+@dataclass(frozen=True)
 class Crawler:
     path: str
     name: str
@@ -79,6 +99,7 @@ class Crawler:
     max_iter: int = 60
     starts: int = 3
     seed: int = 0
+    gait: Gait | None = None
 
 
 TOP = {
@@ -91,7 +112,12 @@ TOP = {
     "materials": ("table", True),
     "optimiser": ("table", False),
     "segments": ("array", True),
+    "gait": ("table", False),
 }
+GAIT = {"friction": ("num", False), "load_n": ("num", False), "pipe_length_mm": ("num", False),
+        "cycles": ("int", False), "contact_fraction": ("num", False), "min_grip_margin": ("num", False),
+        "objective": ("str", False)}
+OBJECTIVES = ("segments", "gait")
 MATS = {"elastomer": ("str", True), "fibre": ("str", True), "Ri_mm": ("num", True), "wall_mm": ("num", True)}
 OPT = {"starts": ("int", False), "max_iter": ("int", False), "seed": ("int", False)}
 SEG = {
@@ -123,7 +149,10 @@ def load(path) -> Crawler:
         (0, 100]; per segment ``pressure_kpa`` (0, 1e4], ``length_mm`` (0, 1000], ``alpha_bounds_deg``
         within (0, 90] with ``alpha_deg`` inside, ``wall_bounds_mm`` within (0, 100] (the tube must
         fit into the pipe at rest), ``twist_deg`` [-360, 360], ``contact_pressure_kpa`` [0, P);
-        ``optimiser.starts`` [1, 1000], ``max_iter`` [1, 1e6], ``seed`` >= 0.
+        ``optimiser.starts`` [1, 1000], ``max_iter`` [1, 1e6], ``seed`` >= 0; the optional ``[gait]``
+        table (:class:`Gait`): ``friction`` [0, 10], ``load_n`` [0, 1e6] N, ``pipe_length_mm``
+        (0, 1e5], ``cycles`` [1, 1000], ``contact_fraction`` (0, 1], ``min_grip_margin`` [-1, 100],
+        ``objective`` "segments" or "gait".
 
     Returns
     -------
@@ -233,7 +262,25 @@ def load(path) -> Crawler:
         op.get("max_iter", 60),
         op.get("starts", 3),
         op.get("seed", 0),
+        _gait(path, d["gait"]) if "gait" in d else None,
     )
+
+
+def _gait(path, g) -> Gait:
+    """The validated ``[gait]`` table (ranges in :func:`load`)."""
+    from softjax.io.toml import check_in_range
+
+    check_keys(path, "gait", g, GAIT)
+    for k, lo, hi, lo_inc, unit in (("friction", 0.0, 10.0, True, ""), ("load_n", 0.0, 1e6, True, "N"),
+                                    ("pipe_length_mm", 0.0, 1e5, False, "mm"), ("cycles", 1, 1000, True, ""),
+                                    ("contact_fraction", 0.0, 1.0, False, ""),
+                                    ("min_grip_margin", -1.0, 100.0, True, "")):
+        if k in g:
+            check_in_range(path, f"gait.{k}", g[k], lo, hi, unit, lo_inc=lo_inc)
+    if g.get("objective", "segments") not in OBJECTIVES:
+        _err(path, "gait.objective", f"= {g['objective']!r}; allowed: {', '.join(OBJECTIVES)}")
+    conv = {"cycles": int, "objective": str}
+    return Gait(**{k: conv.get(k, float)(v) for k, v in g.items()})
 
 
 class SegmentProblem:
