@@ -146,6 +146,9 @@ def run_crawler(args) -> int:
         print(f"softjax design: {', '.join(other)} apply to actuator files; ignored for a pipe crawler")
     say = None if args.quiet else print
     print(f"softjax design: {c.name} ({args.file}), pipe crawler, {len(c.segments)} segments")
+    if c.gait is not None and c.gait.objective == "gait":
+        print(f"softjax design: {args.file}: gait.objective = 'gait' is designed by `softjax crawl`; "
+              f"here every segment is designed on its own")
     res = pipe_crawler.design(c, max_iter=args.max_iter, starts=args.starts, verbose=say)
     rec = pipe_crawler_report.build(c, res, __version__, time.perf_counter() - t0)
     figs = [] if args.no_plots else [("crawler.png", pipe_crawler_report.figure(c, res))]
