@@ -43,3 +43,18 @@ def test_written_file_is_standard_json(tmp_path):
     assert "NaN" not in p.read_text() and "Infinity" not in p.read_text()
     assert json.loads(p.read_text(), parse_constant=lambda c: pytest.fail(c)) == {"a": [0.1, 1e300, -0.0],
                                                                                   "b": None, "c": True}
+
+
+def test_bounded_cache_adopts_entries_of_an_unbounded_one(tmp_path):
+    """A cache folder filled without the bound (no KEY-atime files) stays writable once softjax bounds it:
+    every entry gets its access-time file, and JAX's LRU cache can then evict and write."""
+    lru = pytest.importorskip("jax._src.lru_cache")
+    from softjax.core import cache
+
+    (tmp_path / "old-cache").write_bytes(b"x" * 100)  # an entry written by an unbounded cache
+    assert cache._adopt_unbounded_entries(str(tmp_path)) == 1
+    assert (tmp_path / "old-atime").exists()
+    assert cache._adopt_unbounded_entries(str(tmp_path)) == 0  # idempotent
+    c = lru.LRUCache(str(tmp_path), max_size=150)
+    c.put("new", b"y" * 100)  # evicts the old entry by its access time; raised FileNotFoundError before
+    assert c.get("new") == b"y" * 100 and c.get("old") is None

@@ -30,6 +30,7 @@ of each program compiles it again, or loads it from this cache).
 from __future__ import annotations
 
 import os
+import time
 import warnings
 
 import jax
@@ -74,12 +75,35 @@ def compilation_cache(path: str | None = "default") -> str | None:
         warnings.warn(f"softjax: compilation cache off ({exc}); set SOFTJAX_CACHE_DIR to a writable folder "
                       f"or SOFTJAX_NO_CACHE=1", RuntimeWarning, stacklevel=2)
         return None
+    _adopt_unbounded_entries(path)
     jax.config.update("jax_enable_compilation_cache", True)
     jax.config.update("jax_compilation_cache_dir", path)
     jax.config.update("jax_persistent_cache_min_compile_time_secs", MIN_COMPILE_SECONDS)
     jax.config.update("jax_persistent_cache_min_entry_size_bytes", 0)
     jax.config.update("jax_compilation_cache_max_size", MAX_BYTES)
     return path
+
+
+def _adopt_unbounded_entries(path: str) -> int:
+    """Give every entry of the folder the access-time file a bounded cache needs; returns how many.
+
+    A bounded JAX cache reads ``KEY-atime`` for every ``KEY-cache`` entry whenever it writes one (to
+    choose what to evict). Entries written by an unbounded cache (softjax before the bound, or plain
+    JAX) have none, and every later write then fails with ``FileNotFoundError`` (a warning per
+    compiled program, and nothing new is cached). Each such entry is given the current time."""
+    stamp = time.time_ns().to_bytes(8, "little")
+    n = 0
+    try:
+        with os.scandir(path) as entries:
+            names = {e.name for e in entries}
+        for name in names:
+            if name.endswith("-cache") and name[: -len("-cache")] + "-atime" not in names:
+                with open(os.path.join(path, name[: -len("-cache")] + "-atime"), "wb") as f:
+                    f.write(stamp)
+                n += 1
+    except OSError:  # a folder we cannot list or write: JAX reports its own errors
+        pass
+    return n
 
 
 def configure_from_environment() -> str | None:
