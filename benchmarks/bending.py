@@ -13,6 +13,11 @@ the pressures of each angle (no status checks), two ways, the faster being the b
 
 The pre-issue-13 baseline (brentq from a cold bracket [0, 2 M/slope]) is timed too, for reference.
 
+Since issue 24 the row's baseline is the batched NumPy one (benchmarks/_numpy_batched.py ``bend_map``):
+every state at once, Newton with the analytic dM/dkappa from a coarse pressure march (every 8th
+pressure) and a cubic Hermite predictor, the same flags as softjax (converged, stable, admissible), full
+grid, best of 3. The per-state loops above stay in the note column.
+
     python benchmarks/bending.py             # brentq on every angle
     python benchmarks/bending.py --quick     # brentq on every 10th angle, extrapolated per state
 """
@@ -33,6 +38,7 @@ from scipy.optimize import brentq
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
+import _numpy_batched as nb  # noqa: E402
 from _common import best_of, print_table, row  # noqa: E402
 
 from softjax import bending  # noqa: E402
@@ -208,20 +214,33 @@ def bending_row(quick=False, subset=None, repeat=5, batch_size=16, verbose=True)
         times[name] = 1e6 * (time.perf_counter() - t0) / (len(idx) * N_P)
     kj = np.asarray(st.kappa).reshape(N_ALPHA, N_P)
     diff = max(max(np.max(np.abs(kj[i] - r)) for i, r in refs[k].items()) for k in ("brentq", "newton"))
+    loop_diff = diff
     best = "brentq" if times["brentq"] <= times["newton"] else "newton"
     other = "newton" if best == "brentq" else "brentq"
     labels = {"brentq": "brentq (warm bracket)", "newton": "Newton (analytic slope)"}
-    note = (f"{labels[best]}; {labels[other]} {times[other]:.0f} us, old cold-bracket brentq "
-            f"{times['cold']:.0f} us; {len(idx)}/{N_ALPHA} angles timed")
-    r = row(f"bending kappa(P) {N_ALPHA}x{N_P}", t_jax, n, times[best], diff, note, first_s=t_first,
-            brentq_us=times["brentq"], newton_us=times["newton"], cold_us=times["cold"])
+    # the batched NumPy baseline: every state at once (tables built outside the timing)
+    bc = nb.bend_consts(params)
+    t_np, bm = best_of(lambda: nb.bend_map(bc, alphas, pressures), 3)
+    np_us = 1e6 * t_np / n
+    okj = np.asarray(st.ok).reshape(N_ALPHA, N_P)
+    both = okj & bm.ok
+    diff = float(np.max(np.abs(kj[both] - bm.kappa[both]))) if both.any() else float("nan")
+    n_ok_diff = int(np.sum(okj != bm.ok))
+    note = (f"batched NumPy (all states, Hermite fill, flags); ok differ {n_ok_diff}; per-state loops: "
+            f"{labels[best]} {times[best]:.0f} us, {labels[other]} {times[other]:.0f} us, old cold brentq "
+            f"{times['cold']:.0f} us ({len(idx)}/{N_ALPHA} angles)")
+    r = row(f"bending kappa(P) {N_ALPHA}x{N_P}", t_jax, n, np_us, diff, note, first_s=t_first,
+            brentq_us=times["brentq"], newton_us=times["newton"], cold_us=times["cold"], loop_us=times[best],
+            loop_diff=loop_diff, ok_differ=n_ok_diff)
     if verbose:
         print(f"bending: {N_ALPHA} x {N_P} = {n} states, quadrature {bending.Options().quad}, device "
               f"{jax.devices()[0].platform}, solve_batch(batch_size={batch_size}); compile+first "
               f"{t_first:.1f} s, timed {t_jax * 1e3:.1f} ms ({r['sj_us']:.2f} us/state); all ok "
               f"{bool(np.all(st.ok))}, max iterations {int(np.max(st.iterations))}")
-        print(f"  baseline per state: brentq warm {times['brentq']:.1f} us, Newton {times['newton']:.1f} us, "
-              f"old brentq cold {times['cold']:.1f} us; max |kappa diff| {diff:.1e} rad/mm")
+        print(f"  batched NumPy: {t_np * 1e3:.1f} ms ({np_us:.2f} us/state), ok {int(bm.ok.sum())} (softjax "
+              f"{int(okj.sum())}, {n_ok_diff} differ), max |kappa diff| {diff:.1e} rad/mm")
+        print(f"  per-state loops: brentq warm {times['brentq']:.1f} us, Newton {times['newton']:.1f} us, "
+              f"old brentq cold {times['cold']:.1f} us; max |kappa diff| {loop_diff:.1e} rad/mm")
     return r
 
 

@@ -9,14 +9,18 @@ Two rows of ``benchmarks/run_all.py``:
 * :func:`map_row` -- the +-alpha extension map 181 x 81 (``softjax.maps.extension_map``, Smooth-Sil 950,
   0..80 kPa, with the limit curve, stability and admissibility of every cell), the second call timed.
 
-Baseline (both rows): benchmarks/_numpy_tube.py -- the same equations in NumPy, vectorised over the
-Gauss-Legendre points and fibre families, hand-written stresses, quadrature built once per tube, the
-exact Jacobian, warm-started along pressure with softjax's secant predictor. Two solvers are timed:
-``scipy.optimize.root`` (hybr) with the analytic Jacobian, and a damped Newton with the complex-step
-Jacobian (softjax's stopping rule); the faster is the baseline. The pre-issue-13 baseline (residual that
-rebuilt its quadrature per call, finite-difference Jacobian inside hybr) is timed too, for reference.
-The baseline runs on a subset of angles and is extrapolated per state; it does no limit search and no
-stability check (softjax does, in the map row), so its per-state time is a lower bound.
+Baseline (issue 24, both rows): benchmarks/_numpy_batched.py -- plain NumPy vectorised over ALL states
+at once doing the same work as softjax: analytic Jacobian, Cramer 3x3 solves, damped Newton with
+softjax's stopping rule (||r|| <= 1e-10, Armijo, polishing step), a coarse pressure march (every 8th
+pressure) and one batched Newton of every other cell from a cubic Hermite predictor; in the map row also
+the limit curve (ri-controlled path, first maximum refined by regula falsi on dP/dri), stability
+(Hessian = M J, Sylvester) and admissibility of every cell. Timed on the full grid (best of 3), its
+answers compared with softjax's (lambda_z on ok cells, mask, limit curve).
+
+For reference (note column, ``loop_us``) the previous per-state baselines of benchmarks/_numpy_tube.py
+are still timed on a few angles: a per-state NumPy residual with ``scipy.optimize.root`` (hybr) and the
+analytic Jacobian, or a damped Newton with the complex-step Jacobian, warm-started along the pressures
+(no limit search, no stability check); the ramp row also times the pre-issue-13 baseline.
 
     python benchmarks/tube.py            # both rows, full grids
     python benchmarks/tube.py --quick    # small grids (smoke run)
@@ -36,6 +40,7 @@ from scipy.optimize import root
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
+import _numpy_batched as nb  # noqa: E402
 import _numpy_tube as npt  # noqa: E402
 from _common import best_of, print_table, row  # noqa: E402
 
@@ -153,26 +158,42 @@ def ramp_row(quick=False, verbose=True):
     n_states = n_alpha * n_p
     conv = np.asarray(st.converged)
 
+    # the batched NumPy baseline: every state at once, states only (no limit), full grid
+    a_np, p_np = np.asarray(alphas), np.asarray(pressures)
+    t_np, m = best_of(lambda: nb.tube_map(base, a_np, p_np, with_limit=False), 3)
+    np_us = 1e6 * t_np / n_states
+    sj_ok = np.asarray(st.ok)
+    both = sj_ok & m.ok
+    ref = np.stack([np.asarray(st.lambda_z), np.asarray(st.ri), np.asarray(st.tau) * base.Ri])
+    mine = np.stack([m.lambda_z, m.ri, m.tau * base.Ri])
+    diff = float(np.max(np.abs(ref[:, both] - mine[:, both]))) if both.any() else float("nan")
+    n_mask = int(np.sum(sj_ok != m.ok))
+
     sub_a = np.asarray(alphas)[list(sub)]
     b = time_baseline(base, sub_a, np.asarray(pressures))
-    diff = 0.0
+    loop_diff = 0.0
     for i, j in enumerate(sub):
         ref = np.stack([np.asarray(st.lambda_z[j]), np.asarray(st.ri[j]) / base.Ri,
                         np.asarray(st.tau[j]) * base.Ri], 1)
-        both = b["oks"][i] & conv[j]
-        diff = max(diff, float(np.max(np.abs(b["ys"][i][both] - ref[both]))))
+        ok_j = b["oks"][i] & conv[j]
+        loop_diff = max(loop_diff, float(np.max(np.abs(b["ys"][i][ok_j] - ref[ok_j]))))
     best, note = _baseline_note(b)
-    base_us = min(b["newton_us"], b["root_us"])
-    r = row(f"tube ramp {n_alpha}x{n_p} (Elastosil)", t_grid, n_states, base_us, diff,
-            f"{best}; {note}", compile_s=t_compile, converged=int(conv.sum()),
-            old_us=b["old_us"], newton_us=b["newton_us"], root_us=b["root_us"])
+    loop_us = min(b["newton_us"], b["root_us"])
+    r = row(f"tube ramp {n_alpha}x{n_p} (Elastosil)", t_grid, n_states, np_us, diff,
+            f"batched NumPy (all states, Hermite fill, stability); ok differ {n_mask}; per-state loop "
+            f"{loop_us:.0f} us ({best}; {note})",
+            compile_s=t_compile, converged=int(conv.sum()), loop_us=loop_us, loop_diff=loop_diff,
+            old_us=b["old_us"], newton_us=b["newton_us"], root_us=b["root_us"], mask_differ=n_mask)
     if verbose:
         print(f"tube ramp: {n_alpha} angles x {n_p} pressures, Elastosil, quadrature {QUAD}, device "
               f"{jax.devices()[0].platform}; compile {t_compile:.1f} s, grid {t_grid:.3f} s "
               f"({r['sj_us']:.2f} us/state), converged {conv.sum()}/{n_states}")
-        print(f"  baseline per state: Newton (complex-step J) {b['newton_us']:.0f} us, scipy root hybr "
+        print(f"  batched NumPy: {t_np:.3f} s ({np_us:.2f} us/state), ok {int(m.ok.sum())} (softjax "
+              f"{int(sj_ok.sum())}, {n_mask} differ), max |y diff| on common ok cells {diff:.1e}, "
+              f"{m.path.repaired} angles re-marched")
+        print(f"  per-state loops: Newton (complex-step J) {b['newton_us']:.0f} us, scipy root hybr "
               f"(analytic J) {b['root_us']:.0f} us, old baseline (hybr, FD J, quadrature per call) "
-              f"{b['old_us']:.0f} us -> old/new {b['old_us'] / base_us:.1f}x; max |diff| {diff:.1e}")
+              f"{b['old_us']:.0f} us; max |diff| {loop_diff:.1e}")
     return r
 
 
@@ -191,24 +212,43 @@ def map_row(quick=False, verbose=True):
     t_map, res = best_of(call, 2)
     n_states = n_alpha * n_p
 
-    b = time_baseline(params, np.deg2rad(alpha_deg[list(sub)]), p_kpa * 1e-3, with_old=False)
     lz = res.outputs["lambda_z"]
-    diff = 0.0
-    for i, j in enumerate(sub):
-        both = b["oks"][i] & np.isfinite(lz[j])
-        diff = max(diff, float(np.max(np.abs(b["ys"][i][both, 0] - lz[j][both]))))
-    best, note = _baseline_note(b)
-    base_us = min(b["newton_us"], b["root_us"])
     lc = res.limit_curve
-    r = row(f"tube map {n_alpha}x{n_p} (+-a, Smooth-Sil)", t_map, n_states, base_us, diff,
-            f"{best}, no limit/stability; {note}", first_s=t_first,
-            masked=int(res.mask.sum()), limits=int(np.isfinite(lc).sum()))
+    # the batched NumPy baseline: the same map (limit curve, stability, admissibility), full grid
+    t_np, m = best_of(lambda: nb.tube_map(params, np.deg2rad(alpha_deg), p_kpa * 1e-3), 3)
+    np_us = 1e6 * t_np / n_states
+    both = m.ok & ~res.mask
+    diff = float(np.max(np.abs(m.lambda_z[both] - lz[both]))) if both.any() else float("nan")
+    n_mask = int(np.sum(res.mask != ~m.ok))
+    same_lc = bool(np.array_equal(np.isfinite(lc), np.isfinite(m.limit_kpa)))
+    f = np.isfinite(lc) & np.isfinite(m.limit_kpa)
+    lc_diff = float(np.max(np.abs(lc[f] - m.limit_kpa[f]))) if f.any() else 0.0
+
+    b = time_baseline(params, np.deg2rad(alpha_deg[list(sub)]), p_kpa * 1e-3, with_old=False)
+    loop_diff = 0.0
+    for i, j in enumerate(sub):
+        ok_j = b["oks"][i] & np.isfinite(lz[j])
+        loop_diff = max(loop_diff, float(np.max(np.abs(b["ys"][i][ok_j, 0] - lz[j][ok_j]))))
+    best, note = _baseline_note(b)
+    loop_us = min(b["newton_us"], b["root_us"])
+    r = row(f"tube map {n_alpha}x{n_p} (+-a, Smooth-Sil)", t_map, n_states, np_us, diff,
+            f"batched NumPy (limit curve, stability, all states); mask differ {n_mask}, limit |diff| "
+            f"{lc_diff:.1e} kPa; per-state loop {loop_us:.0f} us ({best}, no limit/stability)",
+            first_s=t_first,
+            masked=int(res.mask.sum()), limits=int(np.isfinite(lc).sum()), loop_us=loop_us,
+            loop_diff=loop_diff, mask_differ=n_mask, limit_diff_kpa=lc_diff, same_limit_set=same_lc)
     if verbose:
         print(f"extension map: {n_alpha} x {n_p}, Smooth-Sil 950; first call (compile) {t_first:.1f} s, "
               f"second {t_map:.3f} s ({r['sj_us']:.2f} us/state), {res.mask.sum()} masked cells, "
               f"limit point found at {np.isfinite(lc).sum()} of {n_alpha} angles")
-        print(f"  baseline per state: Newton {b['newton_us']:.0f} us, root(hybr) {b['root_us']:.0f} us; "
-              f"max |lambda_z diff| {diff:.1e}")
+        print(f"  batched NumPy: {t_np:.3f} s ({np_us:.2f} us/state), {int((~m.ok).sum())} masked "
+              f"({n_mask} cells differ from softjax), limit found at {int(np.isfinite(m.limit_kpa).sum())} "
+              f"angles (same set: {same_lc}), max |limit diff| {lc_diff:.1e} kPa, max |lambda_z diff| "
+              f"{diff:.1e}, "
+              f"{m.path.repaired} angles re-marched")
+        print(f"  per-state loops ({note}): Newton {b['newton_us']:.0f} us, root(hybr) "
+              f"{b['root_us']:.0f} us; "
+              f"max |lambda_z diff| {loop_diff:.1e}")
     return r
 
 

@@ -15,10 +15,12 @@ from softjax.core.solver import solve_unrolled
 from softjax.tube.model import (
     admissible,
     energy_gradient,
+    is_stable,
     physical,
     potential_energy,
     residual_function,
     scaled,
+    solved_equations,
     unknowns,
     wall_integrals,
 )
@@ -131,6 +133,36 @@ def test_stability_hessian_is_energy_hessian():
     H_energy = jax.jit(jax.hessian(pi_scaled))(v[:3])
     H_resid = jax.jit(jax.jacfwd(lambda y: energy_gradient(v.at[:3].set(y), P2)))(v[:3])
     np.testing.assert_allclose(H_resid, H_energy, rtol=1e-9, atol=1e-11 * np.abs(H_energy).max())
+
+
+@pytest.mark.parametrize("mode, constraint", [("free", None), ("blocked_extension", 1.02),
+                                              ("blocked_twist", 0.004)])
+def test_stability_from_the_solve_jacobian_is_the_energy_hessian(mode, constraint):
+    # at an equilibrium the Hessian of Pi is M J with the solve's own Jacobian J (docs/physics.md §2.3):
+    # the Hessian of the energy form (generic 3 x 3 F, jax.hessian) agrees, and so does the stability flag
+    st = SOLVE(P2, 20 * KPA, opts=tube.Options(mode=mode), constraint=constraint)
+    assert bool(st.converged)
+    kin = list(unknowns(mode, "pressure"))
+    v = scaled(st.lambda_z, st.ri, st.tau, 20 * KPA, P2)
+
+    def pi_scaled(y):
+        lam, ri, tau, P = physical(v.at[np.array(kin)].set(y), P2)
+        return potential_energy(lam, ri, tau, P, P2) / (P2.mu * P2.Ri**2)
+
+    H_energy = np.asarray(jax.jit(jax.hessian(pi_scaled))(v[np.array(kin)]))
+    res = residual_function(mode, "pressure")
+    J = jax.jacfwd(lambda y: res(y, (P2, v)))(v[np.array(kin)])
+    lam, a, t = (float(x) for x in v[:3])
+    M = np.array([[np.pi * a**2, 1.0, t], [2 * np.pi * lam * a, 0.0, 0.0], [0.0, 0.0, lam]])
+    eqs = list(solved_equations(mode))
+    H_mj = M[np.ix_(kin, eqs)] @ np.asarray(J)
+    if mode == "blocked_twist":  # the unsolved torque equation enters the lambda_z row as t R3
+        e2 = lambda y: residual_function("free", "pressure")(v.at[np.array(kin)].set(y)[:3], (P2, v))[2]
+        H_mj[0] += t * np.asarray(jax.grad(e2)(v[np.array(kin)]))
+    scale = np.abs(H_energy).max()
+    np.testing.assert_allclose(H_mj, H_energy, rtol=1e-7, atol=1e-9 * scale)
+    assert bool(is_stable(v, P2, mode)) == bool(np.all(np.linalg.eigvalsh(0.5 * (H_energy + H_energy.T)) > 0))
+    assert bool(st.stable) == bool(is_stable(v, P2, mode))
 
 
 def test_quadrature_default_matches_high_order_reference():

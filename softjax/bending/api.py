@@ -46,11 +46,12 @@ from softjax.bending.model import (
     BendingParams,
     Options,
     Quadrature,
+    Section,
+    _kappa_of_u,
     admissible_curvature,
     cap_integral,
     cap_moment,
     check_options,
-    curvature_of_unknown,
     fibre_fractions,
     inverse_pressure,
     lever_arm,
@@ -59,7 +60,9 @@ from softjax.bending.model import (
     min_stretch,
     mu_bar,
     quadrature_points,
-    residual,
+    section,
+    section_pressure,
+    section_residual,
     sigma_zz_elastomer,
     sigma_zz_fibre_layer,
     unknown_of_curvature,
@@ -296,23 +299,25 @@ class _Bounds(NamedTuple):
     p_cov: jax.Array
 
 
-def _bounds(params: BendingParams, opts: Options, limit: LimitPoint | None) -> _Bounds:
-    k_cov = admissible_curvature(params, opts=opts)
+def _bounds(sec: Section, opts: Options, limit: LimitPoint | None) -> _Bounds:
+    k_cov = sec.kappa_0 * (1.0 - opts.kappa_margin)  # admissible_curvature
     if limit is None:
-        return _Bounds(jnp.asarray(False), jnp.asarray(jnp.inf), k_cov,
-                       inverse_pressure(params, k_cov, opts=opts))
+        return _Bounds(jnp.asarray(False), jnp.asarray(jnp.inf), k_cov, section_pressure(sec, k_cov))
     found = jnp.asarray(limit.found, bool)
     return _Bounds(found, jnp.where(found, limit.control, jnp.inf),
                    jnp.where(found, k_cov, jnp.minimum(k_cov, limit.control)),
                    jnp.where(found, jnp.inf, limit.load))
 
 
-def _sample(params: BendingParams, opts: Options):
-    """``P(kappa)`` at ``kappa_0 (1 - margin^t)``, ``t`` equally spaced in [0, 1]: equally spaced in
-    ``-log(1 - kappa/kappa_0)``, dense where P rises steeply; the last sample is the covered end."""
+def _sample(sec: Section, opts: Options):
+    """``P(kappa)`` and ``dP/dkappa`` at ``kappa_0 (1 - margin^t)``, ``t`` equally spaced in [0, 1]:
+    equally spaced in ``-log(1 - kappa/kappa_0)``, dense where P rises steeply; the last sample is the
+    covered end. Returns (kappas, loads, slopes), each (n_limit,); one forward-mode pass per sample."""
     frac = 1.0 - float(opts.kappa_margin) ** np.linspace(0.0, 1.0, int(opts.n_limit))
-    kappas = max_curvature(params) * frac
-    return kappas, jax.vmap(lambda k: inverse_pressure(params, k, opts=opts))(kappas)
+    kappas = sec.kappa_0 * frac
+    loads, slopes = jax.vmap(lambda k: jax.jvp(lambda k_: section_pressure(sec, k_), (k,),
+                                               (jnp.ones_like(k),)))(kappas)
+    return kappas, loads, slopes
 
 
 def _no_limit() -> LimitPoint:
@@ -320,8 +325,9 @@ def _no_limit() -> LimitPoint:
     return LimitPoint(jnp.asarray(False), nan, nan, jnp.full((1,), jnp.nan))
 
 
-def _slope0(params: BendingParams, opts: Options):
-    return jax.jvp(lambda k: inverse_pressure(params, k, opts=opts), (0.0,), (1.0,))[1]
+def _slope(sec: Section, kappa):
+    """``dP/dkappa`` (MPa mm) at ``kappa`` (one forward-mode pass through the compact integrand)."""
+    return jax.jvp(lambda k: section_pressure(sec, k), (kappa,), (jnp.ones_like(kappa),))[1]
 
 
 _RTOL = 1e-9  # rounding allowance of the covered-range comparisons
@@ -337,15 +343,15 @@ def _in_range(params, kappa, b: _Bounds):
     return jnp.isfinite(kappa) & (min_stretch(params, kappa) > 0) & (kappa <= b.kappa_cov * (1.0 + _RTOL))
 
 
-def _solve_from(params: BendingParams, pressure, kappa_guess, opts: Options, b: _Bounds) -> BendState:
-    """Newton from the curvature ``kappa_guess`` in ``u = -log(1 - kappa / kappa_0)``, then the status."""
+def _solve_from(params: BendingParams, sec: Section, pressure, kappa_guess, opts: Options,
+                b: _Bounds) -> BendState:
+    """Newton from the curvature ``kappa_guess`` in ``u = -log(1 - kappa / kappa_0)``, then the status
+    (``sec``: the :class:`Section` tables of ``params``)."""
     u0 = jax.lax.stop_gradient(unknown_of_curvature(params, kappa_guess))
     u0 = jnp.atleast_1d(jnp.where(jnp.isfinite(u0), u0, 0.0))  # a guess past a bound: straight start
-    sol = _root_solve(lambda y, a: residual(y, a, opts), u0, (params, pressure), opts.solver)
-    kappa = curvature_of_unknown(params, sol.y[0])
-    slope = jax.jvp(lambda k: inverse_pressure(params, k, opts=opts), (jax.lax.stop_gradient(kappa),),
-                    (1.0,))[1]
-    stable = slope > 0
+    sol = _root_solve(section_residual, u0, (sec, pressure), opts.solver)
+    kappa = _kappa_of_u(sec.kappa_0, sec.kappa_rev, sol.y[0])
+    stable = _slope(sec, jax.lax.stop_gradient(kappa)) > 0
     admissible = _in_range(params, kappa, b) & (pressure <= b.p_cov * (1.0 + _RTOL))
     below = ~b.found | (stable & (kappa <= b.kappa_lim))
     return BendState(kappa, min_stretch(params, kappa), sol.converged, sol.residual_norm, sol.iterations,
@@ -385,12 +391,13 @@ def solve(params: BendingParams, pressure, *, y0=None, opts: Options = OPTIONS,
     """
     opts = check_options(opts)
     pressure = jnp.asarray(pressure, dtype=float)
-    b = _bounds(params, opts, limit)
+    sec = section(params, opts=opts)
+    b = _bounds(sec, opts, limit)
     if y0 is None:
-        guess = _cold_guess(pressure, _slope0(params, opts), b.kappa_cov)
+        guess = _cold_guess(pressure, _slope(sec, jnp.zeros(())), b.kappa_cov)
     else:
         guess = jnp.minimum(jnp.reshape(jnp.asarray(y0, dtype=float), ()), b.kappa_cov)
-    return _solve_from(params, pressure, guess, opts, b)
+    return _solve_from(params, sec, pressure, guess, opts, b)
 
 
 def limit_pressure(params: BendingParams, *, opts: Options = OPTIONS) -> LimitPoint:
@@ -411,29 +418,33 @@ def limit_pressure(params: BendingParams, *, opts: Options = OPTIONS) -> LimitPo
         none was found; ``load``: the maximum pressure (MPa), or ``P`` at the end of the covered range
         (larger pressures give no admissible state); ``y``: ``(kappa,)`` there.
     """
-    return _limit_search(params, check_options(opts))[0]
+    opts = check_options(opts)
+    return _limit_search(section(params, opts=opts), opts)[0]
 
 
-def _limit_search(params: BendingParams, opts: Options):
-    """(LimitPoint, kappa samples (n_limit,), P samples (n_limit,)): :func:`limit_pressure` with the
-    samples of ``P(kappa)`` it searched (which :func:`ramp` starts its states from)."""
-    kappas, loads = _sample(params, opts)
+def _limit_search(sec: Section, opts: Options):
+    """(LimitPoint, kappa samples, P samples, dP/dkappa samples, each (n_limit,)): :func:`limit_pressure`
+    with the samples of ``P(kappa)`` it searched (which :func:`ramp` starts its states from); ``sec``
+    the :class:`Section` tables of the parameters."""
+    kappas, loads, slopes = _sample(sec, opts)
 
     def load_of_control(k):
-        return inverse_pressure(params, k, opts=opts), jnp.atleast_1d(k), jnp.asarray(True)
+        return section_pressure(sec, k), jnp.atleast_1d(k), jnp.asarray(True)
 
     def attach(k, y):  # explicit P(kappa): the derivatives at the final kappa need no solve
-        return inverse_pressure(params, k, opts=opts), jnp.atleast_1d(k)
+        return section_pressure(sec, k), jnp.atleast_1d(k)
 
     lp = first_maximum(load_of_control, kappas, loads, jnp.isfinite(loads), n_bisect=int(opts.n_bisect),
                        attach=attach, y_like=jnp.zeros(1))
-    return lp._replace(y=jnp.where(lp.found, lp.y, jnp.atleast_1d(lp.control))), kappas, loads
+    return lp._replace(y=jnp.where(lp.found, lp.y, jnp.atleast_1d(lp.control))), kappas, loads, slopes
 
 
-def _guess_from_samples(kappas, loads, pressure, kappa_cov):
-    """Curvature at ``pressure`` interpolated linearly in P between the samples of ``P(kappa)`` that
-    bracket it on their rising part (before the first decrease); past it, its last sample; clamped
-    to the covered range."""
+def _guess_from_samples(kappas, loads, slopes, pressure, kappa_cov):
+    """Curvature at ``pressure`` from the samples of ``P(kappa)`` that bracket it on their rising part
+    (before the first decrease): the cubic Hermite interpolant of ``kappa(P)`` with the tangents
+    ``dkappa/dP = 1 / (dP/dkappa)`` of the samples (the implicit-function tangent of the residual,
+    so Newton starts within O(h^4) of the root), linear in P where a bracketing slope is not positive
+    and finite; past the rising part, its last sample; clamped to the covered range."""
     rising = jnp.cumprod((jnp.isfinite(loads) & jnp.concatenate(
         [jnp.array([True]), loads[1:] >= loads[:-1]])).astype(jnp.int32)).astype(bool)
     above = rising & (loads >= pressure)
@@ -442,7 +453,16 @@ def _guess_from_samples(kappas, loads, pressure, kappa_cov):
     dp = loads[j] - loads[i]
     t = jnp.clip(jnp.where(dp > 0, (pressure - loads[i]) / jnp.where(dp > 0, dp, 1.0), 1.0), 0.0, 1.0)
     last = jnp.max(jnp.where(rising, jnp.arange(loads.shape[0]), 0))
-    k = jnp.where(jnp.any(above), kappas[i] + t * (kappas[j] - kappas[i]), kappas[last])
+    k_lin = kappas[i] + t * (kappas[j] - kappas[i])
+    si, sj = slopes[i], slopes[j]
+    hermite = (si > 0) & (sj > 0) & jnp.isfinite(si) & jnp.isfinite(sj) & (dp > 0)
+    # h01 = t^2 (3 - 2t) on the end values, h10 = t (1 - t)^2 and h11 = t^2 (t - 1) on dp * tangents
+    ti = jnp.where(hermite, dp / jnp.where(hermite, si, 1.0), 0.0)
+    tj = jnp.where(hermite, dp / jnp.where(hermite, sj, 1.0), 0.0)
+    k_cub = (kappas[i] + t * t * (3.0 - 2.0 * t) * (kappas[j] - kappas[i])
+             + t * (1.0 - t) * ((1.0 - t) * ti - t * tj))
+    k_in = jnp.where(hermite & jnp.isfinite(k_cub), k_cub, k_lin)
+    k = jnp.where(jnp.any(above), k_in, kappas[last])
     return jax.lax.stop_gradient(jnp.minimum(k, kappa_cov))
 
 
@@ -475,27 +495,28 @@ def ramp(params: BendingParams, pressures, *, opts: Options = OPTIONS):
     """
     opts = check_options(opts)
     pressures = jnp.asarray(pressures, dtype=float)
+    sec = section(params, opts=opts)
     if opts.check_limit:
         # the limit search samples P(kappa) along the branch: every state starts from those samples
         # interpolated at its pressure, all pressures at once
-        lp, kappas, loads = _limit_search(params, opts)
-        b = _bounds(params, opts, lp)
-        guesses = jax.vmap(lambda P: _guess_from_samples(kappas, loads, P, b.kappa_cov))(pressures)
-        states = jax.vmap(lambda P, g: _solve_from(params, P, g, opts, b))(pressures, guesses)
+        lp, kappas, loads, slopes = _limit_search(sec, opts)
+        b = _bounds(sec, opts, lp)
+        guesses = jax.vmap(lambda P: _guess_from_samples(kappas, loads, slopes, P, b.kappa_cov))(pressures)
+        states = jax.vmap(lambda P, g: _solve_from(params, sec, P, g, opts, b))(pressures, guesses)
         return states, lp
     lp = _no_limit()
-    b = _bounds(params, opts, None)
-    slope0 = _slope0(params, opts)
+    b = _bounds(sec, opts, None)
+    slope0 = _slope(sec, jnp.zeros(()))
 
     def step(carry, P):
         k1, p1, k2, p2, n_ok = carry
         cold = _cold_guess(P, slope0, b.kappa_cov)
         dp = p1 - p2
         use = (n_ok >= 2) & (dp != 0)
-        sec = k1 + (k1 - k2) * ((P - p1) / jnp.where(use, dp, 1.0))
-        guess = jnp.where(use & jnp.isfinite(sec), sec, jnp.maximum(k1, cold))
+        secant = k1 + (k1 - k2) * ((P - p1) / jnp.where(use, dp, 1.0))
+        guess = jnp.where(use & jnp.isfinite(secant), secant, jnp.maximum(k1, cold))
         guess = jnp.minimum(jnp.where(n_ok == 0, cold, guess), b.kappa_cov)
-        st = _solve_from(params, P, guess, opts, b)
+        st = _solve_from(params, sec, P, guess, opts, b)
         good = st.converged & st.admissible
         new = (jnp.where(good, st.kappa, k1), jnp.where(good, P, p1), jnp.where(good, k1, k2),
                jnp.where(good, p1, p2), n_ok + good.astype(jnp.int32))

@@ -7,9 +7,12 @@ Kinematics (section 3.1): no radial expansion, no twist, ``sigma_rr = 0``; a mat
     lambda = 1 + kappa d,     d = Ri cos(phi_bar) - rho cos(phi),
 
 ``kappa`` the bend angle per unit length of the neutral line (rad/mm), ``phi_bar`` the neutral-axis angle.
-Axial stress (A.33-A.34) from the energies through
-:func:`softjax.materials.quantity.principal_stress_from_stretches` (``jax.grad``; ``sigma_rr = 0``
-removes ``p``): ``sigma_zz = sigma'_zz - sigma'_rr``.
+Axial stress (A.33-A.34): ``sigma_zz = sigma'_zz - sigma'_rr`` (``sigma_rr = 0`` removes ``p``) from the
+laws' invariant derivatives ``W_1, W_4`` (``jax.grad`` of the scalar law ``W(I1, I4)``,
+:func:`softjax.materials.quantity.invariant_derivatives`) and the kinematics, ``I1 = lam^-2 + 1 + lam^2``,
+``I4_k = cos^2 alpha_k + lam^2 sin^2 alpha_k`` (:func:`axial_stress`; no 3 x 3 F is formed). The
+kappa-independent part of ``M_mat`` (points, weights, moduli, cap factor, bounds) is a :class:`Section`
+built once per parameters; the root solves evaluate only :func:`moment_integrand`.
 
 Layers (section 3.1): the elastomer fills ``rho in [Ri, Ro]``; the effective fibre layer of thickness
 ``t_f`` fills ``rho in [Ro, Ro + t_f]`` with ``W = c1 mu/2 (I1 - 3) + c2 sum_k E/2 (sqrt(I4_k) - 1)^2``.
@@ -50,7 +53,7 @@ from softjax.core.quadrature import gauss_legendre
 from softjax.core.solver import SolverOptions
 from softjax.materials import LinearFibre, NeoHookean, linear_fibre, neo_hookean
 from softjax.materials.kinematics import hoop_axial_direction
-from softjax.materials.quantity import principal_stress_from_stretches
+from softjax.materials.quantity import invariant_derivatives
 
 CAPS = ("absolute", "signed")
 """Cap-moment lever arm: the source's ``|Ri cos(phi_bar) - Ri cos(phi)|`` or the signed (true) one."""
@@ -180,38 +183,72 @@ def fibre_fractions(params: BendingParams):
 
 
 class _Layer(NamedTuple):
+    """The fibre-layer mixture: elastomer modulus ``mu`` (MPa), fractions ``c1``, ``c2`` and the
+    fibre law's parameters (leaves scalar or per point, shape (N,))."""
+
     mu: jax.Array
     c1: float
     c2: float
     fibre: LinearFibre
-    S: jax.Array
+
+
+def _elastomer_law(I1, I4, mu):
+    """W(I1) (MPa) of the neo-Hookean wall at one point, modulus ``mu`` (MPa)."""
+    return neo_hookean(I1, I4, NeoHookean(mu))
+
+
+def _layer_law(I1, I4, p: _Layer):
+    """W(I1, I4) (MPa) of the fibre-layer mixture at one point: c1 neo-Hookean + c2 sum_k linear fibre,
+    ``I4`` shape (n_fam,)."""
+    return p.c1 * neo_hookean(I1, I4, NeoHookean(p.mu)) + p.c2 * linear_fibre(I1, I4, p.fibre)
 
 
 def _invariants(lam, S):
-    """I1 (N,) and I4 (n_fam, N) of F = diag(1/lam, 1, lam), lam (N,), S (n_fam, 3)."""
-    l2 = lam**2
-    I1 = 1.0 / l2 + 1.0 + l2
-    I4 = S[:, 0:1] ** 2 / l2 + S[:, 1:2] ** 2 + S[:, 2:3] ** 2 * l2
-    return I1, I4
+    """I1 (N,) and I4 (n_fam, N) of F = diag(1/lam, 1, lam) for ``lam`` (N,), fibres ``S`` (n_fam, 3)
+    in (r, theta, z); also ``1/lam^2`` and ``lam^2`` (N,) for the stress."""
+    l2 = lam * lam
+    il2 = 1.0 / l2
+    I1 = il2 + 1.0 + l2
+    I4 = S[:, 0:1] ** 2 * il2 + S[:, 1:2] ** 2 + S[:, 2:3] ** 2 * l2
+    return I1, I4, il2, l2
 
 
-def _elastomer_energy(lam, mu):
-    """W(F(lam)) of neo-Hookean points, summed (its gradient is per point): lam (N,), mu (N,) MPa."""
-    I1, _ = _invariants(lam, jnp.zeros((0, 3)))
-    return jnp.sum(neo_hookean(I1, None, NeoHookean(mu)))
+def axial_stress(law, lam, S, params):
+    """``sigma_zz - sigma_rr`` (MPa) along ``F = diag(1/lam, 1, lam)`` from the law's invariant
+    derivatives: ``2 W_1 (lam^2 - lam^-2) + 2 sum_k W_4k (S_kz^2 lam^2 - S_kr^2 lam^-2)``
+    (docs/physics.md sections 1.2 and 3.1).
 
+    ``(W_1, W_4) = jax.grad`` of the scalar law ``W(I1, I4)`` per point
+    (:func:`softjax.materials.quantity.invariant_derivatives`); the kinematics' structure supplies
+    the rest (no 3 x 3 F is formed).
 
-def _layer_energy(lam, p: _Layer):
-    """Fibre-layer mixture W(F(lam)) summed over points: c1 neo-Hookean + c2 sum_k linear fibre."""
-    I1, I4 = _invariants(lam, p.S)
-    return jnp.sum(p.c1 * neo_hookean(I1, I4, NeoHookean(p.mu))) + p.c2 * linear_fibre(I1, I4, p.fibre)
+    Parameters
+    ----------
+    law : callable
+        ``law(I1, I4, p) -> W`` (MPa) at one point, ``I4`` shape (n_fam,).
+    lam : jax.Array, shape (N,)
+        Axial stretches.
+    S : jax.Array, shape (n_fam, 3)
+        Reference fibre directions in (r, theta, z) (``n_fam`` may be 0).
+    params : pytree
+        The law's parameters; a leaf is per point if it has a leading (N,) axis, else shared.
+
+    Returns
+    -------
+    jax.Array, shape (N,)
+        ``sigma_zz`` with ``sigma_rr = 0``, MPa.
+    """
+    I1, I4, il2, l2 = _invariants(lam, S)
+    axes = jax.tree_util.tree_map(lambda x: 0 if jnp.ndim(x) else None, params)
+    W1, W4 = jax.vmap(lambda i1, i4, p: invariant_derivatives(law, i1, i4, p), in_axes=(0, 1, axes),
+                      out_axes=(0, 1))(I1, I4, params)
+    return 2.0 * W1 * (l2 - il2) + 2.0 * jnp.sum(W4 * (S[:, 2:3] ** 2 * l2 - S[:, 0:1] ** 2 * il2), axis=0)
 
 
 def sigma_zz_elastomer(lam, mu):
     """Axial Cauchy stress of the neo-Hookean wall along ``F = diag(1/lam, 1, lam)``, ``sigma_rr = 0``.
 
-    ``sigma_zz = lam dW_hat/dlam`` with ``W_hat(lam) = W(F(lam))``, by ``jax.grad``
-    (:func:`softjax.materials.quantity.principal_stress_from_stretches`); equals ``mu (lam^2 - lam^-2)``.
+    :func:`axial_stress` of the neo-Hookean law (``W_1`` by ``jax.grad``): ``mu (lam^2 - lam^-2)``.
 
     Parameters
     ----------
@@ -225,11 +262,19 @@ def sigma_zz_elastomer(lam, mu):
     jax.Array, shape (N,)
         ``sigma_zz``, MPa.
     """
-    return principal_stress_from_stretches(_elastomer_energy, lam, mu)
+    lam = jnp.asarray(lam, dtype=float)
+    return axial_stress(_elastomer_law, lam, jnp.zeros((0, 3)), jnp.broadcast_to(mu, lam.shape))
+
+
+def _layer(params: BendingParams, mu) -> _Layer:
+    c1, c2 = fibre_fractions(params)
+    return _Layer(mu, c1, c2, LinearFibre(params.E, params.r_f))
 
 
 def sigma_zz_fibre_layer(lam, mu, params: BendingParams):
     """Axial Cauchy stress of the fibre layer (mixture with the families ``params.alpha``).
+
+    :func:`axial_stress` of the mixture law ``c1 mu/2 (I1 - 3) + c2 sum_k E/2 (sqrt(I4_k) - 1)^2``.
 
     Parameters
     ----------
@@ -243,9 +288,9 @@ def sigma_zz_fibre_layer(lam, mu, params: BendingParams):
     jax.Array, shape (N,)
         ``sigma_zz``, MPa.
     """
-    c1, c2 = fibre_fractions(params)
-    layer = _Layer(mu, c1, c2, LinearFibre(params.E, params.r_f), hoop_axial_direction(params.alpha))
-    return principal_stress_from_stretches(_layer_energy, lam, layer)
+    lam = jnp.asarray(lam, dtype=float)
+    layer = _layer(params, jnp.broadcast_to(mu, lam.shape))
+    return axial_stress(_layer_law, lam, hoop_axial_direction(params.alpha), layer)
 
 
 def lever_arm(params: BendingParams, rho, phi):
@@ -300,6 +345,102 @@ def quadrature_points(params: BendingParams, rho_lo, rho_hi, n_rho, n_phi):
     return d, w, mu
 
 
+class Section(NamedTuple):
+    """Everything of ``P(kappa)`` that does not depend on ``kappa``, built once per parameters
+    (:func:`section`) so that a root solve, a stability slope or a limit search evaluates only the
+    compact moment integrand per point (docs/physics.md section 3.2). A pytree of arrays: its leaves
+    stay differentiable functions of the :class:`BendingParams` it was built from.
+
+    Attributes
+    ----------
+    d_wall, wd_wall, mu_wall : jax.Array, shape (2 n_rho n_phi,)
+        Elastomer quadrature points: lever arm ``d`` (mm), weight times ``d`` (mm^3) and modulus (MPa).
+    d_layer, wd_layer : jax.Array, shape (2 n_layer n_phi,)
+        Fibre-layer points: lever arm (mm) and weight times ``d`` (mm^3).
+    layer : _Layer
+        The fibre-layer law's parameters (``mu`` per point, MPa; fractions; fibre modulus and radius).
+    S : jax.Array, shape (n_fam, 3)
+        Reference fibre directions in (r, theta, z).
+    cap : jax.Array
+        ``2 Ri^3 J`` (mm^3): ``M_cap = P cap``.
+    mu_bar : jax.Array
+        Residual scale (:func:`mu_bar`), MPa.
+    kappa_0, kappa_rev : jax.Array
+        :func:`max_curvature` and the reverse bound ``1 / d_max`` (rad/mm) of
+        :func:`curvature_of_unknown`.
+    """
+
+    d_wall: jax.Array
+    wd_wall: jax.Array
+    mu_wall: jax.Array
+    d_layer: jax.Array
+    wd_layer: jax.Array
+    layer: _Layer
+    S: jax.Array
+    cap: jax.Array
+    mu_bar: jax.Array
+    kappa_0: jax.Array
+    kappa_rev: jax.Array
+
+
+def section(params: BendingParams, *, opts: Options = OPTIONS) -> Section:
+    """The :class:`Section` tables of ``params`` (quadrature ``opts.quad``, cap ``opts.cap``).
+
+    Parameters
+    ----------
+    params : BendingParams
+    opts : Options
+        Uses ``opts.quad`` and ``opts.cap`` (static).
+
+    Returns
+    -------
+    Section
+        Jittable, differentiable in ``params``.
+    """
+    quad = opts.quad
+    d_e, w_e, mu_e = quadrature_points(params, params.Ri, params.Ro, quad.n_rho, quad.n_phi)
+    d_f, w_f, mu_f = quadrature_points(params, params.Ro, params.Ro + params.fibre_layer, quad.n_layer,
+                                       quad.n_phi)
+    return Section(d_e, w_e * d_e, mu_e, d_f, w_f * d_f, _layer(params, mu_f),
+                   hoop_axial_direction(params.alpha), 2.0 * params.Ri**3 * cap_integral(params, opts=opts),
+                   mu_bar(params), max_curvature(params), _reverse_curvature(params))
+
+
+def moment_integrand(sec: Section, kappa):
+    """Axial force per unit reference area times its lever arm and weight, ``w d sigma_zz / lambda``
+    (N mm per point), at every quadrature point of the wall and of the fibre layer.
+
+    ``lambda = 1 + kappa d`` and ``sigma_zz`` from :func:`axial_stress` (the laws' invariant
+    derivatives): the whole per-point work of ``M_mat``.
+
+    Parameters
+    ----------
+    sec : Section
+    kappa : jax.Array
+        Curvature, rad/mm (scalar).
+
+    Returns
+    -------
+    wall, layer : jax.Array, shapes (2 n_rho n_phi,), (2 n_layer n_phi,)
+        Contributions to ``M_mat``, N mm.
+    """
+    lam = 1.0 + kappa * sec.d_wall
+    wall = sec.wd_wall * axial_stress(_elastomer_law, lam, jnp.zeros((0, 3)), sec.mu_wall) / lam
+    lam = 1.0 + kappa * sec.d_layer
+    return wall, sec.wd_layer * axial_stress(_layer_law, lam, sec.S, sec.layer) / lam
+
+
+def section_moment(sec: Section, kappa):
+    """``M_mat(kappa)`` (N mm) from the tables: the sum of :func:`moment_integrand`."""
+    wall, layer = moment_integrand(sec, jnp.asarray(kappa, dtype=float))
+    return jnp.sum(wall) + jnp.sum(layer)
+
+
+def section_pressure(sec: Section, kappa):
+    """``P(kappa) = M_mat(kappa) / (2 Ri^3 J)`` (MPa) from the tables (no admissibility check)."""
+    return section_moment(sec, kappa) / sec.cap
+
+
 def material_moment(params: BendingParams, kappa, *, opts: Options = OPTIONS):
     """Material moment ``M_mat(kappa) = int sigma_zz / lambda * d dA`` (A.32 with the factor 2).
 
@@ -318,14 +459,7 @@ def material_moment(params: BendingParams, kappa, *, opts: Options = OPTIONS):
     jax.Array
         ``M_mat``, N mm.
     """
-    quad = opts.quad
-    kappa = jnp.asarray(kappa, dtype=float)
-    d, w, mu = quadrature_points(params, params.Ri, params.Ro, quad.n_rho, quad.n_phi)
-    lam = 1.0 + kappa * d
-    total = jnp.sum(w * sigma_zz_elastomer(lam, mu) / lam * d)
-    d, w, mu = quadrature_points(params, params.Ro, params.Ro + params.fibre_layer, quad.n_layer, quad.n_phi)
-    lam = 1.0 + kappa * d
-    return total + jnp.sum(w * sigma_zz_fibre_layer(lam, mu, params) / lam * d)
+    return section_moment(section(params, opts=opts), kappa)
 
 
 def cap_integral(params: BendingParams, *, opts: Options = OPTIONS):
@@ -394,7 +528,7 @@ def inverse_pressure(params: BendingParams, kappa, *, opts: Options = OPTIONS):
     jax.Array
         Pressure, MPa.
     """
-    return material_moment(params, kappa, opts=opts) / (2.0 * params.Ri**3 * cap_integral(params, opts=opts))
+    return section_pressure(section(params, opts=opts), kappa)
 
 
 def max_curvature(params: BendingParams):
@@ -480,8 +614,11 @@ def curvature_of_unknown(params: BendingParams, u):
     jax.Array
         Curvature, rad/mm.
     """
-    return (max_curvature(params) * -jnp.expm1(-jnp.maximum(u, 0.0))
-            + _reverse_curvature(params) * jnp.expm1(jnp.minimum(u, 0.0)))
+    return _kappa_of_u(max_curvature(params), _reverse_curvature(params), u)
+
+
+def _kappa_of_u(kappa_0, kappa_rev, u):
+    return kappa_0 * -jnp.expm1(-jnp.maximum(u, 0.0)) + kappa_rev * jnp.expm1(jnp.minimum(u, 0.0))
 
 
 def unknown_of_curvature(params: BendingParams, kappa):
@@ -518,8 +655,16 @@ def residual(y, args, opts: Options = OPTIONS):
     Returns
     -------
     jax.Array, shape (1,)
-        Scaled residual.
+        Scaled residual; equal to :func:`section_residual` with ``section(params, opts=opts)``.
     """
     params, pressure = args
-    kappa = curvature_of_unknown(params, y[0])
-    return jnp.atleast_1d((inverse_pressure(params, kappa, opts=opts) - pressure) / mu_bar(params))
+    return section_residual(y, (section(params, opts=opts), pressure))
+
+
+def section_residual(y, args):
+    """:func:`residual` from the tables: ``args = (sec, pressure)``, ``sec`` a :class:`Section`,
+    pressure in MPa; ``y`` shape (1,) -> shape (1,). The root solves use it (the tables are built
+    once per parameters, outside the Newton loop; implicit derivatives flow through them)."""
+    sec, pressure = args
+    kappa = _kappa_of_u(sec.kappa_0, sec.kappa_rev, y[0])
+    return jnp.atleast_1d((section_pressure(sec, kappa) - pressure) / sec.mu_bar)

@@ -86,6 +86,7 @@ def first_maximum(
     n_bisect: int = 40,
     attach: Callable[[jax.Array, jax.Array], tuple[jax.Array, jax.Array]] | None = None,
     y_like=None,
+    slope_of_control: Callable[[jax.Array], tuple] | None = None,
 ) -> LimitPoint:
     """Refine the first local maximum of ``loads`` (m,) sampled at ``controls`` (m,).
 
@@ -101,8 +102,10 @@ def first_maximum(
     y)`` (the state ``y`` at ``s`` with implicit derivatives attached, e.g. via
     :func:`softjax.core.solver.attach`), or, without ``attach``, from one more
     ``load_of_control(s*)``: dP_max/dtheta = dP/dtheta at fixed s* (g = 0 there). ``y_like``: an
-    array shaped like the state ``y`` (else found by tracing ``load_of_control``). Jittable and
-    vmappable.
+    array shaped like the state ``y`` (else found by tracing ``load_of_control``).
+    ``slope_of_control(s) -> (load, g, y, converged)``, if given, evaluates a state and its slope
+    in one go (e.g. g from the solve's own Jacobian, :func:`softjax.core.solver.tangent`) instead of
+    the JVP through the solve. Jittable and vmappable.
     """
     controls = jnp.asarray(controls, float)
     loads = jnp.asarray(loads, float)
@@ -124,9 +127,12 @@ def first_maximum(
     xtol = XTOL * (hi - lo)
 
     def at(c):
-        # the state at c and g = d(load)/ds there from one forward-mode pass (a JVP through the
-        # implicit solve: its primal is the state, so every trip solves once)
-        (load, y, conv), (g, _, _) = jax.jvp(load_of_control, (c,), (jnp.ones_like(c),))
+        # the state at c and g = d(load)/ds there: from slope_of_control, or one forward-mode pass
+        # (a JVP through the implicit solve: its primal is the state, so every trip solves once)
+        if slope_of_control is not None:
+            load, g, y, conv = slope_of_control(c)
+        else:
+            (load, y, conv), (g, _, _) = jax.jvp(load_of_control, (c,), (jnp.ones_like(c),))
         return jax.lax.stop_gradient(load), jax.lax.stop_gradient(y), conv, jax.lax.stop_gradient(g)
 
     # the state's shape: from y_like when given (tracing load_of_control once more only to learn

@@ -34,22 +34,29 @@ class Solution(NamedTuple):
     """Result of a root solve.
 
     y: (n,) the last iterate (the root when ``converged``); converged: bool; residual_norm:
-    ||residual(y, args)||_2 at ``y``; iterations: Newton steps taken.
+    ||residual(y, args)||_2 at ``y``; iterations: Newton steps taken; jacobian: (n, n) d residual / dy
+    at ``y`` (from the solve's last evaluation, without derivatives: stability checks and tangent
+    predictors reuse it instead of evaluating the model once more).
     """
 
     y: jax.Array
     converged: jax.Array
     residual_norm: jax.Array
     iterations: jax.Array
+    jacobian: jax.Array
 
 
 class SolverOptions(NamedTuple):
     """tol: residual 2-norm at which a state counts as converged; max_iter: Newton steps;
-    max_halvings: backtracking halvings of a step before it is taken anyway."""
+    max_halvings: backtracking halvings of a step before it is taken anyway; polish_above: a
+    converged solve whose residual norm is still above this takes one polishing Newton step (below
+    it the root is already within rounding of the polished one: the step would cost one more model
+    evaluation for nothing)."""
 
     tol: float = 1e-10
     max_iter: int = 60
     max_halvings: int = 12
+    polish_above: float = 1e-13
 
 
 def linear_solve(A, b):
@@ -96,6 +103,7 @@ def _norm(r):
 class _Newton(NamedTuple):
     y: jax.Array       # the accepted iterate
     r: jax.Array       # residual there
+    J: jax.Array       # Jacobian there
     rn: jax.Array      # its 2-norm (inf before the first evaluation)
     dy: jax.Array      # Newton direction from y (zero where not finite)
     t: jax.Array       # step length being tried
@@ -110,14 +118,15 @@ def _newton(f, y0, opts: SolverOptions):
     Every trip evaluates ``r, J`` at the trial point ``y + t dy`` (one forward-mode pass, so the
     residual is traced once per solve). A trial is accepted when ``||r||`` decreases enough
     (Armijo, 1e-4) or the step has been halved ``max_halvings`` times; otherwise ``t`` halves. After
-    convergence (``||r|| <= tol``) one polishing Newton step is tried and kept only if it lowers the
+    convergence (``||r|| <= tol``, and still above ``polish_above``) one polishing Newton step is
+    tried and kept only if it lowers the
     residual (it brings the residual close to machine precision); it is skipped when no Newton step
     was taken.
     """
     n = y0.shape[0]
     z = jnp.zeros((), y0.dtype)
-    s0 = _Newton(y0, jnp.zeros(n, y0.dtype), z + jnp.inf, jnp.zeros_like(y0), z + 1.0,
-                 jnp.zeros((), jnp.int32), jnp.zeros((), jnp.int32), jnp.zeros((), jnp.int32))
+    s0 = _Newton(y0, jnp.zeros(n, y0.dtype), jnp.zeros((n, n), y0.dtype), z + jnp.inf, jnp.zeros_like(y0),
+                 z + 1.0, jnp.zeros((), jnp.int32), jnp.zeros((), jnp.int32), jnp.zeros((), jnp.int32))
 
     def body(s):
         y_try = s.y + s.t * s.dy
@@ -134,14 +143,15 @@ def _newton(f, y0, opts: SolverOptions):
         rn = jnp.where(accept, rn_try, s.rn)
         more = (rn > opts.tol) & (it < opts.max_iter) & jnp.isfinite(rn)
         # after an accepted trial: keep iterating, or polish once (if a step was taken), or stop
-        after = jnp.where(more, 1, jnp.where((it > 0) & jnp.isfinite(rn), 2, 3))
+        after = jnp.where(more, 1, jnp.where((it > 0) & jnp.isfinite(rn) & (rn > opts.polish_above), 2, 3))
         phase = jnp.where(polish, 3, jnp.where(accept, after, s.phase))
-        return _Newton(jnp.where(accept, y_try, s.y), jnp.where(accept, r_try, s.r), rn,
+        return _Newton(jnp.where(accept, y_try, s.y), jnp.where(accept, r_try, s.r),
+                       jnp.where(accept, J, s.J), rn,
                        jnp.where(accept, dy, s.dy), jnp.where(accept, 1.0, 0.5 * s.t),
                        jnp.where(accept, 0, s.k + 1), it, phase.astype(jnp.int32))
 
     s = jax.lax.while_loop(lambda s: s.phase < 3, body, s0)
-    return s.y, (s.rn <= opts.tol) & jnp.isfinite(s.rn) & jnp.all(jnp.isfinite(s.y)), s.rn, s.it
+    return s.y, (s.rn <= opts.tol) & jnp.isfinite(s.rn) & jnp.all(jnp.isfinite(s.y)), s.rn, s.it, s.J
 
 
 def _tangent_solve(g, b):
@@ -163,13 +173,22 @@ def solve(residual: Residual, y0, args, opts: SolverOptions = SolverOptions()) -
         return residual(y, args)
 
     def newton(f_, y_init):
-        y, conv, rn, it = _newton(f_, jax.lax.stop_gradient(y_init), opts)
+        y, conv, rn, it, J = _newton(f_, jax.lax.stop_gradient(y_init), opts)
         # aux travels as floats: custom_root's JVP rule mishandles bool/int auxiliaries
-        return y, jnp.stack([conv.astype(y.dtype), rn, it.astype(y.dtype)])
+        return y, (jnp.stack([conv.astype(y.dtype), rn, it.astype(y.dtype)]), J)
 
-    y, aux = jax.lax.custom_root(f, y0, newton, _tangent_solve, has_aux=True)
-    aux = jax.lax.stop_gradient(aux)
-    return Solution(y, aux[0] > 0.5, aux[1], aux[2].astype(jnp.int32))
+    y, (aux, J) = jax.lax.custom_root(f, y0, newton, _tangent_solve, has_aux=True)
+    aux, J = jax.lax.stop_gradient(aux), jax.lax.stop_gradient(J)
+    return Solution(y, aux[0] > 0.5, aux[1], aux[2].astype(jnp.int32), J)
+
+
+def tangent(residual: Residual, sol: Solution, args_of, s) -> jax.Array:
+    """dy/ds (n,) along a family of roots ``residual(y(s), args_of(s)) = 0`` at the solved ``sol``:
+    the implicit function theorem, ``J dy/ds = -dR/ds`` with the solve's own Jacobian ``J`` (no
+    derivatives flow through; a predictor for the next solve of a continuation). ``s`` scalar."""
+    y = jax.lax.stop_gradient(sol.y)
+    dR = jax.jvp(lambda s_: residual(y, args_of(s_)), (s,), (jnp.ones_like(s),))[1]
+    return -linear_solve(sol.jacobian, jax.lax.stop_gradient(dR))
 
 
 def attach(residual: Residual, y, args) -> jax.Array:
@@ -198,6 +217,6 @@ def solve_unrolled(residual: Residual, y0, args, n_iter: int = 30) -> Solution:
         return y - linear_solve(J, r)
 
     y = jax.lax.fori_loop(0, n_iter, body, y0)
-    r = f(y)
+    r, J = _value_and_jacobian(f, y)
     rn = jnp.sqrt(jnp.sum(r * r))
-    return Solution(y, rn <= SolverOptions().tol, rn, jnp.asarray(n_iter))
+    return Solution(y, rn <= SolverOptions().tol, rn, jnp.asarray(n_iter), J)

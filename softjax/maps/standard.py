@@ -244,9 +244,10 @@ def sweep_map(model, x, y=None, *, params=None, opts=None, pressure_kpa: float |
     outputs : sequence of str, optional
         Keys of ``model.OUTPUTS`` to keep (default all).
     chunk_size, mesh, progress
-        Passed to :func:`softjax.maps.sweeps.batch_map` (chunk_size None: at least 8 chunks, at most
-        1024 states each on CPU, :func:`softjax.maps.sweeps.auto_chunk`; progress None: lines on stderr
-        once the map has taken 2 s).
+        Passed to :func:`softjax.maps.sweeps.batch_map` (chunk_size None: the model's
+        ``MAP_CHUNK_STATES`` where it has one (the tube: 16384 states, a few tens of ms), else at
+        least 8 chunks of at most 1024 states each on CPU, :func:`softjax.maps.sweeps.auto_chunk`;
+        progress None: lines on stderr once the map has taken 2 s).
     warm_start : bool
         False solves every cell on its own (an independent check of the ramps).
 
@@ -286,6 +287,8 @@ def sweep_map(model, x, y=None, *, params=None, opts=None, pressure_kpa: float |
     if yv is None:
         yv = np.array([float(pressure_kpa)])
     t0 = time.perf_counter()
+    if chunk_size is None:  # a model that solves many states per second takes them in large chunks
+        chunk_size = getattr(m, "MAP_CHUNK_STATES", None)
     kw = dict(chunk_size=chunk_size, mesh=mesh, progress=progress)
     ramp = y_name == "pressure" and yv.size > 1 and warm_start
     label = f"map {name} {x_name} x {y_name}"

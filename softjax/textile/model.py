@@ -34,7 +34,7 @@ import jax.numpy as jnp
 from softjax.core.contract import ok_flag
 from softjax.core.quadrature import reference_rule
 from softjax.materials import HGO, hgo
-from softjax.materials.quantity import principal_stress_from_stretches
+from softjax.materials.quantity import invariant_derivatives
 
 N_QUAD = 16  # Gauss-Legendre points per textile half (the integrand is smooth in Theta)
 DEFINITIONS = ("hoop", "energy")
@@ -92,6 +92,42 @@ def _points(params: TextileParams, n_quad: int = N_QUAD):
     return x, w, top, mat, alpha
 
 
+class _Halves(NamedTuple):
+    """Both textile halves at their Gauss points, stacked on a leading axis of 2 (bottom, top):
+    reference points ``x`` (2, n) in [-1, 1], weights ``w`` (2, n) in dTheta (rad), ``top`` (2,)
+    0 / 1, ``sgn`` (2,) = dtheta-share / dk (+1 bottom, -1 top), the HGO law parameters and stiff
+    angles (2,). One material per half: the per-point work carries no per-point material selects."""
+
+    x: jax.Array
+    w: jax.Array
+    top: jax.Array
+    sgn: jax.Array
+    mat: HGO
+    alpha: jax.Array
+
+
+def _halves(params: TextileParams, n_quad: int = N_QUAD) -> _Halves:
+    """The :class:`_Halves` of ``params`` (the same points and weights as :func:`_points`)."""
+    X, WQ = reference_rule(n_quad)
+    x, w = jnp.asarray(X), (jnp.pi / 2.0) * jnp.asarray(WQ)
+    two = lambda b, t: jnp.stack([jnp.asarray(b, float), jnp.asarray(t, float)])  # noqa: E731
+    return _Halves(jnp.stack([x, x]), jnp.stack([w, w]), jnp.array([0.0, 1.0]), jnp.array([1.0, -1.0]),
+                   HGO(*(two(b, t) for b, t in zip(params.bottom, params.top))),
+                   two(params.bottom_alpha, params.top_alpha))
+
+
+def _half_stretches(q, h: _Halves):
+    """(lam_r (n,), lam_theta (scalar: uniform on a half), lam_z (n,)) on ONE half (``h`` unstacked,
+    as under ``vmap``): the share ``s = 2 top + sgn k`` (``k`` bottom, ``2 - k`` top) and
+    ``theta = pi top + s (pi/2) x`` reproduce :func:`stretches` to the last bit."""
+    c, a, b, k = q[0], q[1], q[2], q[3]
+    share = 2.0 * h.top + h.sgn * k
+    theta = jnp.pi * h.top + share * (jnp.pi / 2.0) * h.x
+    lam_t = share * a
+    lam_z = b * (1.0 - a * c * jnp.cos(theta)) / (1.0 + a * c)
+    return 1.0 / (lam_t * lam_z), lam_t, lam_z
+
+
 def stretches(q, x, top):
     """(lam_r, lam_theta, lam_z) at reference points ``x`` (n,) of the bottom (top False) or top half.
 
@@ -118,23 +154,38 @@ def stretches(q, x, top):
 
 def section_stretches(q, params: TextileParams, n_quad: int = N_QUAD):
     """Principal stretches (2 n_quad, 3) at the quadrature points of both layers (bottom, then top)."""
-    x, _, top, _, _ = _points(params, n_quad)
-    return stretches(q, x, top)
+    lam = jax.vmap(lambda h: jnp.stack(jnp.broadcast_arrays(*_half_stretches(q, h)), axis=-1))(
+        _halves(params, n_quad))
+    return jnp.reshape(lam, (-1, 3))
+
+
+def _invariants(lam_r, lam_t, lam_z, alpha):
+    """I1 and I4 (arrays of the stretches' shape) of the principal deformation, stiff direction at
+    ``alpha`` from the hoop direction: ``I4 = cos^2 alpha lam_theta^2 + sin^2 alpha lam_z^2``."""
+    I1 = lam_r * lam_r + lam_t * lam_t + lam_z * lam_z
+    return I1, jnp.cos(alpha) ** 2 * lam_t**2 + jnp.sin(alpha) ** 2 * lam_z**2
+
+
+def _law(I1, I4, p: HGO):
+    """The HGO law at one point (scalar ``I1``, ``I4``; one stiff direction)."""
+    return hgo(I1, I4[None], p)
 
 
 def _w_of_stretches(lam, p_alpha):
     """HGO energy (MPa) of principal stretches lam = (lam_r, lam_theta, lam_z) (3,)."""
     p, alpha = p_alpha
-    I1 = jnp.sum(lam * lam)
-    I4 = jnp.cos(alpha) ** 2 * lam[1] ** 2 + jnp.sin(alpha) ** 2 * lam[2] ** 2
-    return hgo(I1, I4[None], p)
+    return _law(*_invariants(lam[0], lam[1], lam[2], alpha), p)
+
+
+def _half_energy(q, h: _Halves):
+    """int W dTheta over one half (MPa rad): Gauss-Legendre sum of the law at the points' invariants."""
+    I1, I4 = _invariants(*_half_stretches(q, h), h.alpha)
+    return jnp.sum(h.w * jax.vmap(_law, in_axes=(0, 0, None))(I1, I4, h.mat))
 
 
 def energy_integral(q, params: TextileParams, n_quad: int = N_QUAD):
     """u = int_{-pi/2}^{3pi/2} W(Theta) dTheta (MPa*rad), Gauss-Legendre per half."""
-    x, w, top, mat, alpha = _points(params, n_quad)
-    W = jax.vmap(_w_of_stretches)(stretches(q, x, top), (mat, alpha))
-    return jnp.sum(w * W)
+    return jnp.sum(jax.vmap(lambda h: _half_energy(q, h))(_halves(params, n_quad)))
 
 
 def energy(q, params: TextileParams, n_quad: int = N_QUAD):
@@ -164,11 +215,26 @@ def bend_per_length(W, y):
     return b * c * jnp.pi / (W * (1.0 + a * c))
 
 
+def _hoop_stress(lam_r, lam_t, lam_z, alpha, p: HGO):
+    """sigma_thth - sigma_rr (MPa) of principal stretches (arrays of one shape), shared law params:
+    ``2 W_1 (lam_theta^2 - lam_r^2) + 2 W_4 cos^2 alpha lam_theta^2`` with ``(W_1, W_4) = jax.grad``
+    of the law at the invariants (:func:`softjax.materials.quantity.invariant_derivatives`)."""
+    I1, I4 = _invariants(lam_r, lam_t, lam_z, alpha)
+    W1, W4 = jax.vmap(lambda i1, i4: invariant_derivatives(_law, i1, i4, p))(jnp.ravel(I1), jnp.ravel(I4))
+    W1, W4 = jnp.reshape(W1, jnp.shape(I1)), jnp.reshape(W4, jnp.shape(I4))
+    lt2 = lam_t * lam_t
+    return 2.0 * W1 * (lt2 - lam_r * lam_r) + 2.0 * W4 * jnp.cos(alpha) ** 2 * lt2
+
+
 def hoop_stress(lam, p_alpha):
-    """sigma_thth (MPa) with sigma_rr = 0 at stretches lam (3,): sigma'_thth - sigma'_rr from
-    ``quantity.principal_stress_from_stretches`` (= lam_theta dW~/dlam_theta, lam_r eliminated)."""
-    s = principal_stress_from_stretches(_w_of_stretches, lam, p_alpha)
-    return s[1] - s[0]
+    """sigma_thth (MPa) with sigma_rr = 0 at principal stretches lam (3,) = (lam_r, lam_theta, lam_z).
+
+    ``sigma'_thth - sigma'_rr = 2 W_1 (lam_theta^2 - lam_r^2) + 2 W_4 cos^2 alpha lam_theta^2``, the
+    invariant derivatives ``W_i = dW/dI_i`` by ``jax.grad`` of the scalar law (equal to
+    ``lam_theta dW~/dlam_theta`` with ``lam_r`` eliminated). ``p_alpha = (HGO params, alpha rad)``.
+    """
+    p, alpha = p_alpha
+    return _hoop_stress(lam[0], lam[1], lam[2], alpha, p)
 
 
 def hoop_pressure(q, params: TextileParams, n_quad: int = N_QUAD):
@@ -177,10 +243,13 @@ def hoop_pressure(q, params: TextileParams, n_quad: int = N_QUAD):
     P = 1/(2 pi) sum_layers int sigma_thth ln(ro/ri) dTheta,  ro = ri + lam_r T (local current thickness).
     """
     Ri, _ = radii(params)
-    x, w, top, mat, alpha = _points(params, n_quad)
-    lam = stretches(q, x, top)
-    sig = jax.vmap(hoop_stress)(lam, (mat, alpha))
-    return jnp.sum(w * sig * jnp.log1p(lam[:, 0] * params.T / (q[1] * Ri))) / (2.0 * jnp.pi)
+
+    def half(h):
+        lam_r, lam_t, lam_z = _half_stretches(q, h)
+        sig = _hoop_stress(lam_r, lam_t, lam_z, h.alpha, h.mat)
+        return jnp.sum(h.w * sig * jnp.log1p(lam_r * params.T / (q[1] * Ri)))
+
+    return jnp.sum(jax.vmap(half)(_halves(params, n_quad))) / (2.0 * jnp.pi)
 
 
 # ------------------------------------------------------------------------------------------------

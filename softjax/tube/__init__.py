@@ -6,6 +6,7 @@ of :mod:`softjax.core.contract`: use only the names in ``__all__``.
 """
 
 from softjax.tube.api import (
+    MAP_CHUNK_STATES,
     MODES,
     OUTPUTS,
     QUAD,
@@ -30,4 +31,4 @@ from softjax.tube.api import (
 
 __all__ = ["Options", "Params", "State", "Result", "TubeParams", "TubeState", "TubeResult", "TouchState",
            "make_params", "validate_params", "solve", "ramp", "limit_pressure", "touch_state", "state",
-           "reference_radii", "OUTPUTS", "SWEEPABLE", "MODES", "QUAD"]
+           "reference_radii", "OUTPUTS", "SWEEPABLE", "MODES", "QUAD", "MAP_CHUNK_STATES"]

@@ -40,6 +40,7 @@ from softjax.core.contract import Output, Sweepable, jit_with_options, ok_flag, 
 from softjax.core.solver import SolverOptions
 from softjax.core.solver import attach as _attach
 from softjax.core.solver import solve as _root
+from softjax.core.solver import tangent as _tangent
 from softjax.core.validation import check_fibre_angle, check_number, check_range, check_scalar
 from softjax.materials import get_material
 from softjax.tube.model import (
@@ -61,7 +62,7 @@ from softjax.tube.model import (
 
 __all__ = ["Options", "Params", "State", "Result", "TubeParams", "TubeState", "TubeResult", "TouchState",
            "make_params", "validate_params", "solve", "ramp", "limit_pressure", "touch_state", "state",
-           "reference_radii", "OUTPUTS", "SWEEPABLE", "MODES", "QUAD"]
+           "reference_radii", "OUTPUTS", "SWEEPABLE", "MODES", "QUAD", "MAP_CHUNK_STATES"]
 
 
 class Options(NamedTuple):
@@ -251,9 +252,11 @@ def _y0(y0, fixed, params, unk):
     return jnp.asarray(y0, float)
 
 
-def _assemble(v, params, opts: Options, converged, residual_norm, iterations, below_limit, covered=True):
-    """TubeState at the full scaled v (4,) with the six status fields."""
-    stable = is_stable(v, params, opts.mode, opts.quad)
+def _assemble(v, params, opts: Options, converged, residual_norm, iterations, below_limit, covered=True,
+              jacobian=None):
+    """TubeState at the full scaled v (4,) with the six status fields (``jacobian``: the solve's own,
+    reused by the stability check)."""
+    stable = is_stable(v, params, opts.mode, opts.quad, jacobian)
     adm = admissible(v, params, opts.quad, opts.ri_max_ratio) & covered
     ok = ok_flag(converged, stable, adm, below_limit)
     return to_state(v, params, opts.mode, converged, residual_norm, iterations, stable, adm, ok, opts.quad)
@@ -295,7 +298,8 @@ def solve(params: TubeParams, pressure, *, y0=None, opts: Options = Options(), c
     sol = _root(residual_function(mode, "pressure", opts.quad), _y0(y0, fixed, params, unk),
                 (params, fixed), opts.solver)
     v = fixed.at[np.array(unk)].set(sol.y)
-    return _assemble(v, params, opts, sol.converged, sol.residual_norm, sol.iterations, pressure <= p_limit)
+    return _assemble(v, params, opts, sol.converged, sol.residual_norm, sol.iterations, pressure <= p_limit,
+                     jacobian=sol.jacobian)
 
 
 def _no_limit():
@@ -333,9 +337,6 @@ def ramp(params: TubeParams, pressures, *, opts: Options = Options(), constraint
     fixed = _fixed(params, 0.0, mode, constraint)
     unk = unknowns(mode, "pressure")
     res = residual_function(mode, "pressure", opts.quad)
-    sols = path(res, _y0(y0, fixed, params, unk), (params, fixed),
-                lambda a, p: (a[0], a[1].at[3].set(p / a[0].mu)), pressures, opts.solver)
-    v = jax.vmap(lambda y, p: fixed.at[np.array(unk)].set(y).at[3].set(p / params.mu))(sols.y, pressures)
     if opts.check_limit:
         lp = limit_pressure(params, opts=opts, constraint=constraint)
         below = ~lp.found | (pressures <= lp.load)
@@ -343,8 +344,11 @@ def ramp(params: TubeParams, pressures, *, opts: Options = Options(), constraint
     else:
         lp = _no_limit()
         below = covered = jnp.ones(pressures.shape, bool)
-    states = jax.vmap(lambda vv, c, rn, it, b, cov: _assemble(vv, params, opts, c, rn, it, b, cov))(
-        v, sols.converged, sols.residual_norm, sols.iterations, below, covered)
+    sols = path(res, _y0(y0, fixed, params, unk), (params, fixed),
+                lambda a, p: (a[0], a[1].at[3].set(p / a[0].mu)), pressures, opts.solver)
+    v = jax.vmap(lambda y, p: fixed.at[np.array(unk)].set(y).at[3].set(p / params.mu))(sols.y, pressures)
+    states = jax.vmap(lambda vv, c, rn, it, b, cov, J: _assemble(vv, params, opts, c, rn, it, b, cov, J))(
+        v, sols.converged, sols.residual_norm, sols.iterations, below, covered, sols.jacobian)
     return states, lp
 
 
@@ -395,12 +399,23 @@ def limit_pressure(params: TubeParams, *, opts: Options = Options(), constraint=
         v = jnp.stack(physical(base.at[1].set(s / params.Ri).at[unk].set(sol.y), params))
         return v[3], v, sol.converged
 
+    def slope_of_control(s):
+        y0 = jax.lax.stop_gradient(
+            jnp.stack([jnp.interp(s, controls, sols.y[:, j]) for j in range(len(unk))]))
+        at = lambda s_: set_ri((params, base), s_)
+        sol = _root(res, y0, at(s), opts.solver)
+        dy = _tangent(res, sol, at, s)
+        v = jnp.stack(physical(base.at[1].set(s / params.Ri).at[unk].set(sol.y), params))
+        return v[3], dy[i_load] * params.mu, v, sol.converged
+
     def attach(s, v):
         y = _attach(res, scaled(*v, params)[unk], set_ri((params, base), s))
         v = jnp.stack(physical(base.at[1].set(s / params.Ri).at[unk].set(y), params))
         return v[3], v
 
-    return first_maximum(load_of_control, controls, loads, sols.converged, attach=attach, y_like=base)
+    i_load = list(unk).index(3)
+    return first_maximum(load_of_control, controls, loads, sols.converged, attach=attach, y_like=base,
+                         slope_of_control=slope_of_control)
 
 
 class TouchState(NamedTuple):
@@ -637,6 +652,12 @@ OUTPUTS = {
     "torque": Output("blocked torque", "N mm", lambda s: s.torque),
 }
 """User-unit outputs of a :class:`TubeState` (contract :class:`softjax.core.contract.Output`)."""
+
+
+MAP_CHUNK_STATES = 16384
+"""States per chunk of a map (:func:`softjax.maps.sweep_map`): a tube map solves about a million states
+per second on two CPU cores, so one chunk of 16384 takes tens of milliseconds (no progress needed) and
+a large chunk keeps each sequential Newton trip of the continuation busy over many states."""
 
 
 def _signs(alpha):

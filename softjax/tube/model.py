@@ -47,7 +47,7 @@ import numpy as np
 from softjax.core.quadrature import gauss_legendre
 from softjax.materials import LinearFibre, NeoHookean, linear_fibre, neo_hookean
 from softjax.materials.kinematics import hoop_axial_direction
-from softjax.materials.quantity import cauchy_deviatoric, energy_of_F
+from softjax.materials.quantity import energy_of_F, invariant_derivatives
 
 QUAD = (6, 2)  # Gauss-Legendre points (elastomer wall, fibre layer); 1e-14 of a (40, 8) rule (tested)
 MODES = ("free", "blocked_extension", "blocked_twist")
@@ -163,23 +163,89 @@ def _layer(params, c1, c2):
     return LayerParams(c1, c2, NeoHookean(params.mu), LinearFibre(params.E, params.r_f))
 
 
+def layers(params: TubeParams, quad=QUAD):
+    """The wall's two layers as (R (nq,), w (nq,), LayerParams, alpha (n_fam,)) per layer.
+
+    Gauss-Legendre (:func:`softjax.core.quadrature.gauss_legendre`) with ``quad = (n_wall, n_fibre)``
+    points on [Ri, Rm] (elastomer: c1 = 1, c2 = 0, no fibres, ``alpha`` of shape (0,)) and [Rm, Ro]
+    (fibre layer: the mixture fractions of :func:`volume_fractions`, every fibre family).
+    """
+    Ri, Rm, Ro = radii(params)
+    c1, c2 = volume_fractions(params)
+    R0, w0 = gauss_legendre(quad[0], Ri, Rm)
+    R1, w1 = gauss_legendre(quad[1], Rm, Ro)
+    alpha = jnp.asarray(params.alpha, float)
+    return ((R0, w0, _layer(params, 1.0, 0.0), alpha[:0]), (R1, w1, _layer(params, c1, c2), alpha))
+
+
+def invariants(R, lam, ri, tau, Ri, ca, sa):
+    """Invariants of F (A.11) at one reference radius R for fibres with direction cosines ca, sa.
+
+    Everything is written in r^2 = ri^2 + (R^2 - Ri^2)/lambda_z (no square root): with F_rr = R/(r lam),
+    F_tt = r/R, F_tz = r tau lam, F_zz = lam and the fibre image s_k = F S_k = (0, r q_k, lam sin a_k),
+    q_k = cos a_k / R + tau lam sin a_k::
+
+        I1 = F_rr^2 + F_tt^2 + F_tz^2 + lam^2,     I4_k = r^2 q_k^2 + lam^2 sin^2 a_k
+
+    Parameters: R, lam, ri (mm), tau (rad/mm), Ri (mm) scalars; ca, sa: sequences (n_fam,) of
+    cos a_k, sin a_k. Returns (rr, Brr, Btt, I1, I4, q): r^2 mm^2, F_rr^2, F_tt^2 + F_tz^2, I1, and
+    the lists I4 (n_fam,), q (n_fam,) 1/mm.
+    """
+    rr = ri * ri + (R * R - Ri * Ri) / lam
+    tl = tau * lam
+    Brr = R * R / (rr * lam * lam)
+    Btt = rr / (R * R) + rr * tl * tl
+    q = [c / R + tl * s for c, s in zip(ca, sa)]
+    I4 = [rr * qk * qk + (lam * s) ** 2 for qk, s in zip(q, sa)]
+    return rr, Brr, Btt, Brr + Btt + lam * lam, I4, q
+
+
+def _layer_integrals(R, w, layer: LayerParams, alpha, lam, ri, tau, Ri):
+    """One layer's share of (radial MPa, axial N, torque N mm), Gauss-Legendre in the reference R.
+
+    sigma' = 2 W_1 B + sum_k 2 W_4k s_k (x) s_k (A.12) with (W_1, W_4) = grad of the layer's law
+    :func:`composite_energy` w.r.t. its invariants (:func:`softjax.materials.quantity.
+    invariant_derivatives`), and the components this F gives (B_rr = F_rr^2, B_tt = F_tt^2 + F_tz^2,
+    B_zz = lam^2, B_tz = F_tz lam)::
+
+        s'_tt - s'_rr           = 2 W_1 (B_tt - B_rr) + sum 2 W_4k r^2 q_k^2
+        2 s'_zz - s'_rr - s'_tt = 2 W_1 (2 lam^2 - B_rr - B_tt) + sum 2 W_4k (2 lam^2 sin^2 a_k - r^2 q_k^2)
+        s'_tz r                 = r^2 (2 W_1 tau lam^2 + sum 2 W_4k q_k lam sin a_k)
+
+    and with dr = R dR / (r lam): radial = sum w R/(lam r^2) (s'_tt - s'_rr), axial = pi sum w R/lam
+    (2 s'_zz - s'_rr - s'_tt), torque = 2 pi sum w R/lam (s'_tz r).
+
+    The quadrature points (a handful) and fibre families are unrolled: every operation is then a scalar
+    one, which ``vmap`` turns into one elementwise operation over the whole batch of states (on a CPU
+    about 4x faster than arrays over points whose short axis ends up innermost).
+    """
+    nf = alpha.shape[0]
+    ca = [jnp.cos(alpha[j]) for j in range(nf)]
+    sa = [jnp.sin(alpha[j]) for j in range(nf)]
+    lam2 = lam * lam
+    radial = axial = torque = 0.0
+    for k in range(R.shape[0]):
+        rr, Brr, Btt, I1, I4, q = invariants(R[k], lam, ri, tau, Ri, ca, sa)
+        W1, W4 = invariant_derivatives(composite_energy, I1, jnp.stack(I4) if nf else jnp.zeros((0,)), layer)
+        f_tt = sum(2.0 * W4[j] * rr * q[j] * q[j] for j in range(nf))
+        f_zz = sum(2.0 * W4[j] * lam2 * sa[j] * sa[j] for j in range(nf))
+        f_tz = sum(2.0 * W4[j] * q[j] * lam * sa[j] for j in range(nf))
+        wR = w[k] * R[k] / lam
+        radial = radial + wR / rr * (2.0 * W1 * (Btt - Brr) + f_tt)
+        axial = axial + wR * (2.0 * W1 * (2.0 * lam2 - Brr - Btt) + 2.0 * f_zz - f_tt)
+        torque = torque + wR * rr * (2.0 * W1 * tau * lam2 + f_tz)
+    return jnp.stack([radial, jnp.pi * axial, 2.0 * jnp.pi * torque])
+
+
 def wall_integrals(lam, ri, tau, params: TubeParams, quad=QUAD):
-    """(int (s'_tt - s'_rr)/r dr [MPa], R2 [N], R3 [N mm]) at the state (lam, ri mm, tau rad/mm)."""
-    R, w, c1, c2 = quadrature(params, quad)
-    r = current_radius(R, lam, ri, params.Ri)
-    S = hoop_axial_direction(params.alpha)
+    """(int (s'_tt - s'_rr)/r dr [MPa], R2 [N], R3 [N mm]) at the state (lam, ri mm, tau rad/mm).
 
-    def sig(Rk, rk, c1k, c2k):
-        F = deformation_gradient(Rk, rk, lam, tau)
-        return cauchy_deviatoric(composite_energy, F, S, _layer(params, c1k, c2k))
-
-    s = jax.vmap(sig)(R, r, c1, c2)
-    srr, stt, szz, stz = s[:, 0, 0], s[:, 1, 1], s[:, 2, 2], s[:, 1, 2]
-    wdr = w * R / (r * lam)  # dr = R dR / (r lambda_z)
-    radial = jnp.sum(wdr * (stt - srr) / r)
-    axial = jnp.pi * jnp.sum(wdr * (2.0 * szz - srr - stt) * r)
-    torque = 2.0 * jnp.pi * jnp.sum(wdr * stz * r**2)
-    return radial, axial, torque
+    The sum of both layers' :func:`_layer_integrals` (the compact kernel every solve, stability check
+    and limit search evaluates); :func:`potential_energy` is the independent energy form.
+    """
+    total = sum(_layer_integrals(R, w, layer, a, lam, ri, tau, params.Ri)
+                for R, w, layer, a in layers(params, quad))
+    return total[0], total[1], total[2]
 
 
 def physical(v, params: TubeParams):
@@ -208,6 +274,14 @@ def unknowns(mode: str, control: str = "pressure"):
     return kin if control == "pressure" else tuple(3 if i == 1 else i for i in kin)
 
 
+_equations_jit = jax.jit(lambda v, params, quad: equations(v, params, quad), static_argnums=2)
+
+
+def solved_equations(mode: str):
+    """Indices of the equations (R1, R2, R3) a mode solves (the others carry its reported load)."""
+    return _EQS[mode]
+
+
 @functools.cache
 def residual_function(mode: str = "free", control: str = "pressure", quad=QUAD):
     """``residual(y, (params, fixed)) -> r`` for :func:`softjax.core.solver.solve`.
@@ -219,7 +293,7 @@ def residual_function(mode: str = "free", control: str = "pressure", quad=QUAD):
 
     def residual(y, args):
         params, fixed = args
-        return equations(fixed.at[unk].set(y), params, quad)[eqs]
+        return _equations_jit(fixed.at[unk].set(y), params, quad)[eqs]
 
     return residual
 
@@ -266,15 +340,38 @@ def _positive_definite(H):
     return ok
 
 
-def is_stable(v, params: TubeParams, mode: str, quad=QUAD):
-    """Pressure-controlled stability: the Hessian of Pi in the mode's free kinematic variables
-    (scaled) is positive definite (true on the loaded branch up to its first limit point).
+def is_stable(v, params: TubeParams, mode: str, quad=QUAD, jacobian=None):
+    """Pressure-controlled stability at an equilibrium v (4,): the Hessian of Pi in the mode's free
+    kinematic variables (scaled) is positive definite (true on the loaded branch up to its first
+    limit point).
 
-    The Hessian is the Jacobian of :func:`energy_gradient` (equal to the Hessian of
-    :func:`potential_energy`, tested), symmetrised; the criterion is scale invariant.
+    The scaled energy gradient is g = M e with the scaled equations e = (R1/mu, R2/(mu Ri^2),
+    R3/(mu Ri^3)) and, in v = (lambda_z, a = ri/Ri, t = tau Ri, .)::
+
+        M = [[pi a^2, 1, t], [2 pi lambda_z a, 0, 0], [0, 0, lambda_z]]
+
+    (the identity of the module docstring, :func:`energy_gradient`). At an equilibrium every equation
+    a row of M[kin] multiplies by a non-constant factor vanishes, so the Hessian is H = M[kin] J with
+    J = de/dv[kin] (one residual + Jacobian evaluation of the compact kernel); it equals the Hessian
+    of :func:`potential_energy` there (tested). H is symmetrised and Sylvester's criterion applied to
+    its diagonally scaled form (scale invariant). Meaningless away from an equilibrium (such a state is
+    not ``converged``, hence never ``ok``).
+
+    ``jacobian``: the pressure-control solve's own Jacobian at v (``Solution.jacobian``, the mode's
+    equations w.r.t. its unknowns), reused in the free and blocked-extension modes (there M[kin] has
+    no entry on the unsolved equation); otherwise (and always in blocked twist, where M[kin] carries
+    t times the torque equation) J is evaluated here.
     """
-    kin = np.array(_KIN[mode])
-    H = jax.jacfwd(lambda y: energy_gradient(v.at[kin].set(y), params, quad)[kin])(v[kin])
+    kin, eqs = np.array(_KIN[mode]), np.array(_EQS[mode])
+    lam, a, t = v[0], v[1], v[2]
+    zero = jnp.zeros_like(lam)
+    M = jnp.stack([jnp.stack([jnp.pi * a**2, zero + 1.0, t]),
+                   jnp.stack([2.0 * jnp.pi * lam * a, zero, zero]),
+                   jnp.stack([zero, zero, lam])])
+    if jacobian is not None and mode != "blocked_twist":
+        H = M[kin][:, eqs] @ jacobian
+    else:
+        H = M[kin] @ jax.jacfwd(lambda y: equations(v.at[kin].set(y), params, quad))(v[kin])
     H = 0.5 * (H + H.T)
     d = 1.0 / jnp.sqrt(jnp.abs(jnp.diag(H)) + 1e-300)
     return _positive_definite(H * d[:, None] * d[None, :])
