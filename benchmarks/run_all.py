@@ -3,17 +3,22 @@
 Rows (each from the benchmark module named, see its docstring for what exactly is timed):
 
 1. +-alpha tube extension map 181 x 81 via ``softjax.maps.extension_map`` (Smooth-Sil 950, limit
-   curve) vs a NumPy/SciPy per-state solve (benchmarks/tube.py ``map_row``);
-2. tube ramp alone 181 x 81 (Elastosil, 0..40 kPa) vs the same baseline (benchmarks/tube.py ``ramp_row``);
-3. bending kappa(P) 91 x 81 vs brentq / Newton per state (benchmarks/bending.py);
+   curve, stability, admissibility) vs plain NumPy vectorised over all states at once doing the same
+   work (benchmarks/_numpy_batched.py; benchmarks/tube.py ``map_row``);
+2. tube ramp alone 181 x 81 (Elastosil, 0..40 kPa) vs the same batched NumPy, states only
+   (benchmarks/tube.py ``ramp_row``);
+3. bending kappa(P) 91 x 81 vs batched NumPy Newton with the analytic dM/dkappa (benchmarks/bending.py);
 4. index-finger design optimisation, after compilation and including it, vs SciPy least_squares with
    finite differences; and the cost of the design gradient over one forward evaluation (benchmarks/design.py);
-5. textile 50 x 60 hoop states vs a Newton baseline (benchmarks/textile.py);
+5. textile 50 x 60 hoop states vs a per-state Newton baseline (benchmarks/textile.py; no batched one yet);
+
+The per-state loops of the earlier baselines are still timed and printed in the notes.
 
 then one table: row | softjax per state | baseline per state (its own measured time) | ratio
-(baseline / softjax; for the gradient row Jacobian / forward) | max |difference| | note. Finally the
-fresh-process latencies of the eager API and the design CLI, empty vs warm compilation cache
-(benchmarks/latency.py).
+(baseline / softjax; for the gradient row Jacobian / forward) | max |difference| | note. Then the kernel
+sizes (benchmarks/kernels.py: flops per state of one tube residual + Jacobian and of one stability
+check, jaxpr equation counts, compile times). Finally the fresh-process latencies of the eager API
+and the design CLI, empty vs warm compilation cache (benchmarks/latency.py).
 
 Compile times here are real compilations: the persistent cache is off in this process
 (``SOFTJAX_NO_CACHE=1`` unless set otherwise); latency.py turns it on explicitly in its subprocesses.
@@ -75,6 +80,12 @@ def main():
     print("Speed targets side by side: per state; baseline = its own measured time; ratio = baseline /")
     print("softjax ('design gradient / forward': Jacobian time / forward time); design rows: whole runs")
     _common.print_table(rows)
+
+    print("\n== kernel sizes (XLA flops per state and evaluation, jaxpr equations, compile times)",
+          flush=True)
+    import kernels
+
+    kernels.main()
 
     if not a.no_latency:
         import latency

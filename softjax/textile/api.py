@@ -298,14 +298,22 @@ def _solve_on_branch(params, pressure, opts: Options, ctx: _PathContext) -> Text
     dp = ctx.loads[j] - ctx.loads[i]
     t = jnp.where(dp > 0, (pressure - ctx.loads[i]) / jnp.where(dp > 0, dp, 1.0), 1.0)
     guess = jax.lax.stop_gradient(ctx.ys[i] + t * (ctx.ys[j] - ctx.ys[i]))
-    sol = _root(_pres(opts), guess, (params, pressure), opts.solver)
+    # above the path's maximum there is no state on the loaded branch: no Newton solve is attempted
+    # (one would run to its iteration limit). The solve is made at the path's first sample instead,
+    # from that sample (a root with a regular Jacobian: no step, finite implicit derivatives), and the
+    # state is reported not converged (residual norm inf, 0 steps); its y is the limit state's.
+    guess = jnp.where(feasible, guess, jax.lax.stop_gradient(ctx.ys[0]))
+    p_solve = jnp.where(feasible, pressure, jax.lax.stop_gradient(ctx.loads[0]))
+    sol = _root(_pres(opts), guess, (params, p_solve), opts.solver)
     v_sol = volume_ratio(sol.y[:4])
     on_branch = feasible & (v_sol <= ctx.limit.control + _V_TOL)
     keep = sol.converged & on_branch
     y = jnp.where(keep, sol.y, ctx.limit.y)
     covered = ctx.limit.found | (pressure <= ctx.limit.load)
-    return make_state(y, params, sol.converged, sol.residual_norm, sol.iterations, on_branch, _v_max(opts),
-                      covered, opts.n_quad)
+    converged = sol.converged & feasible
+    rn = jnp.where(feasible, sol.residual_norm, jnp.inf)
+    its = jnp.where(feasible, sol.iterations, 0)
+    return make_state(y, params, converged, rn, its, on_branch, _v_max(opts), covered, opts.n_quad)
 
 
 def _path_slope(y, params, opts: Options):
