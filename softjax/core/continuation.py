@@ -19,7 +19,7 @@ from typing import Any, NamedTuple
 import jax
 import jax.numpy as jnp
 
-from softjax.core.solver import Residual, Solution, SolverOptions, solve
+from softjax.core.solver import Residual, Solution, SolverOptions, solve, tangent
 
 
 def path(
@@ -33,30 +33,39 @@ def path(
 ) -> Solution:
     """Solutions along ``values`` (m,), warm-started; fields of the result have a leading (m,).
 
-    Each solve starts from a secant predictor through the last two converged states,
-    ``y1 + (y1 - y2) (s - s1) / (s1 - s2)`` (``predictor``, static; else from the last converged
-    state ``y1``), which keeps Newton in its quadratic range on curved paths and close to folds.
-    A step that fails to converge does not poison the rest: the next one restarts from the last
-    converged state(s). Each entry keeps its own ``converged`` flag.
+    Each solve starts from a quadratic predictor (``predictor``, static; else from the last converged
+    state ``y1``): the tangent ``t1 = dy/ds`` at the last converged state (the implicit function
+    theorem with the solve's own Jacobian, :func:`softjax.core.solver.tangent`: one residual JVP, no
+    further Jacobian) and the curvature that makes the parabola pass through the state before it,
+
+        y(s) = y1 + t1 h + c h^2,   h = s - s1,   c = (y2 - y1 - t1 (s2 - s1)) / (s2 - s1)^2,
+
+    (error O(h^3), one Newton step fewer than a secant on curved paths; a linear Taylor step after
+    the first converged state). A step that fails to converge does not poison the rest: the next one
+    restarts from the last converged state(s). Each entry keeps its own ``converged`` flag.
     """
     values = jnp.asarray(values, dtype=float)
     y0 = jnp.asarray(y0, dtype=float)
 
     def step(carry, s):
-        y1, s1, y2, s2, n_ok = carry
+        y1, s1, t1, y2, s2, n_ok = carry
         guess = y1
         if predictor:
-            ds = s1 - s2
-            use = (n_ok >= 2) & (ds != 0)
-            extrap = y1 + (y1 - y2) * ((s - s1) / jnp.where(use, ds, 1.0))
-            guess = jnp.where(use & jnp.all(jnp.isfinite(extrap)), extrap, y1)
-        sol = solve(residual, guess, set_param(args, s), opts)
+            h, d = s - s1, s2 - s1
+            quad = (n_ok >= 2) & (d != 0)
+            c = (y2 - y1 - t1 * d) / jnp.where(quad, d * d, 1.0)
+            extrap = y1 + t1 * h + jnp.where(quad, c * h * h, 0.0)
+            guess = jnp.where((n_ok >= 1) & jnp.all(jnp.isfinite(extrap)), extrap, y1)
+        a = set_param(args, s)
+        sol = solve(residual, guess, a, opts)
         ok = sol.converged
-        new = (jnp.where(ok, sol.y, y1), jnp.where(ok, s, s1), jnp.where(ok, y1, y2),
-               jnp.where(ok, s1, s2), n_ok + ok.astype(jnp.int32))
+        t = tangent(residual, sol, lambda s_: set_param(args, s_), s) if predictor else t1
+        ok_t = ok & jnp.all(jnp.isfinite(t))
+        new = (jnp.where(ok, sol.y, y1), jnp.where(ok, s, s1), jnp.where(ok_t, t, jnp.where(ok, 0.0, t1)),
+               jnp.where(ok, y1, y2), jnp.where(ok, s1, s2), n_ok + ok.astype(jnp.int32))
         return new, sol
 
-    init = (y0, values[0], y0, values[0], jnp.asarray(0, jnp.int32))
+    init = (y0, values[0], jnp.zeros_like(y0), y0, values[0], jnp.asarray(0, jnp.int32))
     _, sols = jax.lax.scan(step, init, values)
     return sols
 
