@@ -10,6 +10,8 @@ call with new values of the same shapes, empty vs warm:
     bending.state     bending.state(bending.make_params(alpha_deg=(5, -5)), 50 kPa), then +-7 deg, 40 kPa
     textile.state     textile.state(textile.make_params(), 20 kPa), then 25 kPa
     design_file       softjax.design.design_file("designs/index_finger.toml"), then again (same file)
+    design_file.new   the same first call, then a design of the same shape with new values (the file's
+                      ``grasp`` target set: same layout and number of configurations, other targets)
     CLI design        wall time of ``softjax design designs/index_finger.toml --out <tmp>`` (whole process)
 
 If the library predates its persistent cache (``softjax._config.CACHE_DIR`` missing), the worker turns
@@ -65,6 +67,10 @@ elif case == "textile.state":
 elif case == "design_file":
     from softjax.design import design_file
     first = again = lambda: design_file(sys.argv[2])[3].status
+elif case == "design_file.new":
+    from softjax.design import design_file
+    first = lambda: design_file(sys.argv[2])[3].status
+    again = lambda: design_file(sys.argv[2], targets="grasp")[3].status
 else:
     raise SystemExit(f"unknown case {case}")
 t0 = time.perf_counter(); r1 = first(); t_first = time.perf_counter() - t0
@@ -73,7 +79,8 @@ print(json.dumps({"import": t_import, "first": t_first, "again": t_again, "cache
                   "result": repr(r2)[:160]}))
 """
 
-CASES = ("tube.state", "tube.limit", "bending.state", "textile.state", "design_file", "cli")
+CASES = ("tube.state", "tube.limit", "bending.state", "textile.state", "design_file", "design_file.new",
+         "cli")
 
 
 def _env(cache_dir):
@@ -102,7 +109,7 @@ def run_case(case, cache_dir, timeout=1800):
         last = (p.stdout.strip().splitlines() or [""])[-1]
         return {"wall": wall, "rc": p.returncode, "result": last[:160]}
     args = [sys.executable, "-c", WORKER, case]
-    if case == "design_file":
+    if case.startswith("design_file"):
         args.append(str(ROOT / "designs" / "index_finger.toml"))
     t0 = time.perf_counter()
     p = subprocess.run(args, cwd=ROOT, env=env, capture_output=True, text=True, timeout=timeout)

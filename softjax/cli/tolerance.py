@@ -48,14 +48,13 @@ def run(args) -> int:
     import dataclasses
     import json
 
-    import jax
     import numpy as np
 
     from softjax import __version__
     from softjax.core import units
     from softjax.core.errors import DesignFileError
     from softjax.design import designfile, recipe, tolerance
-    from softjax.design.optimise import compiled
+    from softjax.design.optimise import evaluate_given
     from softjax.design.run import simulation_of, tolerance_of
     from softjax.design.segments import ElastomerModels
     from softjax.design.targets import published
@@ -87,8 +86,8 @@ def run(args) -> int:
         what = "the file's published design at the target pressures"
     say = None if args.quiet else (lambda s: print(s, flush=True))
     print(f"softjax tolerance: {df.name} ({args.file}), {what}, {tol.samples} samples", flush=True)
-    f = compiled(pb, "evaluate_design", lambda: jax.jit(pb.evaluate_design))
-    ev = jax.tree_util.tree_map(np.asarray, f(np.asarray(alpha), np.asarray(l0, float), np.asarray(P)))
+    # the problem's one compiled design program (every initial length given)
+    ev = evaluate_given(pb, np.asarray(alpha), np.asarray(l0, float), np.asarray(P))
     an = tolerance_of(pb, ev, tol, verbose=say)
     block = tolerance.report(an, args.top)
     out = {"schema": "softjax.tolerance/1", "softjax_version": __version__, "design_file": str(args.file),

@@ -114,3 +114,230 @@ def configure_from_environment() -> str | None:
     if jax.config.jax_compilation_cache_dir:  # the user's own choice wins
         return jax.config.jax_compilation_cache_dir
     return compilation_cache("default")
+
+
+# --------------------------------------------------------------------------------------------
+# compiled programs: one in-process table, and traced programs kept on disk
+# --------------------------------------------------------------------------------------------
+
+_MEMO: dict = {}
+_MEMO_ORDER: list = []
+MEMO_MAX = 64
+"""Entries :func:`memo` keeps (least recently used dropped): each holds compiled programs."""
+
+
+def memo(key, build):
+    """``build()`` once per hashable ``key``, then the same value: the one in-process table of
+    softjax's compiled programs (jitted functions built for a static configuration: a design
+    problem's structure, a crawler segment, ...). Unhashable keys are not cached (``build()`` each
+    time). Keeps :data:`MEMO_MAX` entries, least recently used dropped."""
+    try:
+        hash(key)
+    except TypeError:
+        return build()
+    if key in _MEMO:
+        _MEMO_ORDER.remove(key)
+        _MEMO_ORDER.append(key)
+        return _MEMO[key]
+    value = _MEMO[key] = build()
+    _MEMO_ORDER.append(key)
+    while len(_MEMO_ORDER) > MEMO_MAX:
+        _MEMO.pop(_MEMO_ORDER.pop(0), None)
+    return value
+
+
+def memoised(key) -> bool:
+    """Whether :func:`memo` holds ``key`` (False for an unhashable key)."""
+    try:
+        return key in _MEMO
+    except TypeError:
+        return False
+
+
+PROGRAMS_SUBDIR = "softjax-programs"
+PROGRAMS_MAX = 256  # traced programs kept on disk (oldest dropped)
+_SOURCE_HASH: list = []
+
+
+def source_hash() -> str:
+    """SHA-256 of every ``.py`` file of the installed softjax package (names and contents): a traced
+    program on disk is only reused by the code that traced it. Computed once per process (~10 ms)."""
+    import hashlib
+
+    if not _SOURCE_HASH:
+        root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+        h = hashlib.sha256()
+        for base, dirs, files in sorted(os.walk(root)):
+            dirs.sort()
+            for name in sorted(files):
+                if name.endswith(".py"):
+                    path = os.path.join(base, name)
+                    h.update(os.path.relpath(path, root).encode())
+                    with open(path, "rb") as f:
+                        h.update(f.read())
+        _SOURCE_HASH.append(h.hexdigest())
+    return _SOURCE_HASH[0]
+
+
+class Program:
+    """``fn`` compiled once per argument shapes, and traced once per softjax version: the traced
+    program is kept on disk beside the compilation cache.
+
+    Calling a ``jax.jit`` function in a fresh process traces it again (Python runs every model
+    function; for the design program that is seconds), even when the compilation cache then finds
+    the executable. A ``Program`` exports the traced program (:mod:`jax.export`, StableHLO) the first
+    time, into ``<compilation cache>/softjax-programs/``, keyed by ``key`` (the static configuration,
+    e.g. a design problem's structure), the argument shapes, the versions of JAX and jaxlib, the
+    backend and :func:`source_hash`. A later process loads it (milliseconds) and calls it through
+    ``jax.jit`` (the executable comes from the compilation cache). The values of the arguments are
+    never part of the key: one program serves every value of the same shapes.
+
+    Nothing is written or read when the compilation cache is off (``SOFTJAX_NO_CACHE=1``,
+    ``compilation_cache(None)``, ``--no-cache``) or when ``repr(key)`` is not stable across processes
+    (it names an object address): then ``fn`` is simply jitted. A file that cannot be read (another
+    version, a partial write) is traced again and replaced. Derivatives are those ``fn`` computes
+    (differentiate inside ``fn``; the loaded program itself is not differentiated again).
+
+    Parameters
+    ----------
+    fn : callable
+        A JAX function of array pytrees (jittable); its outputs are pytrees of arrays.
+    key : hashable
+        The static configuration ``fn`` closes over (part of the disk key through ``repr``).
+    name : str
+        A label (file names, messages).
+    """
+
+    def __init__(self, fn, key, name: str = "program"):
+        self.fn, self.key, self.name = fn, key, name
+        self._jit = jax.jit(fn)
+        self._by_shape: dict = {}
+        self.loaded = self.exported = 0  # programs loaded from / written to disk (diagnostics)
+
+    @staticmethod
+    def _signature(args):
+        leaves, tree = jax.tree_util.tree_flatten(args)
+        return tree, tuple((getattr(a, "shape", ()), getattr(a, "dtype", type(a))) for a in leaves)
+
+    def _path(self, sig):
+        import hashlib
+
+        folder = jax.config.jax_compilation_cache_dir if jax.config.jax_enable_compilation_cache else None
+        text = repr(self.key)
+        if not folder or " at 0x" in text:
+            return None
+        import jaxlib
+
+        shapes = repr([(tuple(a), str(b)) for a, b in sig[1]])
+        ident = "|".join([self.name, text, str(sig[0]), shapes, jax.__version__, jaxlib.__version__,
+                          jax.default_backend(), str(jax.config.jax_enable_x64), source_hash()])
+        return os.path.join(folder, PROGRAMS_SUBDIR,
+                            f"{self.name}-{hashlib.sha256(ident.encode()).hexdigest()[:40]}.exported")
+
+    def _build(self, args, sig):
+        from jax import export
+
+        path = self._path(sig)
+        if path is None:
+            return self._jit
+        try:
+            with open(path, "rb") as f:
+                names, data = f.readline().decode().split(), bytearray(f.read())
+            for name in names:  # the NamedTuples of its inputs and outputs, registered before reading
+                _register_namedtuple(_import_class(name))
+            exp = export.deserialize(data)
+            same_tree = exp.in_tree == jax.tree_util.tree_structure((tuple(args), {}))
+            same_shapes = tuple(a.shape for a in exp.in_avals) == tuple(tuple(s) for s, _ in sig[1])
+            if same_tree and same_shapes:
+                self.loaded += 1
+                return jax.jit(exp.call)
+        except Exception:  # absent, partial, or from another version: trace again
+            pass
+        try:
+            exp = export.export(self._jit)(*args)
+        except Exception:  # a program JAX cannot export: jit it as it is
+            return self._jit
+        try:
+            names = sorted(_namedtuples(exp.in_tree) | _namedtuples(exp.out_tree))
+            for name in names:
+                _register_namedtuple(_import_class(name))
+            data = exp.serialize()  # jax.export's own format (flatbuffers), no pickle
+            os.makedirs(os.path.dirname(path), exist_ok=True)
+            tmp = f"{path}.{os.getpid()}.tmp"
+            with open(tmp, "wb") as f:
+                f.write((" ".join(names) + "\n").encode())
+                f.write(data)
+            os.replace(tmp, path)
+            self.exported += 1
+            _prune(os.path.dirname(path))
+        except Exception:  # a read-only or full folder: the program still runs
+            pass
+        return jax.jit(exp.call)
+
+    def cache_size(self) -> int:
+        """Compiled executables behind this program (every shape, traced or loaded)."""
+        return sum(f._cache_size() for f in {id(f): f for f in self._by_shape.values()}.values())
+
+    def __call__(self, *args):
+        sig = self._signature(args)
+        f = self._by_shape.get(sig)
+        if f is None:
+            f = self._by_shape[sig] = self._build(args, sig)
+        if f is self._jit:
+            return f(*args)
+        try:
+            return f(*args)
+        except Exception:  # a loaded program that does not take these arguments: trace it after all
+            f = self._by_shape[sig] = self._jit
+            return f(*args)
+
+
+_REGISTERED: set = set()
+
+
+def _namedtuples(tree) -> set:
+    """``module:qualname`` of every NamedTuple class in a pytree structure."""
+    found = set()
+    data = tree.node_data()
+    if data is not None:
+        cls = data[0]
+        if isinstance(cls, type) and issubclass(cls, tuple) and hasattr(cls, "_fields"):
+            found.add(f"{cls.__module__}:{cls.__qualname__}")
+    for child in tree.children():
+        found |= _namedtuples(child)
+    return found
+
+
+def _import_class(name: str):
+    import importlib
+
+    module, qualname = name.split(":")
+    obj = importlib.import_module(module)
+    for part in qualname.split("."):
+        obj = getattr(obj, part)
+    return obj
+
+
+def _register_namedtuple(cls) -> None:
+    """Make a NamedTuple serialisable by :mod:`jax.export` (once per process), named by its module and
+    qualified name so that a later process finds the same class."""
+    from jax import export
+
+    if cls in _REGISTERED:
+        return
+    try:
+        export.register_namedtuple_serialization(cls, serialized_name=f"{cls.__module__}:{cls.__qualname__}")
+    except ValueError:  # registered already (by another caller)
+        pass
+    _REGISTERED.add(cls)
+
+
+def _prune(folder: str, keep: int = PROGRAMS_MAX) -> None:
+    """Drop the oldest traced programs of ``folder`` beyond ``keep``."""
+    try:
+        entries = sorted((e.stat().st_mtime, e.path) for e in os.scandir(folder)
+                         if e.name.endswith(".exported"))
+        for _, path in entries[: max(0, len(entries) - keep)]:
+            os.remove(path)
+    except OSError:
+        pass

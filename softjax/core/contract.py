@@ -45,6 +45,7 @@ from typing import Any, NamedTuple, Protocol, runtime_checkable
 import jax
 import jax.numpy as jnp
 
+from softjax.core.cache import Program
 from softjax.core.errors import ConvergenceError, InadmissibleError, LimitPointError, UnstableError
 
 STATUS_FIELDS = ("converged", "residual_norm", "iterations", "stable", "admissible", "ok")
@@ -105,8 +106,21 @@ def jit_with_options(fn: Callable, options_type: type) -> Callable:
     else's ``jit``, ``vmap`` or ``grad``) it runs ``fn`` itself, inlined into that trace: a nested
     jit there only adds tracing work under the outer transformations. ``opts``
     must be an ``options_type`` (default ``options_type()``): anything else is a TypeError naming the
-    type, before JAX would try to hash it."""
+    type, before JAX would try to hash it. Called eagerly, the program is a
+    :class:`softjax.core.cache.Program`: traced once per softjax version, options and shapes, and
+    kept on disk beside the compilation cache (a fresh process loads it instead of tracing ``fn``)."""
     jitted = jax.jit(fn, static_argnames=("opts",))
+    name = f"{fn.__module__}.{fn.__qualname__}"
+    programs: dict = {}
+
+    def program(opts):
+        # the eager program of one options value: traced once per softjax version and kept on disk
+        # (softjax.core.cache.Program), so a fresh process neither traces nor compiles it again
+        prog = programs.get(opts)
+        if prog is None:
+            run = lambda args, kwargs: fn(*args, opts=opts, **kwargs)
+            prog = programs[opts] = Program(run, ("contract", name, opts), fn.__name__)
+        return prog
 
     @functools.wraps(fn)
     def call(*args, opts=None, **kwargs):
@@ -116,10 +130,12 @@ def jit_with_options(fn: Callable, options_type: type) -> Callable:
                             f"{type(opts).__name__}")
         if any(isinstance(leaf, jax.core.Tracer) for leaf in jax.tree_util.tree_leaves((args, kwargs))):
             return fn(*args, opts=opts, **kwargs)  # inside someone's trace: inline, no nested jit
-        return jitted(*args, opts=opts, **kwargs)
+        return program(opts)(args, kwargs)
 
     call.jitted = jitted  # the jax.jit object (lower, trace, cache inspection)
-    call.lower, call._cache_size = jitted.lower, jitted._cache_size
+    call.lower = jitted.lower
+    # compiled executables of the eager programs (one per options and shapes) and of the jit object
+    call._cache_size = lambda: jitted._cache_size() + sum(p.cache_size() for p in programs.values())
     return call
 
 

@@ -87,25 +87,32 @@ def measures(actuator: Actuator, ell, psi, theta) -> Measures:
     return Measures(A @ ell, psi[j], T @ theta)
 
 
-def _rot_t(theta):
+def _xp(*arrays):
+    """NumPy for plain (eager) NumPy input, else jax.numpy: the eager plotting walks run in NumPy
+    (no JAX dispatch per small operation), traced code in JAX."""
+    return np if all(isinstance(a, (np.ndarray, np.generic, float, int)) for a in arrays) else jnp
+
+
+def _rot_t(theta, xp=jnp):
     """Rotation about the local tangent (first axis) by theta, in local coordinates."""
-    c, s = jnp.cos(theta), jnp.sin(theta)
-    o, z = jnp.ones_like(c), jnp.zeros_like(c)
-    return jnp.array([[o, z, z], [z, c, -s], [z, s, c]])
+    c, s = xp.cos(theta), xp.sin(theta)
+    o, z = xp.ones_like(c), xp.zeros_like(c)
+    return xp.array([[o, z, z], [z, c, -s], [z, s, c]])
 
 
-def _rot_bend(psi):
+def _rot_bend(psi, xp=jnp):
     """Tangent turning towards -n by psi (rotation about b by -psi), local coordinates."""
-    c, s = jnp.cos(psi), jnp.sin(psi)
-    o, z = jnp.ones_like(c), jnp.zeros_like(c)
-    return jnp.array([[c, s, z], [-s, c, z], [z, z, o]])
+    c, s = xp.cos(psi), xp.sin(psi)
+    o, z = xp.ones_like(c), xp.zeros_like(c)
+    return xp.array([[c, s, z], [-s, c, z], [z, z, o]])
 
 
-def _arc_offset(ell, psi):
+def _arc_offset(ell, psi, xp=None):
     """Local displacement along an arc of length ell and angle psi: (ell sin psi/psi,
     -ell (1 - cos psi)/psi, 0), written with sinc so psi = 0 is regular (and differentiable)."""
-    s_half = jnp.sinc(psi / (2.0 * jnp.pi))
-    return jnp.stack([ell * jnp.sinc(psi / jnp.pi), -ell * psi * s_half**2 / 2.0, 0.0 * ell])
+    xp = _xp(ell, psi) if xp is None else xp
+    s_half = xp.sinc(psi / (2.0 * np.pi))
+    return xp.stack([ell * xp.sinc(psi / np.pi), -ell * psi * s_half**2 / 2.0, 0.0 * ell])
 
 
 # columns t = +x, n = +z, b = t x n = -y
@@ -146,19 +153,20 @@ def walk(kinds, ell, psi, theta):
     frames : jax.Array (k + 1, 3, 3)
         Frames [t, n, b] as columns at the boundaries.
     """
-    p = jnp.zeros(3)
-    R = jnp.asarray(BASE_FRAME)
+    xp = _xp(ell, psi, theta)  # NumPy for the eager plotting walks (NumPy input)
+    p = xp.zeros(3)
+    R = xp.asarray(BASE_FRAME)
     points, frames = [p], [R]
     for i, kind in enumerate(kinds):
         if kind == "bending":
-            p = p + R @ _arc_offset(ell[i], psi[i])
-            R = R @ _rot_bend(psi[i])
+            p = p + R @ _arc_offset(ell[i], psi[i], xp)
+            R = R @ _rot_bend(psi[i], xp)
         else:
             p = p + ell[i] * R[:, 0]
-            R = R @ _rot_t(theta[i])
+            R = R @ _rot_t(theta[i], xp)
         points.append(p)
         frames.append(R)
-    return jnp.stack(points), jnp.stack(frames)
+    return xp.stack(points), xp.stack(frames)
 
 
 def forward(actuator: Actuator, ell, psi, theta) -> Pose:
@@ -211,7 +219,7 @@ def polyline(actuator: Actuator, ell, psi, theta, n_arc: int = 16) -> np.ndarray
         e += [float(ell[i]) / m] * m
         s += [float(psi[i]) / m] * m
         t += [float(theta[i]) / m] * m
-    return np.asarray(walk(tuple(kinds), jnp.array(e), jnp.array(s), jnp.array(t))[0])
+    return np.asarray(walk(tuple(kinds), np.array(e), np.array(s), np.array(t))[0])
 
 
 def skeleton(links, bends_deg, twists_deg, first_link: str) -> np.ndarray:
@@ -253,7 +261,7 @@ def skeleton(links, bends_deg, twists_deg, first_link: str) -> np.ndarray:
             e.append(0.0)
             s.append(float(units.deg_to_rad(bends_deg[k])))
             t.append(0.0)
-    pts = np.asarray(walk(tuple(kinds), jnp.array(e), jnp.array(s), jnp.array(t))[0])
+    pts = np.asarray(walk(tuple(kinds), np.array(e), np.array(s), np.array(t))[0])
     keep = [0] + [j + 1 for j, kind in enumerate(kinds) if kind == "straight"]
     pts = pts[keep]
     return pts[1:] if first_link == "first_joint" else pts
@@ -338,7 +346,7 @@ def measured_line(actuator: Actuator, ell_mm, links_mm, bends_deg, twists_deg, n
         The middles of the joint arcs, mm (where :func:`forward` puts a design's joints).
     """
     kinds, e, s, t, arcs = measured_pieces(actuator, ell_mm, links_mm, bends_deg, twists_deg)
-    pts, frames = walk(kinds, jnp.asarray(e), jnp.asarray(s), jnp.asarray(t))
+    pts, frames = walk(kinds, np.asarray(e, float), np.asarray(s, float), np.asarray(t, float))
     pts, frames = np.asarray(pts), np.asarray(frames)
     joints = np.stack([pts[i] + frames[i] @ np.asarray(_arc_offset(e[i] / 2.0, s[i] / 2.0)) for i in arcs])
     fk, fe, fs, ft = [], [], [], []
@@ -348,5 +356,5 @@ def measured_line(actuator: Actuator, ell_mm, links_mm, bends_deg, twists_deg, n
         fe += [a / m] * m
         fs += [b / m] * m
         ft += [c / m] * m
-    line = np.asarray(walk(tuple(fk), jnp.asarray(fe), jnp.asarray(fs), jnp.asarray(ft))[0])
+    line = np.asarray(walk(tuple(fk), np.asarray(fe, float), np.asarray(fs, float), np.asarray(ft, float))[0])
     return line, joints

@@ -23,6 +23,7 @@ import numpy as np
 
 from softjax import tube
 from softjax.core import units
+from softjax.core.cache import memo
 from softjax.core.errors import DesignFileError
 from softjax.core.transforms import Var, to_bounded, to_unconstrained
 from softjax.design.crawler_gait import cycle, cycles_for, grip_margin
@@ -34,13 +35,12 @@ __all__ = ["setup_of", "evaluate", "published_anchor", "design_gait", "gait_prob
 
 MARGIN_TAU = 1e-3  # width of the smooth one-sided grip-margin penalty (-)
 SOURCE_OD_MM = 14.5  # Connolly (2018) ch. 3: free outer diameter of the anchor at 100 kPa
-_JIT: dict = {}
 
 
 def _jit(name, f, **kw):
-    if name not in _JIT:
-        _JIT[name] = jax.jit(f, **kw)
-    return _JIT[name]
+    """``jax.jit(f, **kw)`` once per ``name`` (:func:`softjax.core.cache.memo`, the one table of
+    compiled programs)."""
+    return memo(("crawler_plan", name), lambda: jax.jit(f, **kw))
 
 
 def setup_of(c: Crawler, friction=None, contact_fraction=None):

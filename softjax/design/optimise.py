@@ -22,7 +22,6 @@ number of iterations.
 
 from __future__ import annotations
 
-import collections
 import time
 from collections.abc import Callable
 
@@ -30,6 +29,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from softjax.core.cache import memo
 from softjax.core.optim import (
     Heartbeat,
     OptResult,
@@ -44,13 +44,83 @@ OptimiseResult = OptResult
 """The result of every design optimiser (alias of :class:`softjax.core.optim.OptResult`)."""
 
 
+class DesignProgram:
+    """The one compiled program of a design problem's structure: residuals, their Jacobian and the
+    full evaluation of a batch of designs, from one set of equilibrium solves.
+
+    ``jax.vmap`` over the rows of ``jax.jacfwd`` of :func:`softjax.design.problem.point` (exact
+    derivatives through the implicit equilibrium solves, forward mode), with the problem's numbers
+    (targets, weights, materials: ``Problem.values()``) as traced arguments: every problem of the same
+    ``Problem.structure()`` (a design file run again, new targets or materials of the same layout)
+    reuses it, and it is traced once per softjax version (kept on disk, :class:`softjax.core.cache.Program`).
+    The optimisers, the evaluation of the optimum and of its fabrication-rounded recipe all call it.
+
+    Batches smaller than the largest one compiled so far are padded to it (rows are independent), so
+    evaluating one design after optimising S starts runs the same executable.
+
+    Parameters
+    ----------
+    problem : Problem
+        The design problem whose static parts the program closes over (its structure).
+    """
+
+    def __init__(self, problem, whole: bool = False):
+        from softjax.core.cache import Program
+        from softjax.design.problem import point
+
+        tmpl = problem
+
+        def one(x, l0_given, use_given, values):
+            r, ev = point(tmpl.with_values(values, whole), x, l0_given, use_given)
+            return r, (r, ev)
+
+        def batch(X, L0, G, values):
+            jac = jax.vmap(jax.jacfwd(one, has_aux=True), in_axes=(0, 0, None, None))
+            J, (r, ev) = jac(X, L0, G, values)
+            return J, r, ev
+
+        self.n_seg = len(problem.actuator.kinds)
+        self.program = Program(batch, ("design", problem.structure(), bool(whole)), "design")
+        self.rows = 0
+
+    def __call__(self, values, X, l0_given=None):
+        """``values`` (``Problem.values()``), ``X`` (S, n) bounded designs -> (J (S, m, n) = dr/dx,
+        r (S, m), Evaluation with leading axis S). ``l0_given`` (S, n_seg) mm: evaluate the designs
+        with every initial length given (no projection; :func:`softjax.design.problem.evaluate_design`)."""
+        X = np.atleast_2d(np.asarray(X, float))
+        S = X.shape[0]
+        rows = max(S, self.rows)
+        L0 = np.zeros((S, self.n_seg)) if l0_given is None else np.atleast_2d(np.asarray(l0_given, float))
+        G = np.asarray(l0_given is not None)  # one switch for the batch
+        if rows > S:  # pad to the compiled batch: the same executable, the extra rows discarded
+            pad = lambda a: np.concatenate([a, np.repeat(a[:1], rows - S, axis=0)])
+            X, L0 = pad(X), pad(L0)
+        self.rows = rows
+        out = self.program(X, L0, G, values)
+        return out if rows == S else jax.tree_util.tree_map(lambda a: a[:S], out)
+
+
+def design_program(problem, whole: bool = False) -> DesignProgram:
+    """The :class:`DesignProgram` of ``problem``'s structure (``Problem.structure()``; ``whole``: with
+    whole fibre counts, the rounded recipe's), built once per structure (:func:`softjax.core.cache.memo`)
+    and shared by every problem of that structure."""
+    return memo(("design_program", problem.structure(), bool(whole)), lambda: DesignProgram(problem, whole))
+
+
+def _is_design_problem(problem) -> bool:
+    from softjax.design.problem import Problem
+
+    return isinstance(problem, Problem)
+
+
 class ResidualJacobian:
     """Compiled residuals and Jacobians of a problem, batched over points: the one compiled program
     every design optimiser uses.
 
     The residuals are differentiated with respect to the bounded design ``x`` (one jitted, vmapped
-    ``jax.jacfwd`` of ``problem.residuals_of_x``); the Jacobian in the unconstrained coordinates
-    follows by the chain rule with the diagonal slope dx/du of the transforms.
+    ``jax.jacfwd``; for a design :class:`~.problem.Problem` its :class:`DesignProgram`, shared by
+    every problem of the same structure); the Jacobian in the unconstrained coordinates follows by the
+    chain rule with the diagonal slope dx/du of the transforms.
 
     Parameters
     ----------
@@ -60,49 +130,54 @@ class ResidualJacobian:
     """
 
     def __init__(self, problem):
+        from softjax.core.cache import Program
+
         V = problem.variables
         self.variables = V
-        self._of_x = residual_and_jacobian(problem.residuals_of_x)
-        self._slope = jax.jit(jax.vmap(
-            lambda u: (to_bounded(V, u), jnp.diagonal(jax.jacfwd(lambda w: to_bounded(V, w))(u)))))
+        if _is_design_problem(problem):
+            self.design = design_program(problem)
+            self.values = problem.values()
+            self.problem = problem
+            self._of_x = None
+        else:
+            self.design = None
+            self._of_x = residual_and_jacobian(problem.residuals_of_x)
+        self._slope = memo(("bound_slope", V), lambda: Program(jax.vmap(
+            lambda u: (to_bounded(V, u), jnp.diagonal(jax.jacfwd(lambda w: to_bounded(V, w))(u)))),
+            ("bound_slope", V), "slope"))
 
     def of_x(self, X):
         """``X`` (S, n) bounded designs -> (J (S, m, n) = dr/dx, r (S, m))."""
+        if self.design is not None:
+            J, r, _ = self.design(self.values, X)
+            return J, r
         return self._of_x(jnp.asarray(X, float), ())
+
+    def evaluate(self, X, l0_given=None, whole=False):
+        """Evaluations (leading axis S) of the bounded designs ``X`` (S, n) by the same compiled
+        program (design problems only); ``l0_given``, ``whole`` as in :meth:`DesignProgram.__call__`."""
+        prog = self.design if not whole else design_program(self.problem, True)
+        return prog(self.values, X, l0_given)[2]
 
     def __call__(self, U):
         """``U`` (S, n) unconstrained points -> (J (S, m, n) = dr/du, r (S, m))."""
-        X, slope = self._slope(jnp.asarray(U, float))
+        X, slope = self._slope(np.atleast_2d(np.asarray(U, float)))
         J, r = self.of_x(X)
         return J * slope[:, None, :], r
 
 
-_COMPILED: collections.OrderedDict = collections.OrderedDict()
-_COMPILED_MAX = 16  # problems whose compiled programs are kept (least recently used dropped)
-
-
-def compiled(problem, name: str, build: Callable):
-    """``build()`` once per (equal) problem and ``name``, then reused: the compiled programs of a
-    problem built again from the same file (a second ``design_file`` call, a notebook cell run
-    again) are not traced or compiled again. Problems that cannot be hashed are not cached."""
-    try:
-        key = (problem, name)
-        hash(key)
-    except TypeError:
-        return build()
-    if key in _COMPILED:
-        _COMPILED.move_to_end(key)
-        return _COMPILED[key]
-    value = _COMPILED[key] = build()
-    while len(_COMPILED) > _COMPILED_MAX:
-        _COMPILED.popitem(last=False)
-    return value
+def compiled(problem, name, build: Callable):
+    """``build()`` once per (equal) problem and ``name``, then reused (:func:`softjax.core.cache.memo`,
+    the one table of compiled programs): the compiled programs of a problem built again from the same
+    file (a second ``design_file`` call, a notebook cell run again) are not traced or compiled again.
+    Problems that cannot be hashed are not cached."""
+    return memo((problem, name), build)
 
 
 def _res_and_jac(problem) -> ResidualJacobian:
     """The compiled batched residuals and Jacobian of ``problem`` (:class:`ResidualJacobian`):
     ``fun(U)`` with ``U`` (S, n) unconstrained returns ``(J (S, m, n), r (S, m))``. Built once per
-    problem (:func:`compiled`) and reused."""
+    problem (:func:`compiled`; the heavy program of a design problem once per structure) and reused."""
     return compiled(problem, "residual_jacobian", lambda: ResidualJacobian(problem))
 
 
@@ -296,3 +371,22 @@ def optimise(problem, U0, method: str = "lm", **kw) -> OptResult:
     if method not in METHODS:
         raise ValueError(f"method = {method!r}; allowed: {', '.join(METHODS)}")
     return METHODS[method](problem, np.atleast_2d(np.asarray(U0, float)), **kw)
+
+
+def evaluate_designs(problem, X):
+    """Evaluations of the bounded designs ``X`` (S, n) of a design problem (leading axis S, NumPy),
+    by the problem's compiled :class:`DesignProgram` (the optimiser's own program: nothing is traced
+    or compiled again after an optimisation of the same problem structure)."""
+    ev = _res_and_jac(problem).evaluate(X)
+    return jax.tree_util.tree_map(np.asarray, ev)
+
+
+def evaluate_given(problem, alpha, l0, pressures, whole: bool = False):
+    """The design with every initial length given (no projection), evaluated by the problem's compiled
+    :class:`DesignProgram`: :func:`softjax.design.problem.evaluate_design` with, for ``whole``, whole
+    fibre counts. alpha (n_seg,) rad, l0 (n_seg,) mm, pressures (N,) MPa; returns the Evaluation (NumPy)."""
+    alpha, l0, P = (np.asarray(a, float) for a in (alpha, l0, pressures))
+    x = np.array([alpha[v.segment] if v.kind == "alpha" else l0[v.segment] if v.kind == "length"
+                  else P[v.config] for v in problem.variables])
+    ev = _res_and_jac(problem).evaluate(x[None], l0[None], whole)
+    return jax.tree_util.tree_map(lambda a: np.asarray(a)[0], ev)

@@ -36,6 +36,7 @@ import numpy as np
 
 from softjax import tube
 from softjax.core import defaults, units
+from softjax.core.cache import memo
 from softjax.core.errors import DesignFileError
 from softjax.core.transforms import Var, random_starts, to_bounded, to_unconstrained
 from softjax.design.designfile import check_keys, read_toml
@@ -45,8 +46,6 @@ KIND = "pipe_crawler"
 ROLES = ("anchor", "extender", "rotator")
 PENALTY = 1.0e3
 P_SCALE_KPA = 1e-5  # anchor contact penalty scale (kPa): the requirement holds to ~1e-7 kPa
-_COMPILED: dict = {}
-_LIMIT = None
 
 
 @dataclass(frozen=True)
@@ -371,9 +370,8 @@ def stroke_of_x(sp: SegmentProblem, x):
 
 def design_segment(crawler: Crawler, seg: CrawlerSegment, max_iter=None, starts=None, verbose=None) -> dict:
     """Design one segment; returns its result dict (user units, see :func:`design`)."""
-    global _LIMIT
     sp = SegmentProblem(crawler, seg)
-    _LIMIT = _LIMIT or jax.jit(tube.limit_pressure)
+    limit_j = memo(("pipe_crawler", "limit_pressure"), lambda: jax.jit(tube.limit_pressure))
     n = crawler.starts if starts is None else starts
     u0 = to_unconstrained(sp.variables, sp.x0(), margin=0.02)
     U0 = np.vstack([u0, random_starts(sp.variables, n - 1, seed=crawler.seed)]) if n > 1 else u0[None]
@@ -382,19 +380,18 @@ def design_segment(crawler: Crawler, seg: CrawlerSegment, max_iter=None, starts=
         dataclasses.replace(crawler, path="", name="", description="", segments=()),
         dataclasses.replace(seg, name=""),
     )
-    if key not in _COMPILED:  # identical segments (the two anchors) share one compiled Jacobian
-        _COMPILED[key] = (
-            _res_and_jac(sp),
-            jax.jit(sp.state),
-            jax.jit(sp.touch),
-            jax.jit(jax.grad(sp.value_of_x)),
-        )
-    fun, state_j, touch_j, grad_j = _COMPILED[key]
+    # identical segments (the two anchors) share one compiled Jacobian (softjax.core.cache.memo)
+    fun, state_j, touch_j, grad_j = memo(("pipe_crawler", key), lambda: (
+        _res_and_jac(sp),
+        jax.jit(sp.state),
+        jax.jit(sp.touch),
+        jax.jit(jax.grad(sp.value_of_x)),
+    ))
     res = levenberg_marquardt(sp, U0, max_iter=mi, verbose=verbose, fun=fun)
     xb = to_bounded(sp.variables, jnp.asarray(res.u[res.best]))
     x = np.asarray(xb)
     st = state_j(xb)
-    lp = _LIMIT(sp.params(xb))
+    lp = limit_j(sp.params(xb))
     limit = float(units.mpa_to_kpa(lp.load)) if bool(lp.found) else None
     P = seg.pressure_kpa
     lam, tau = float(st.lambda_z), float(st.tau)

@@ -228,6 +228,46 @@ class Problem(LeastSquaresObjective):
             return source_residuals(self, x)
         return self.evaluate(x).residuals
 
+    # ---- compiled programs: structure (static) and values (traced) -------------------------
+    def structure(self):
+        """Hashable key of everything that shapes this problem's compiled programs: the layout
+        (kinds, following line, first link, whether segments have their own moduli), the number of
+        configurations, whether twists are matched, the bounds, the objective, the ridge and the
+        models' structure (``models.structure()``; stand-in models without it: the models object).
+        Problems with equal structure share one compiled design program whatever their
+        :meth:`values` (targets, weights, materials)."""
+        m, act = self.models, self.actuator
+        # the models enter by value (their numbers are compiled in: traced material parameters trip
+        # an XLA CPU (YNNPACK) runtime error in this program, jaxlib 0.10)
+        return (act.kinds, act.follow, act.first_link, moduli(m, act) is None, self.targets.n,
+                self.targets.twists_deg is None, self.bounds, self.objective, self.ridge, m)
+
+    def values(self) -> dict:
+        """The numbers a compiled program takes as arguments (NumPy pytree): target link lengths (mm),
+        bend and twist angles (deg) and the three objective weights. (The models' parameters are
+        compiled in: ``models`` is part of :meth:`structure`.)"""
+        t, w = self.targets, self.weights
+        return {"links": np.asarray(t.links_mm, float), "bends": np.asarray(t.bends_deg, float),
+                "twists": None if t.twists_deg is None else np.asarray(t.twists_deg, float),
+                "weights": np.array([w.link_mm, w.bend_deg, w.twist_deg], float)}
+
+    def with_values(self, values: dict, whole=None) -> Problem:
+        """A copy carrying ``values`` (from :meth:`values`, traced inside a compiled program) and,
+        with ``whole`` (static bool), whole fibre counts (``models.with_whole``).
+        Not validated and not hashable: for use inside compiled programs only."""
+        import copy
+        import dataclasses
+
+        p = copy.copy(self)
+        t = dataclasses.replace(self.targets, links_mm=values["links"], bends_deg=values["bends"],
+                                twists_deg=values["twists"])
+        wv = values["weights"]
+        object.__setattr__(p, "targets", t)
+        object.__setattr__(p, "weights", Weights(wv[0], wv[1], wv[2]))
+        if whole and hasattr(self.models, "with_whole"):
+            object.__setattr__(p, "models", self.models.with_whole(whole))
+        return p
+
     def infeasible_configurations(self, r) -> np.ndarray:
         """Number of infeasible configurations in residual vectors: those whose residuals are all the
         penalty ``PENALTY * (1 + P / P_hi)`` (>= ``PENALTY``, equal within the configuration).
@@ -369,14 +409,36 @@ def _project_lengths(problem: Problem, alpha, l0, lam, ell_fixed, L_req):
 
 
 def evaluate(problem: Problem, x) -> Evaluation:
-    act, models, t = problem.actuator, problem.models, problem.targets
     alpha, l0, P = problem.split(x)
     resp, ok_cfg = _safe_responses(problem, alpha, P)
+    return _evaluate_from(problem, alpha, l0, P, resp, ok_cfg)
+
+
+def _evaluate_from(problem: Problem, alpha, l0, P, resp, ok_cfg, l0_given=None, use_given=None) -> Evaluation:
+    """:func:`evaluate` from the responses; with ``l0_given`` (n_seg,) and the traced bool
+    ``use_given``, every initial length is ``l0_given`` where it is true (:func:`evaluate_design`)."""
+    act, models, t = problem.actuator, problem.models, problem.targets
     L_t = jnp.asarray(t.links_mm, float)
     fixed = jax.vmap(lambda r: lines(models, act, alpha, r, l0)[0])(resp)
     proj = jnp.array([not problem.free_length(i) for i in range(len(act.kinds))])
     l0 = _project_lengths(problem, alpha, l0, resp.lambda_z, jnp.where(proj, 0.0, fixed), L_t)
+    if l0_given is not None:
+        l0 = jnp.where(use_given, jnp.asarray(l0_given, float), l0)
     return _measure(problem, alpha, l0, P, resp, ok_cfg)
+
+
+def point(problem: Problem, x, l0_given, use_given):
+    """Residuals (m,) of the chosen objective and the :class:`Evaluation` of the bounded design ``x``,
+    from one set of equilibrium solves: the function the compiled design program differentiates
+    (softjax.design.optimise.design_program). ``l0_given`` (n_seg,) mm and the bool ``use_given``:
+    where true, the evaluation is that of the design with every initial length given (no projection;
+    :func:`evaluate_design`, the residuals then are its ``"links"`` residuals). Pure JAX."""
+    alpha, l0, P = problem.split(x)
+    resp, ok_cfg = _safe_responses(problem, alpha, P)
+    ev = _evaluate_from(problem, alpha, l0, P, resp, ok_cfg, l0_given, use_given)
+    if problem.objective == "source":
+        return _source_from(problem, alpha, l0, P, resp, ok_cfg), ev
+    return ev.residuals, ev
 
 
 def _measure(problem: Problem, alpha, l0, P, resp, ok_cfg) -> Evaluation:
@@ -539,13 +601,18 @@ def with_length_rule(problem: Problem) -> Problem:
 
 def source_residuals(problem: Problem, x):
     """Residuals of the source's objective (4.13 / A.36), see module docstring. Pure JAX."""
-    act, models, t = problem.actuator, problem.models, problem.targets
     alpha, l0, P = problem.split(x)
+    # tube segments at the configuration pressures; bending segments are never solved here
+    resp, ok_cfg = _safe_responses(problem, alpha, P)  # bending responses computed but unused
+    return _source_from(problem, alpha, l0, P, resp, ok_cfg)
+
+
+def _source_from(problem: Problem, alpha, l0, P, resp, ok_cfg):
+    """:func:`source_residuals` from the responses (N, n_seg) and per-configuration ok (N,)."""
+    act, models, t = problem.actuator, problem.models, problem.targets
     n = len(act.kinds)
     joints = act.joints
     tube_idx = [i for i, k in enumerate(act.kinds) if k != "bending"]
-    # tube segments at the configuration pressures; bending segments are never solved here
-    resp, ok_cfg = _safe_responses(problem, alpha, P)  # bending responses computed but unused
     psi_t = units.deg_to_rad(t.bends_deg)  # (N, nj)
     kappa_t = jnp.zeros((t.n, n))
     for j, i in enumerate(joints):

@@ -94,7 +94,7 @@ def design(df, models, targets="default", follow=None, objective=None, method=No
 
     from softjax.core.optim import Heartbeat
     from softjax.core.transforms import random_starts, to_bounded
-    from softjax.design.optimise import compiled, optimise
+    from softjax.design.optimise import evaluate_designs, optimise
 
     pb = df.problem(models, targets, follow, objective)
     n_starts = df.starts if starts is None else starts
@@ -106,7 +106,8 @@ def design(df, models, targets="default", follow=None, objective=None, method=No
     with Heartbeat(verbose, f"optimiser done ({res.wall_s:.1f} s); evaluating the best design and its "
                    "3-D poses (compiles on the first run)", "evaluated in {s:.1f} s",
                    short="compiling / evaluating"):
-        ev = jax.tree_util.tree_map(np.asarray, compiled(pb, "evaluate", lambda: jax.jit(pb.evaluate))(x))
+        ev = evaluate_designs(pb, np.asarray(x)[None])  # the optimiser's own compiled program
+        ev = jax.tree_util.tree_map(lambda a: np.asarray(a)[0], ev)
         sim = simulation_of(pb, ev)
     return pb, ev, sim, res
 
@@ -129,12 +130,14 @@ def simulation_of(pb, ev):
     import jax
 
     from softjax.core import units
+    from softjax.core.cache import Program
     from softjax.design.chain import forward
     from softjax.design.optimise import compiled
     from softjax.design.targets import as_simulation
 
     act = pb.actuator
-    fwd = compiled(act, "forward", lambda: jax.jit(jax.vmap(lambda e, p, t: forward(act, e, p, t))))
+    fwd = compiled(act, "forward", lambda: Program(jax.vmap(lambda e, p, t: forward(act, e, p, t)),
+                                                   ("forward", act), "forward"))
     pose = fwd(ev.ell, ev.psi, ev.theta)
     return as_simulation(ev.links, ev.bends, ev.twists, ev.ell, ev.psi, ev.theta, ev.feasible, pose,
                          units.mpa_to_kpa(ev.pressures))
@@ -165,11 +168,10 @@ def evaluate_rounded(pb, ev, fab=None):
     """
     import dataclasses
 
-    import jax
     import numpy as np
 
     from softjax.core import units
-    from softjax.design.optimise import compiled
+    from softjax.design.optimise import evaluate_given
     from softjax.design.recipe import fabricated
     from softjax.design.segments import ElastomerModels
 
@@ -183,8 +185,7 @@ def evaluate_rounded(pb, ev, fab=None):
     )
     pr = dataclasses.replace(pb, actuator=act, models=models)
     alpha = np.asarray(units.deg_to_rad(fx["alpha_rounded_deg"]))
-    f = compiled(pr, "evaluate_design", lambda: jax.jit(pr.evaluate_design))
-    ev_r = jax.tree_util.tree_map(np.asarray, f(alpha, fx["length_rounded_mm"], np.asarray(ev.pressures)))
+    ev_r = evaluate_given(pb, alpha, fx["length_rounded_mm"], np.asarray(ev.pressures), whole=True)
     return pr, ev_r, simulation_of(pr, ev_r)
 
 

@@ -273,11 +273,25 @@ class ElastomerModels:
 
     def __eq__(self, other):
         # equal configuration, equal models: problems built twice from one file compare equal, so
-        # their compiled programs are reused (softjax.design.optimise.compiled)
+        # their compiled programs are reused (softjax.design.optimise.design_program)
         return isinstance(other, ElastomerModels) and self._key() == other._key()
 
     def __hash__(self):
         return hash(self._key())
+
+    def __repr__(self):
+        # stable across processes (a key of the traced programs kept on disk, softjax.core.cache.Program)
+        return f"ElastomerModels({self.materials!r}, {self.tube_opts!r}, {self.bending_opts!r})"
+
+    def with_whole(self, whole: bool):
+        """A copy whose fibre counts are whole when ``whole`` (static; the fabrication-rounded recipe
+        evaluated by the design program of whole fibres). Used inside compiled programs only; the copy
+        is not hashed."""
+        import copy
+
+        m = copy.copy(self)
+        m._whole = bool(whole)
+        return m
 
     def segment_moduli(self, actuator: Actuator):
         """Per-segment moduli (MPa, (n_seg,) NumPy) when some segment has its own elastomer or
@@ -297,10 +311,11 @@ class ElastomerModels:
             p = self.tube_params._replace(alpha=jnp.stack([alpha, -alpha]))
         if mu is not None:
             p = p._replace(mu_limited=mu, mu_extensible=mu) if kind == "bending" else p._replace(mu=mu)
-        if self.materials.whole_fibres:
+        if self.materials.whole_fibres or getattr(self, "_whole", False):
             # V_k = n pi r_f^2 / sin|alpha| with the whole count n: density = n / sin|alpha|
             s = jnp.maximum(jnp.abs(jnp.sin(alpha)), 1e-12)
-            p = p._replace(density=fibre_count(self.materials.fibre_density, alpha, True) / s)
+            d = fibre_count(p.density, alpha, True) / s  # p.density: materials.fibre_density
+            p = p._replace(density=d)
         return p
 
     def limit_pressure(self, kind: str, alpha, mu=None):

@@ -100,7 +100,12 @@ def simulate(models, actuator: Actuator, alpha_deg, length_mm, pressures_kpa) ->
     Simulation
         User units (mm, degrees, kPa).
     """
-    m, ell, psi, th, ok, pose = jax.jit(lambda a, l, p: simulate_internal(models, actuator, a, l, p))(
+    from softjax.core.cache import memo
+
+    # one jitted program per (models, actuator), reused by every later call (memo)
+    f = memo(("simulate", models, actuator),
+             lambda: jax.jit(lambda a, l, p: simulate_internal(models, actuator, a, l, p)))
+    m, ell, psi, th, ok, pose = f(
         units.deg_to_rad(alpha_deg),
         jnp.asarray(length_mm, float),
         units.kpa_to_mpa(pressures_kpa),

@@ -309,14 +309,11 @@ def _executable(problem, name, fun, args):
     (:func:`softjax.design.optimise.compiled`); returns (executable, seconds spent compiling here)."""
     import time
 
-    from softjax.design.optimise import _COMPILED, compiled
+    from softjax.core.cache import memoised
+    from softjax.design.optimise import compiled
 
     shapes = tuple((tuple(np.shape(a)), str(jnp.asarray(a).dtype)) for a in args)
-    key = (problem, (name, shapes))
-    try:
-        cached = key in _COMPILED
-    except TypeError:
-        cached = False
+    cached = memoised((problem, (name, shapes)))
     t0 = time.perf_counter()
     exe = compiled(problem, (name, shapes), lambda: jax.jit(fun).lower(*args).compile())
     return exe, 0.0 if cached else time.perf_counter() - t0
@@ -803,7 +800,7 @@ def robust_design(problem, U0, tol: Tolerances, max_iter: int = 60, method: str 
         nominal-problem evaluation (NumPy, delta = 0) of the robust design.
     """
     from softjax.core.transforms import to_bounded
-    from softjax.design.optimise import compiled, optimise
+    from softjax.design.optimise import evaluate_designs, optimise
 
     rp = RobustProblem.of(problem, tol, mode, K, seed)
     # the robust objective's floor is the irreducible scatter (O(100), not ~0): a relative change of
@@ -811,8 +808,8 @@ def robust_design(problem, U0, tol: Tolerances, max_iter: int = 60, method: str 
     kw = {"ftol": ROBUST_FTOL} if method == "lm" else {}
     res = optimise(rp, U0, method, max_iter=max_iter, verbose=verbose, **kw)
     x = to_bounded(problem.variables, jnp.asarray(res.u[res.best]))
-    ev = compiled(problem, "evaluate", lambda: jax.jit(problem.evaluate))(x)
-    return rp, res, jax.tree_util.tree_map(np.asarray, ev)
+    ev = evaluate_designs(problem, np.asarray(x)[None])  # the nominal problem's compiled design program
+    return rp, res, jax.tree_util.tree_map(lambda a: a[0], ev)
 
 
 def _summary(problem, ev, mc: MonteCarlo) -> dict:
