@@ -119,9 +119,9 @@ def _newton(f, y0, opts: SolverOptions):
     residual is traced once per solve). A trial is accepted when ``||r||`` decreases enough
     (Armijo, 1e-4) or the step has been halved ``max_halvings`` times; otherwise ``t`` halves. After
     convergence (``||r|| <= tol``, and still above ``polish_above``) one polishing Newton step is
-    tried and kept only if it lowers the
-    residual (it brings the residual close to machine precision); it is skipped when no Newton step
-    was taken.
+    tried and kept only if it lowers the residual (it brings the residual close to machine
+    precision); it is skipped when no Newton step was taken. The Jacobian of the accepted iterate is
+    kept (``Solution.jacobian``).
     """
     n = y0.shape[0]
     z = jnp.zeros((), y0.dtype)

@@ -8,9 +8,11 @@ fibre_layer`` (fibre layer). Kinematics (A.11), unknowns ``lambda_z``, ``ri``, `
     F = [[R/(r lambda_z), 0, 0], [0, r/R, r tau lambda_z], [0, 0, lambda_z]]   in (r, theta, z)
 
 Inner layer: neo-Hookean ``mu``; outer layer: ``W = c1 mu/2 (I1 - 3) + c2 sum_k E/2 (sqrt(I4_k) - 1)^2``
-(:func:`composite_energy`) with the mixture fractions of :func:`volume_fractions`. Stresses come only
-from :func:`softjax.materials.quantity.cauchy_deviatoric`. Equilibrium (integrals over the deformed wall,
-evaluated with Gauss-Legendre in the reference ``R`` per layer, ``dr = R dR / (r lambda_z)``)::
+(:func:`composite_energy`) with the mixture fractions of :func:`volume_fractions`. Stresses come from
+``jax.grad`` of the law w.r.t. its invariants (:func:`invariants`, everything in r^2) and the structure
+of this F (:func:`_layer_integrals`, the compact kernel; no generic 3 x 3 F). Equilibrium (integrals
+over the deformed wall, evaluated with Gauss-Legendre in the reference ``R`` per layer,
+``dr = R dR / (r lambda_z)``)::
 
     R1 = int (s'_tt - s'_rr)/r dr - P            (radial, A.14; MPa)
     R2 = pi int (2 s'_zz - s'_rr - s'_tt) r dr    (reduced axial load, closed ends, A.19; N)
@@ -274,6 +276,8 @@ def unknowns(mode: str, control: str = "pressure"):
     return kin if control == "pressure" else tuple(3 if i == 1 else i for i in kin)
 
 
+# the kernel as one nested jit: traced once per shapes and reused by every solve, Jacobian and tangent
+# of a program (its jaxpr is cached), instead of re-running the unrolled Python at each of them
 _equations_jit = jax.jit(lambda v, params, quad: equations(v, params, quad), static_argnums=2)
 
 
