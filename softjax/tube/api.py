@@ -655,9 +655,9 @@ OUTPUTS = {
 
 
 MAP_CHUNK_STATES = 16384
-"""States per chunk of a map (:func:`softjax.maps.sweep_map`): a tube map solves about a million states
-per second on two CPU cores, so one chunk of 16384 takes tens of milliseconds (no progress needed) and
-a large chunk keeps each sequential Newton trip of the continuation busy over many states."""
+"""States per chunk of a map (:func:`softjax.maps.sweep_map`): a tube map with its limit curve solves
+about 250,000 states per second on two CPU cores (4 us each), so one chunk of 16384 takes well under a
+second (no progress needed) and a large chunk keeps each sequential Newton trip busy over many states."""
 
 
 def _signs(alpha):
