@@ -3,9 +3,11 @@ vectorised over *all* states at once, analytic Jacobians, closed-form 3x3 solves
 
 Sections (one concept each):
 
-1. tube constants: quadrature and per-design numbers, built once (outside the timing);
+1. tube constants: fibre-layer quadrature and per-design numbers, built once (outside the timing);
 2. tube residual and analytic Jacobian, batched over states (``(3, n)`` residuals, ``(3, 3, n)``
-   Jacobians), everything written in ``q = r^2`` (no square root but ``sqrt(I4)`` of the fibres);
+   Jacobians), everything written in ``q = r^2`` (no square root but ``sqrt(I4)`` of the fibres):
+   softjax.tube.QUAD's formulation, the neo-Hookean (matrix) terms of both layers in closed form
+   and the fibre terms by Gauss-Legendre on the fibre layer (2 points);
 3. batched damped Newton (softjax.core.solver's rule: Armijo backtracking, ``||r||_2 <= 1e-10``,
    one polishing step) with Cramer's-rule 3x3 solves;
 4. batched path: coarse march every ``stride``-th sample (quadratic predictor from the tangent),
@@ -18,13 +20,16 @@ Sections (one concept each):
 
 Not yet here: the textile map (its row still uses the per-state baseline of benchmarks/textile.py).
 
-Cost of the tube kernel (:func:`tube_eval`, residual + full Jacobian, 6 + 2 points, two families):
-about 750 flops per state (neo-Hookean part ~200 in closed form plus one (2, 8) x (3, 8, n) mat-mul,
-fibre part ~100 per fibre row x 4 rows plus one (4,) x (12, 4, n) mat-mul); a map cell costs 2-3
-evaluations plus a 3x3 Cramer solve (~60 flops) per Newton step. Bending (:func:`bend_moment`, 144 + 48
+Cost of the tube kernel (:func:`tube_eval`, residual + full Jacobian, closed-form wall + 2 fibre-layer
+points, two families): about 650 flops per state (neo-Hookean part of both layers ~130 in closed form
+with two log1p and three divisions -- it was ~340 with 6 + 2 Gauss points --, fibre part ~100 per
+fibre row x 4 rows plus one (4,) x (12, 4, n) mat-mul); a map cell costs 2-3 evaluations plus a 3x3
+Cramer solve (~60 flops) per Newton step. Bending (:func:`bend_moment`, 144 + 48
 points): about 3500 flops per evaluation.
 
-Run ``python benchmarks/_numpy_batched.py`` to check the baselines against softjax (small grids).
+Run ``python benchmarks/_numpy_batched.py`` to check the baselines against softjax: :func:`tube_eval`
+against softjax's residual and Jacobian and central differences at random states
+(:func:`check_tube_eval`), then the maps on small grids.
 """
 
 from __future__ import annotations
@@ -34,7 +39,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-QUAD = (6, 2)
+QUAD = (0, 2)  # softjax.tube.QUAD: closed-form wall, 2 Gauss points for the fibre terms
 TOL = 1e-10
 MAX_ITER = 60
 MAX_HALVINGS = 12
@@ -49,12 +54,14 @@ class TubeConsts(NamedTuple):
     ----------
     Ri, mu : float
         Inner radius (mm), elastomer shear modulus (MPa).
-    wk : ndarray, shape (2, nq)
-        The folded weights (w R mu c1) R^2 and the same times (R^2 - Ri^2).
-    Wm, Wma, Wmd, Wmad : float
-        Sums of w R mu c1 times 1, 1/R^2, (R^2 - Ri^2), (R^2 - Ri^2)/R^2.
-    dR2 : ndarray, shape (nq, 1)
-        R^2 - Ri^2.
+    mw, mf : float
+        2 W1 of the elastomer wall (mu) and of the fibre layer's matrix (c1 mu), MPa.
+    Dw, Df : float
+        Rm^2 - Ri^2 and Ro^2 - Rm^2 (from the thicknesses, no difference of squares), mm^2.
+    ML, MD : float
+        mw ln(Rm/Ri) + mf ln(Ro/Rm) (log1p) and mw Dw + mf Df.
+    Radm : ndarray, shape (3 + nf, 1)
+        Radii the admissibility check looks at: the faces Ri, Rm, Ro and the fibre-layer points.
     iRf, dR2f, sgn : ndarray, shape (nfam nf, 1)
         One row per fibre family and fibre-layer point: 1/R, R^2 - Ri^2, sign of the family's angle.
     wg : ndarray, shape (nfam nf,)
@@ -63,12 +70,13 @@ class TubeConsts(NamedTuple):
 
     Ri: float
     mu: float
-    dR2: np.ndarray
-    wk: np.ndarray
-    Wm: float
-    Wma: float
-    Wmd: float
-    Wmad: float
+    mw: float
+    mf: float
+    Dw: float
+    Df: float
+    ML: float
+    MD: float
+    Radm: np.ndarray
     iRf: np.ndarray
     dR2f: np.ndarray
     sgn: np.ndarray
@@ -83,34 +91,34 @@ def tube_consts(params, quad=QUAD) -> TubeConsts:
     params : softjax.tube.TubeParams
         Geometry and materials (internal units).
     quad : tuple of int
-        Gauss-Legendre points (elastomer wall, fibre layer), as softjax.tube.QUAD.
+        (0, n_fibre): softjax.tube.QUAD's closed-form wall with ``n_fibre`` Gauss-Legendre points on
+        the fibre layer for the fibre terms (the only formulation implemented here).
 
     Returns
     -------
     TubeConsts
     """
+    if quad[0] != 0 or quad[1] < 1:
+        raise ValueError(f"quad = {quad!r}: the batched baseline implements the closed-form wall, "
+                         "(0, n_fibre >= 1)")
     Ri, mu, E = float(params.Ri), float(params.mu), float(params.E)
-    Rm = Ri + float(params.wall)
-    Ro = Rm + float(params.fibre_layer)
+    wall, layer = float(params.wall), float(params.fibre_layer)
+    Rm = Ri + wall
+    Ro = Rm + layer
     alpha = np.atleast_1d(np.asarray(params.alpha, float))
     VL, Vk = math.pi * (Ro**2 - Rm**2), float(params.density) * math.pi * float(params.r_f) ** 2
     c1f, c2f = VL / (VL + alpha.size * Vk), Vk / (VL + alpha.size * Vk)
-    R, w, c1 = [], [], []
-    for lo, hi, n, cc1 in ((Ri, Rm, quad[0], 1.0), (Rm, Ro, quad[1], c1f)):
-        x, wx = np.polynomial.legendre.leggauss(n)
-        R.append(lo + 0.5 * (hi - lo) * (1.0 + x))
-        w.append(0.5 * (hi - lo) * wx)
-        c1.append(np.full(n, cc1))
-    R, w, c1 = map(np.concatenate, (R, w, c1))
-    wm = w * R * mu * c1
+    x, wx = np.polynomial.legendre.leggauss(quad[1])
+    R = Rm + 0.5 * (Ro - Rm) * (1.0 + x)
+    w = 0.5 * (Ro - Rm) * wx
+    mw, mf = mu, mu * c1f
+    Dw, Df = wall * (2.0 * Ri + wall), layer * (2.0 * Rm + layer)
     dR2 = R**2 - Ri**2
-    f = slice(quad[0], None)
     sg = np.where(alpha < 0, -1.0, 1.0)
-    rows = lambda x: np.ascontiguousarray(np.tile(x[f], sg.size)[:, None])  # noqa: E731
-    return TubeConsts(Ri, mu, np.ascontiguousarray(dR2[:, None]), np.stack([wm * R**2, wm * R**2 * dR2]),
-                      float(wm.sum()), float((wm / R**2).sum()), float((wm * dR2).sum()),
-                      float((wm * dR2 / R**2).sum()), rows(1.0 / R), rows(dR2),
-                      np.repeat(sg, quad[1])[:, None], np.tile(w[f] * R[f] * c2f * E, sg.size))
+    rows = lambda v: np.ascontiguousarray(np.tile(v, sg.size)[:, None])  # noqa: E731
+    return TubeConsts(Ri, mu, mw, mf, Dw, Df, mw * math.log1p(wall / Ri) + mf * math.log1p(layer / Rm),
+                      mw * Dw + mf * Df, np.concatenate([[Ri, Rm, Ro], R])[:, None], rows(1.0 / R), rows(dR2),
+                      np.repeat(sg, quad[1])[:, None], np.tile(w * R * c2f * E, sg.size))
 
 
 # ============================================================================ 2. tube residual + Jacobian
@@ -139,17 +147,25 @@ def tube_eval(tc: TubeConsts, y, p, ca, sa, cols=(0, 1, 2), ncol=3):
 
     Notes
     -----
-    With ``q = r^2 = ri^2 + (R^2 - Ri^2)/lambda``, ``u = cos(a)/R + tau lambda sin(a_k)`` every stress
-    integrand is rational in q (module docstring of softjax.tube.model, F written out):
-    ``R1 = (1/lam) sum wR [mu(1/R^2 + tau^2 lam^2 - R^2/(q^2 lam^2)) + sum_k g_k u_k^2] - P``,
-    ``R2 = (pi/lam) sum wR [mu(2 lam^2 - R^2/(q lam^2) - q/R^2 - q tau^2 lam^2) + sum_k g_k (2 lam^2 s^2
-    - q u_k^2)]``, ``R3 = (2 pi/lam) sum wR [mu q tau lam^2 + sum_k g_k q u_k lam s_k]`` with
-    ``g_k = c2 E (1 - I4_k^{-1/2})``, ``I4_k = q u_k^2 + lam^2 s^2``. The neo-Hookean sums over q reduce
-    to the closed forms ``sum wm q`` and five mat-vecs of 1/q, 1/q^2, 1/q^3; the fibre terms live on the
-    fibre-layer points only (c2 = 0 in the wall).
+    ``e = c lam^-1 S`` with ``S = (S1, S2/pi, S3/(2 pi))`` the integrals times lambda. The neo-Hookean
+    (matrix) part is softjax.tube.model._matrix_integrals summed over both layers: with the faces'
+    ``s_k = r^2`` (s0 = ri^2, s1 = s0 + Dw/lam, so = s1 + Df/lam), ``a = ri^2 - Ri^2/lam``,
+    ``A = mw ln(s1/s0) + mf ln(so/s1)`` (log1p), ``G = mw (1/s0 - 1/s1) + mf (1/s1 - 1/so)`` and
+    ``Q = int 2 W1 R s dR = (mw Dw (s0 + s1) + mf Df (s1 + so))/4``::
+
+        S1 = ML - A/2 + a G/2 + tau^2 lam^2 MD/2
+        S2 = (lam^2 - 1/lam) MD + a (A/2 - ML) - tau^2 lam^2 Q
+        S3 = tau lam^2 Q
+
+    differentiated by hand. The fibre terms by Gauss-Legendre on the fibre-layer points (one row per
+    point and family): ``S1 += sum wR g_k u_k^2``, ``S2 += sum wR g_k (2 lam^2 s^2 - q u_k^2)``,
+    ``S3 += sum wR g_k q u_k lam s_k`` with ``q = r^2``, ``u = cos(a)/R + tau lambda sin(a_k)``,
+    ``g_k = c2 E (1 - I4_k^{-1/2})``, ``I4_k = q u_k^2 + lam^2 s^2``, and one mat-mul of their values
+    and derivatives with the weights.
     """
     lam, y1, y2 = y[0], y[1], y[2]
-    Ri, mu = tc.Ri, tc.mu
+    Ri = tc.Ri
+    mw, mf, MD, ML = tc.mw, tc.mf, tc.MD, tc.ML
     ri, tau = y1 * Ri, y2 / Ri
     il = 1.0 / lam
     il2 = il * il
@@ -157,31 +173,39 @@ def tube_eval(tc: TubeConsts, y, p, ca, sa, cols=(0, 1, 2), ncol=3):
     tl = tau * lam
     T2L2 = tl * tl
     ri2 = ri * ri
-    # ---- neo-Hookean part (all points): closed forms in ri, lam plus mat-vecs of 1/q^k
-    iq = 1.0 / (ri2 + tc.dR2 * il)            # (nq, n)
-    iq2 = iq * iq
-    Q = np.empty((3,) + iq.shape, iq.dtype)
-    Q[0], Q[1] = iq, iq2
-    np.multiply(iq2, iq, out=Q[2])
-    K = tc.wk @ Q                              # (3, 2, n): [wm R^2, wm R^2 (R^2 - Ri^2)] @ 1/q^k
-    K1, K2, K3, K2d, K3d = K[0, 0], K[1, 0], K[2, 0], K[1, 1], K[2, 1]
-    Q0 = tc.Wm * ri2 + tc.Wmd * il
-    Qa = tc.Wma * ri2 + tc.Wmad * il
-    dQ0l = -tc.Wmd * il2
-    dQal = -tc.Wmad * il2
-    S1 = tc.Wma + tc.Wm * T2L2 - il2 * K2
-    S2 = 2.0 * tc.Wm * L2 - il2 * K1 - Qa - T2L2 * Q0
-    S3 = tau * L2 * Q0
-    S1l = 2.0 * tc.Wm * tau * tl + 2.0 * il2 * il * K2 - 2.0 * il2 * il2 * K3d
-    S1r = 4.0 * ri * il2 * K3
-    S1t = 2.0 * tc.Wm * tau * L2
-    S2l = 4.0 * tc.Wm * lam + 2.0 * il2 * il * K1 - il2 * il2 * K2d - dQal - 2.0 * tau * tl * Q0 - T2L2 * dQ0l
-    S2r = 2.0 * ri * (il2 * K2 - tc.Wma - T2L2 * tc.Wm)
-    S2t = -2.0 * tau * L2 * Q0
-    S3l = tau * (2.0 * lam * Q0 + L2 * dQ0l)
-    S3r = 2.0 * tc.Wm * tau * L2 * ri
-    S3t = L2 * Q0
-    # ---- fibre part (fibre-layer points x families, one row each; c2 = 0 in the wall)
+    # ---- neo-Hookean part of both layers: closed form in the faces' s = r^2 (tube_eval's Notes)
+    dw, df = tc.Dw * il, tc.Df * il           # s1 - s0, so - s1
+    s1 = ri2 + dw
+    so = s1 + df
+    i0, i1, i2 = 1.0 / ri2, 1.0 / s1, 1.0 / so  # 1/s at Ri, Rm, Ro
+    gw, gf = dw * i0 * i1, df * i1 * i2       # 1/s0 - 1/s1, 1/s1 - 1/so
+    A = mw * np.log1p(dw * i0) + mf * np.log1p(df * i1)
+    Gm = mw * gw + mf * gf
+    Q = 0.25 * (tc.mw * tc.Dw * (ri2 + s1) + tc.mf * tc.Df * (s1 + so))
+    a = ri2 - Ri * Ri * il
+    al = Ri * Ri * il2                        # da/dlam (da/dri = 2 ri)
+    s1l = -dw * il                            # ds1/dlam; ds2/dlam = s1l - df il, ds0/dlam = 0
+    fl = df * il
+    Al = mw * s1l * i1 - mf * (s1l * gf + fl * i2)
+    Gl = mw * s1l * i1 * i1 - mf * (s1l * gf * (i1 + i2) + fl * i2 * i2)
+    Gr = -2.0 * ri * (mw * gw * (i0 + i1) + mf * gf * (i1 + i2))
+    Ql = 0.25 * (tc.mw * tc.Dw * s1l + tc.mf * tc.Df * (2.0 * s1l - fl))
+    hA = 0.5 * A - ML
+    t2 = tau * tau
+    dQ = 2.0 * lam * Q + L2 * Ql              # d(lam^2 Q)/dlam
+    S1 = 0.5 * (a * Gm - A + T2L2 * MD) + ML
+    S1l = 0.5 * (al * Gm + a * Gl - Al) + tau * tl * MD
+    S1r = 2.0 * ri * Gm + 0.5 * a * Gr
+    S1t = tau * L2 * MD
+    S2 = (L2 - il) * MD + a * hA - T2L2 * Q
+    S2l = (2.0 * lam + il2) * MD + al * hA + 0.5 * a * Al - t2 * dQ
+    S2r = ri * (2.0 * hA - a * Gm - T2L2 * MD)
+    S2t = -2.0 * tau * L2 * Q
+    S3 = tau * L2 * Q
+    S3l = tau * dQ
+    S3r = tau * L2 * ri * MD
+    S3t = L2 * Q
+    # ---- fibre part (fibre-layer points x families, one row each)
     qf = ri2 + tc.dR2f * il                   # (nfam nf, n)
     dqfl = -tc.dR2f * il2
     ss = tc.sgn * sa                          # sin(alpha_k), (nfam nf, n)
@@ -221,7 +245,7 @@ def tube_eval(tc: TubeConsts, y, p, ca, sa, cols=(0, 1, 2), ncol=3):
     S1, S1l, S1r, S1t = S1 + G[0], S1l + G[1], S1r + G[2], S1t + G[3]
     S2, S2l, S2r, S2t = S2 + G[4], S2l + G[5], S2r + G[6], S2t + G[7]
     S3, S3l, S3r, S3t = S3 + G[8], S3l + G[9], S3r + G[10], S3t + G[11]
-    c1, c2, c3 = 1.0 / mu, math.pi / (mu * Ri**2), 2.0 * math.pi / (mu * Ri**3)
+    c1, c2, c3 = 1.0 / tc.mu, math.pi / (tc.mu * Ri**2), 2.0 * math.pi / (tc.mu * Ri**3)
     n = lam.shape[0]
     e = np.empty((3, n), np.result_type(lam, tau))
     J = np.empty((3, ncol, n), e.dtype)
@@ -627,7 +651,8 @@ def tube_stable(y, J):
 
 def tube_admissible(tc, params, y, ri_max_ratio=4.0):
     """softjax.tube.model.admissible, batched: finite, lambda_z > 0, 0 < ri < ro, the principal stretches
-    R/(r lam), r/R, lam finite and positive at both faces and the quadrature points, ri <= ratio Ri.
+    R/(r lam), r/R, lam finite and positive at the faces Ri, Rm, Ro and the fibre-layer points (exact
+    for the whole wall: r^2 is affine in R^2), ri <= ratio Ri.
 
     Parameters
     ----------
@@ -643,13 +668,11 @@ def tube_admissible(tc, params, y, ri_max_ratio=4.0):
     """
     lam, ri, tau = y[0], y[1] * tc.Ri, y[2] / tc.Ri
     Ri = tc.Ri
-    Ro = Ri + float(params.wall) + float(params.fibre_layer)
-    Rq = np.sqrt(tc.dR2[:, 0] + Ri**2)
-    R = np.concatenate([[Ri], Rq, [Ro]])[:, None]
+    R = tc.Radm                                # Ri, Rm, Ro, fibre points
     with np.errstate(invalid="ignore", divide="ignore"):
         r = np.sqrt(ri * ri + (R * R - Ri * Ri) / lam)
         F = np.stack([R / (r * lam), r / R])
-        ro = r[-1]
+        ro = r[2]
         good = np.all(np.isfinite(F) & (F > 0), (0, 1))
     fin = np.isfinite(lam) & np.isfinite(ri) & np.isfinite(tau) & np.isfinite(ro)
     return fin & (lam > 0) & (ri > 0) & (ro > ri) & good & (ri <= ri_max_ratio * Ri), ro
@@ -895,12 +918,52 @@ def bend_map(bc: BendConsts, alpha_rad, pressures_mpa, stride=8):
 
 
 # ============================================================================ self-check
+def check_tube_eval(params=None, n=64, seed=0):
+    """Max relative differences of :func:`tube_eval` at ``n`` random states (lambda 0.7..1.5, ri/Ri
+    0.8..1.6, tau Ri -0.2..0.2, |alpha| 0..90 deg): residuals vs softjax.tube.model.equations (default
+    QUAD) and vs the all-Gauss (40, 8) rule, Jacobian vs jax.jacfwd of softjax's and vs central
+    differences of tube_eval itself. Returns a dict of the four numbers."""
+    import jax
+    import jax.numpy as jnp
+
+    from softjax import tube
+    from softjax.tube.model import equations
+
+    params = tube.make_params((40.0, -40.0), elastomer="Smooth-Sil 950") if params is None else params
+    rng = np.random.default_rng(seed)
+    y = np.stack([rng.uniform(0.7, 1.5, n), rng.uniform(0.8, 1.6, n), rng.uniform(-0.2, 0.2, n)])
+    alpha = rng.uniform(0.0, 0.5 * math.pi, n)
+    P = rng.uniform(0.0, 0.1, n)
+    tc = tube_consts(params)
+    e, J = tube_eval(tc, y, P, np.cos(alpha), np.sin(alpha))
+
+    def sj(quad):
+        def one(yk, a, pk):
+            prm = params._replace(alpha=jnp.stack([a, -a]))
+            f = lambda z: equations(jnp.concatenate([z, pk[None]]), prm, quad)  # noqa: E731
+            return f(yk), jax.jacfwd(f)(yk)
+        return jax.jit(jax.vmap(one))(jnp.asarray(y.T), jnp.asarray(alpha), jnp.asarray(P))
+
+    (e0, J0), (e1, _) = sj(tube.QUAD), sj((40, 8))
+    e0, J0, e1 = np.asarray(e0).T, np.moveaxis(np.asarray(J0), 0, -1), np.asarray(e1).T
+    h = 1e-6
+    Jfd = np.stack([(tube_eval(tc, y + h * np.eye(3)[:, j:j + 1], P, np.cos(alpha), np.sin(alpha))[0]
+                     - tube_eval(tc, y - h * np.eye(3)[:, j:j + 1], P, np.cos(alpha), np.sin(alpha))[0])
+                    / (2 * h) for j in range(3)], 1)
+    rel = lambda a, b: float(np.max(np.abs(a - b) / np.maximum(np.abs(b), 1e-3)))  # noqa: E731
+    return {"e vs softjax": rel(e, e0), "e vs Gauss (40, 8)": rel(e, e1), "J vs softjax jacfwd": rel(J, J0),
+            "J vs central differences": rel(J, Jfd)}
+
+
 def main():
     """Compare the batched baselines with softjax on small grids and print max |difference|."""
     import time
 
     from softjax import bending, maps, tube
 
+    d = check_tube_eval()
+    print("tube_eval at 64 random states, max relative difference: "
+          + ", ".join(f"{k} {v:.1e}" for k, v in d.items()))
     params = tube.make_params((40.0, -40.0), elastomer="Smooth-Sil 950")
     a_deg, p_kpa = np.linspace(0.0, 90.0, 46), np.linspace(0.0, 80.0, 81)
     t0 = time.perf_counter()

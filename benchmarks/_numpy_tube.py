@@ -2,7 +2,10 @@
 of the tube rows of ``benchmarks/run_all.py`` and of the SciPy side of ``benchmarks/design.py``.
 
 Everything that does not depend on the state is built once per tube (:class:`NumpyTube`): Gauss-Legendre
-nodes and weights of both layers, mixture fractions, fibre direction cosines. The residual (the three
+nodes and weights of both layers, mixture fractions, fibre direction cosines. This per-state loop stays
+all-Gauss, 6 + 2 points (softjax's ``tube.Options(quad=(6, 2))``, not its default closed-form wall
+``tube.QUAD = (0, 2)``; the two agree to ~1e-14, docs/physics.md section 2.3); the batched baseline
+benchmarks/_numpy_batched.py implements the default. The residual (the three
 scaled equations of softjax.tube.model, unknowns y = (lambda_z, ri/Ri, tau Ri)) is vectorised over the
 quadrature points and fibre families; the neo-Hookean + linear-fibre stresses are written out by hand.
 :meth:`NumpyTube.jacobian` is its analytic Jacobian (forward-mode chain rule written out by hand, checked
@@ -22,7 +25,7 @@ import numpy as np
 from _common import damped_newton
 from scipy.optimize import root
 
-QUAD = (6, 2)  # softjax.tube.QUAD
+QUAD = (6, 2)  # all Gauss-Legendre (wall, fibre layer): softjax.tube.Options(quad=(6, 2)), not tube.QUAD
 _H = 1e-30  # complex-step size
 _sum = np.add.reduce  # np.sum without its Python-level dispatch (the arrays here are tiny)
 

@@ -6,9 +6,10 @@ Prints, for the tube (the map kernel) and for whatever else is cheap to build:
   stability check (``is_stable``), as XLA's cost analysis counts them per state (a batch of states
   under ``vmap``, divided by the batch), and the jaxpr equation count of one state (nested jaxprs
   counted);
-* a map chunk (``jit(vmap(tube.ramp))`` over 181 fibre angles x 81 pressures with the limit point)
-  and one eager ``tube.state`` program: jaxpr equations (nested), time to trace + lower, time to
-  compile (a real compilation: the persistent cache is off here).
+* a map chunk (``jit(vmap(tube.ramp))`` over 181 fibre angles x 81 pressures with the limit point),
+  one eager ``tube.state`` program and the design program of the main job (``designs/index_finger.toml``,
+  4 starts): jaxpr equations (nested), time to trace + lower, time to compile (a real compilation: the
+  persistent cache is off here).
 
     python benchmarks/kernels.py
 """
@@ -87,6 +88,27 @@ def main():
         lowered.compile()
         t2 = time.perf_counter()
         print(f"  {name:34s} {eq:6d} jaxpr equations; trace + lower {t1 - t0:.2f} s, compile {t2 - t1:.2f} s")
+
+    # the design program of the main job (index finger, 4 starts): residuals, Jacobian and evaluation
+    import numpy as np
+
+    from softjax.design.designfile import load
+    from softjax.design.optimise import DesignProgram
+    from softjax.design.segments import ElastomerModels
+
+    df = load(Path(__file__).resolve().parents[1] / "designs" / "index_finger.toml")
+    pb = df.problem(ElastomerModels(df.actuator.materials), "default", None, None)
+    fn = DesignProgram(pb).program.fn
+    X = np.tile(np.asarray(pb.x0_source()), (4, 1))
+    args = (X, np.zeros((4, len(pb.actuator.kinds))), np.asarray(False), np.asarray(False), pb.values())
+    eq = count_eqns(jax.make_jaxpr(fn)(*args).jaxpr)
+    t0 = time.perf_counter()
+    lowered = jax.jit(fn).lower(*args)
+    t1 = time.perf_counter()
+    lowered.compile()
+    t2 = time.perf_counter()
+    print(f"  {'design program (index finger, 4 starts)':34s} {eq:6d} jaxpr equations; trace + lower "
+          f"{t1 - t0:.2f} s, compile {t2 - t1:.2f} s")
 
 
 if __name__ == "__main__":

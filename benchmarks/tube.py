@@ -52,7 +52,7 @@ OPTS = tube.Options(check_limit=False)
 
 
 # ------------------------------------------------------------ the pre-issue-13 baseline (reference)
-def old_numpy_equations(y, p, P, quad=QUAD):
+def old_numpy_equations(y, p, P, quad=(6, 2)):  # all Gauss (softjax.tube.QUAD = (0, 2) is closed form)
     """The previous baseline's residual: quadrature rebuilt on every call, loops over layers."""
     lam, ri, tau = y[0], y[1] * p.Ri, y[2] / p.Ri
     Ri, Rm = p.Ri, p.Ri + p.wall

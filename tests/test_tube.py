@@ -174,7 +174,79 @@ def test_quadrature_default_matches_high_order_reference():
         x, y = np.asarray(getattr(a, f)), np.asarray(getattr(b, f))
         worst = max(worst, np.max(np.abs(x - y) / np.maximum(np.abs(y), 1e-3)))
     print(f"quadrature {tube.QUAD} vs (40, 8): max relative difference", worst)
-    assert worst < 1e-10
+    assert worst < 1e-12
+
+
+# ------------------------------------------------------- closed-form wall vs high-order Gauss ----
+
+# (lam, ri mm, tau rad/mm): extension and contraction, ri > Ri and ri < Ri, twist of both signs and none
+_STATES = np.array([(1.1, 7.3, -0.02), (0.8, 9.0, 0.05), (1.3, 6.0, 0.01), (0.9, 6.6, 0.0),
+                    (1.02, 6.36, 1e-4), (1.0, 6.35, 0.0)])
+_CASES = {"two families, Dragon Skin": P2, "one family": ONE,
+          "+-55, Smooth-Sil": tube.make_params((55.0, -55.0), elastomer="Smooth-Sil 950"),
+          "+-10, Smooth-Sil": tube.make_params((10.0, -10.0), elastomer="Smooth-Sil 950")}
+_GAUSS_REF = (40, 8)
+
+
+@functools.cache
+def _wall(quad, jac):
+    """jit(vmap) over states of (radial, R2, R3) (3,), or with ``jac`` of its Jacobian (3, 3) by
+    jax.jacfwd in (lam, ri, tau)."""
+    def f(lam, ri, tau, p):
+        return jnp.stack(wall_integrals(lam, ri, tau, p, quad))
+
+    if jac:
+        g = jax.jacfwd(f, argnums=(0, 1, 2))
+        return jax.jit(jax.vmap(lambda lam, ri, tau, p: jnp.stack(g(lam, ri, tau, p), -1), (0, 0, 0, None)))
+    return jax.jit(jax.vmap(f, (0, 0, 0, None)))
+
+
+def _natural(p):
+    return np.array([p.mu, p.mu * p.Ri**2, p.mu * p.Ri**3])  # MPa, N, N mm
+
+
+@pytest.mark.parametrize("name", list(_CASES))
+def test_closed_form_wall_equals_high_order_gauss(name):
+    # the default (matrix terms in closed form, fibre terms by 2 Gauss points on the fibre layer) is
+    # the same integral as an all-Gauss (40, 8) rule, to rounding, in every component
+    p = _CASES[name]
+    x = [jnp.asarray(_STATES[:, i]) for i in range(3)]
+    a = np.asarray(_wall(tube.QUAD, False)(*x, p))
+    b = np.asarray(_wall(_GAUSS_REF, False)(*x, p))
+    scale = _natural(p)
+    # the last state is the undeformed one: no stress at all, both vanish to rounding
+    rel = np.abs(a[:-1] - b[:-1]) / np.maximum(np.abs(b[:-1]), 1e-3 * scale)
+    print(f"{name}: closed form vs {_GAUSS_REF}: max relative difference {rel.max():.1e}")
+    assert rel.max() < 1e-12
+    assert np.all(np.abs(b[:-1]).max(0) > 1e-3 * scale)  # non-trivial states
+    assert np.all(np.abs(a[-1]) < 1e-13 * scale) and np.all(np.abs(b[-1]) < 1e-13 * scale)
+
+
+@pytest.mark.parametrize("name", ["two families, Dragon Skin", "one family", "+-55, Smooth-Sil"])
+def test_closed_form_wall_jacobian_equals_high_order_gauss(name):
+    # forward-mode Jacobian d(radial, R2, R3)/d(lam, ri, tau) of the closed form = that of (40, 8)
+    p = _CASES[name]
+    x = [jnp.asarray(_STATES[:, i]) for i in range(3)]
+    a = np.asarray(_wall(tube.QUAD, True)(*x, p))
+    b = np.asarray(_wall(_GAUSS_REF, True)(*x, p))
+    # per entry scale: natural unit of the integral over that of the variable (1, Ri, 1/Ri)
+    scale = _natural(p)[None, :, None] / np.array([1.0, p.Ri, 1.0 / p.Ri])[None, None, :]
+    rel = np.abs(a - b) / np.maximum(np.abs(b), 1e-3 * scale)
+    print(f"{name}: Jacobian closed form vs {_GAUSS_REF}: max relative difference {rel.max():.1e}")
+    assert rel.max() < 1e-11
+    assert np.all(np.isfinite(a))
+
+
+def test_closed_form_equals_gauss_for_a_thin_and_a_thick_fibre_layer():
+    # the log1p forms keep the fibre layer's closed form accurate however thin it is (here 1e-7 mm
+    # and 0.5 mm): (0, 8), closed-form matrix and 8 Gauss points for the fibres (2 do not resolve a
+    # 0.5 mm layer's fibre terms), against the all-Gauss (40, 8)
+    x = [jnp.asarray(_STATES[:4, i]) for i in range(3)]
+    for t in (1e-7, 0.5):
+        p = P2._replace(fibre_layer=t)
+        a = np.asarray(_wall((0, 8), False)(*x, p))
+        b = np.asarray(_wall(_GAUSS_REF, False)(*x, p))
+        np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-15 * _natural(p).max())
 
 
 @functools.cache
@@ -398,9 +470,17 @@ def test_model_contract_names():
         assert hasattr(tube, name), name
     o = tube.Options(mode="blocked_twist")
     assert hash(o) == hash(tube.Options(mode="blocked_twist")) and o != tube.Options()
-    assert tube.Options() == tube.Options("free", (6, 2), tube.Options().solver, 4.0, 48, True)
+    assert tube.Options() == tube.Options("free", (0, 2), tube.Options().solver, 4.0, 48, True)
+    assert tube.QUAD == (0, 2)
     with pytest.raises(ValueError, match=r"opts.mode = 'bent' is not one of"):
         tube.solve(ONE, 0.01, opts=tube.Options(mode="bent"))
+
+
+@pytest.mark.parametrize("quad", [(6,), (6, 2, 1), (-1, 2), (0, 0), (6.0, 2), (True, 2)])
+def test_bad_quad_raises_naming_the_field(quad):
+    msg = r"opts\.quad = .* is outside the allowed range: .*n_wall >= 0 .*n_fibre >= 1"
+    with pytest.raises(ValueError, match=msg):
+        tube.solve(ONE, 0.01, opts=tube.Options(quad=quad))
 
 
 def test_outputs_in_user_units():

@@ -19,7 +19,7 @@ from typing import Any, NamedTuple
 import jax
 import jax.numpy as jnp
 
-from softjax.core.solver import Residual, Solution, SolverOptions, solve, tangent
+from softjax.core.solver import Residual, Solution, SolverOptions, attach, solve, tangent
 
 
 def path(
@@ -187,3 +187,174 @@ def first_maximum(
     load_out = jnp.where(found, load_star, jnp.max(jnp.where(valid, loads, -jnp.inf)))
     s_out = jnp.where(found, s_star, controls[last_valid])
     return LimitPoint(found, s_out, load_out, y_star)
+
+
+class _Search(NamedTuple):
+    """Carry of :func:`march_to_maximum` (one while-loop, one solve per trip)."""
+
+    phase: jax.Array  # 0: march, 1: refine, 2: done
+    k: jax.Array  # next control index of the march
+    y1: jax.Array  # last converged march state, its control, tangent, load and slope
+    s1: jax.Array
+    t1: jax.Array
+    L1: jax.Array
+    g1: jax.Array
+    y2: jax.Array  # the march state before it
+    s2: jax.Array
+    g2: jax.Array
+    L_max: jax.Array  # largest load of the converged march states
+    ya: jax.Array  # the three march samples around the first decrease (interpolation anchors)
+    sa: jax.Array
+    ym: jax.Array
+    sm: jax.Array
+    yb: jax.Array
+    sb: jax.Array
+    a: jax.Array  # the bracket of the maximum, its end slopes and the Illinois side
+    ga: jax.Array
+    b: jax.Array
+    gb: jax.Array
+    side: jax.Array
+    xtol: jax.Array
+    s_best: jax.Array  # the refined state with the smallest |slope|
+    g_best: jax.Array
+    y_best: jax.Array
+    conv_best: jax.Array
+    i: jax.Array  # refinement trips
+    has_dec: jax.Array
+
+
+def march_to_maximum(
+    residual: Residual,
+    y0,
+    args,
+    set_param: Callable[[Any, jax.Array], Any],
+    controls,
+    load_of: Callable[[jax.Array, Any], jax.Array],
+    opts: SolverOptions = SolverOptions(),
+    n_refine: int = 40,
+) -> LimitPoint:
+    """First maximum of ``load_of(y, args)`` along the path ``residual(y, set_param(args, s)) = 0``:
+    the work of :func:`path` followed by :func:`first_maximum`, in one loop with one solve per trip.
+
+    **March**: the controls ``controls`` (m,), rising, one after the other from ``y0``, each solve
+    started from the quadratic predictor of :func:`path` (the tangent from the solve's own Jacobian,
+    :func:`softjax.core.solver.tangent`, and the curvature through the state before), until the load
+    first decreases, a solve fails (the path ends there) or the controls run out. The slope
+    ``g = d load/ds`` of every march state comes from the same tangent (no further solve).
+
+    **Refine**: a decrease between samples ``k-1`` and ``k`` brackets the maximum by
+    ``[s_{k-2}, s_k]`` (the samples around the peak sample, as :func:`first_maximum`), whose end slopes
+    are known from the march; it is refined as the root of g by regula falsi with the Illinois
+    modification (the midpoint whenever the end slopes do not bracket a maximum), each solve started
+    from the piecewise-linear interpolation of the three march samples, until the bracket is
+    ``XTOL`` of its initial width, g = 0, or ``n_refine`` trips.
+
+    The loop carries no derivatives (``args`` enter it through ``stop_gradient``); the returned state
+    is the refined one with the smallest |g|, with the implicit derivatives of the solve attached at
+    its control (:func:`softjax.core.solver.attach`): dP_max/dtheta = dP/dtheta at fixed s* (g = 0
+    there). The loop stops past the maximum instead of marching the whole range, so a trip count of
+    about (samples up to the maximum) + 6-10 replaces m + 8-12 solves, and the program holds one
+    solve and one tangent instead of two of each.
+
+    Parameters
+    ----------
+    residual : Residual
+        ``residual(y, args) -> r`` (n,), the displacement-controlled equations (the load is an unknown
+        or a function of the unknowns).
+    y0 : array (n,)
+        The state at ``controls[0]``.
+    args : pytree
+        The residual's arguments; ``set_param(args, s)`` sets the control ``s``.
+    controls : array (m,)
+        The path's samples (rising).
+    load_of : callable
+        ``load_of(y, args) -> ()`` the load of a state (linear or not: its slope is a JVP along the
+        tangent).
+    opts : SolverOptions
+        Newton options of every solve.
+    n_refine : int
+        Most refinement trips (static).
+
+    Returns
+    -------
+    LimitPoint
+        found: a maximum inside the sampled range with a converged refined state; control: s* (else
+        the last converged sample's control); load: the maximum (else the largest converged sampled
+        load); y: the state there in the solver's unknowns (else the last converged sample's).
+        Jittable and vmappable.
+    """
+    controls = jax.lax.stop_gradient(jnp.asarray(controls, float))
+    y0 = jax.lax.stop_gradient(jnp.asarray(y0, float))
+    args_ng = jax.lax.stop_gradient(args)
+    m = controls.shape[0]
+    at = lambda s_: set_param(args_ng, s_)  # noqa: E731
+    z = jnp.zeros((), float)
+    zy = jnp.zeros_like(y0)
+    i0 = jnp.asarray(0, jnp.int32)
+
+    def body(c: _Search) -> _Search:
+        march = c.phase == 0
+        # the march's control and quadratic predictor (as path)
+        s_m = controls[jnp.minimum(c.k, m - 1)]
+        h, d = s_m - c.s1, c.s2 - c.s1
+        quad = (c.k >= 2) & (d != 0)
+        cc = (c.y2 - c.y1 - c.t1 * d) / jnp.where(quad, d * d, 1.0)
+        extrap = c.y1 + c.t1 * h + jnp.where(quad, cc * h * h, 0.0)
+        guess_m = jnp.where((c.k >= 1) & jnp.all(jnp.isfinite(extrap)), extrap, c.y1)
+        # the refinement's control: regula falsi (Illinois) or the midpoint, and its interpolated guess
+        rf = (c.a * c.gb - c.b * c.ga) / jnp.where(c.gb != c.ga, c.gb - c.ga, 1.0)
+        use_rf = (c.ga > 0) & (c.gb < 0) & (rf > c.a) & (rf < c.b)
+        s_r = jnp.where(use_rf, rf, 0.5 * (c.a + c.b))
+        lin = lambda s, sl, yl, sh, yh: yl + (yh - yl) * ((s - sl) / jnp.where(sh > sl, sh - sl, 1.0))  # noqa: E731
+        guess_r = jnp.where(s_r <= c.sm, lin(s_r, c.sa, c.ya, c.sm, c.ym), lin(s_r, c.sm, c.ym, c.sb, c.yb))
+        s = jnp.where(march, s_m, s_r)
+        sol = solve(residual, jnp.where(march, guess_m, guess_r), at(s), opts)
+        t = tangent(residual, sol, at, s)
+        load, g = jax.jvp(lambda y: load_of(y, args_ng), (sol.y,), (t,))
+        g = jnp.where(jnp.isfinite(g), g, 0.0)
+        ok = sol.converged & jnp.all(jnp.isfinite(t))
+
+        # ---- march: shift the samples, or open the bracket at the first decrease, or stop
+        dec = ok & (c.k >= 1) & (load < c.L1)
+        first = c.k < 2  # the decrease follows the first sample: the bracket starts there
+        a0, ga0, ya0 = (jnp.where(first, c.s1, c.s2), jnp.where(first, c.g1, c.g2),
+                        jnp.where(first, c.y1, c.y2))
+        end_a = jnp.abs(ga0) <= jnp.abs(g)
+        step = ok & ~dec
+        ph_m = jnp.where(dec, jnp.where(g == 0.0, 2, 1), jnp.where(step & (c.k + 1 < m), 0, 2))
+        ph_m = ph_m.astype(jnp.int32)
+        mc = _Search(
+            ph_m, c.k + 1,
+            jnp.where(step, sol.y, c.y1), jnp.where(step, s, c.s1), jnp.where(step, t, c.t1),
+            jnp.where(step, load, c.L1), jnp.where(step, g, c.g1),
+            jnp.where(step, c.y1, c.y2), jnp.where(step, c.s1, c.s2), jnp.where(step, c.g1, c.g2),
+            jnp.where(ok, jnp.maximum(c.L_max, load), c.L_max),
+            ya0, a0, c.y1, c.s1, sol.y, s,
+            a0, ga0, s, g, i0, XTOL * (s - a0),
+            jnp.where(end_a, a0, s), jnp.minimum(jnp.abs(ga0), jnp.abs(g)), jnp.where(end_a, ya0, sol.y),
+            dec, i0, dec)
+
+        # ---- refine: shrink the bracket (Illinois: an end kept twice in a row has its slope halved)
+        rising = g > 0
+        a_n, b_n = jnp.where(rising, s, c.a), jnp.where(rising, c.b, s)
+        ga_n = jnp.where(rising, g, jnp.where(c.side < 0, 0.5 * c.ga, c.ga))
+        gb_n = jnp.where(rising, jnp.where(c.side > 0, 0.5 * c.gb, c.gb), g)
+        better = jnp.abs(g) < c.g_best
+        done = (b_n - a_n <= c.xtol) | (g == 0.0) | (c.i + 1 >= n_refine)
+        rc = c._replace(
+            phase=jnp.where(done, 2, 1).astype(jnp.int32), a=a_n, ga=ga_n, b=b_n, gb=gb_n,
+            side=jnp.where(rising, 1, -1).astype(jnp.int32),
+            s_best=jnp.where(better, s, c.s_best), g_best=jnp.minimum(jnp.abs(g), c.g_best),
+            y_best=jnp.where(better, sol.y, c.y_best),
+            conv_best=jnp.where(better, sol.converged, c.conv_best),
+            i=c.i + 1)
+        return jax.tree_util.tree_map(lambda u, v: jnp.where(march, u, v), mc, rc)
+
+    init = _Search(i0, i0, y0, controls[0], zy, z - jnp.inf, z, y0, controls[0], z, z - jnp.inf,
+                   y0, controls[0], y0, controls[0], y0, controls[0], controls[0], z, controls[0], z, i0, z,
+                   controls[0], z + jnp.inf, y0, jnp.asarray(False), i0, jnp.asarray(False))
+    c = jax.lax.while_loop(lambda c: c.phase < 2, body, init)
+    found = c.has_dec & c.conv_best
+    y_star = attach(residual, c.y_best, set_param(args, c.s_best))
+    return LimitPoint(found, jnp.where(found, c.s_best, c.s1),
+                      jnp.where(found, load_of(y_star, args), c.L_max), jnp.where(found, y_star, c.y1))

@@ -50,10 +50,12 @@ class DesignProgram:
 
     ``jax.vmap`` over the rows of ``jax.jacfwd`` of :func:`softjax.design.problem.point` (exact
     derivatives through the implicit equilibrium solves, forward mode), with the problem's numbers
-    (targets, weights, materials: ``Problem.values()``) as traced arguments: every problem of the same
-    ``Problem.structure()`` (a design file run again, new targets or materials of the same layout)
-    reuses it, and it is traced once per softjax version (kept on disk, :class:`softjax.core.cache.Program`).
-    The optimisers, the evaluation of the optimum and of its fabrication-rounded recipe all call it.
+    (targets, weights: ``Problem.values()``) and two switches as traced arguments: ``use_given``
+    (every initial length given, no projection) and ``whole`` (whole fibre counts, the
+    fabrication-rounded recipe's). Every problem of the same ``Problem.structure()`` (a design file
+    run again, new targets of the same layout), the optimisers, the evaluation of the optimum and of
+    its rounded recipe all run this one executable; it is traced once per softjax version (kept on
+    disk, :class:`softjax.core.cache.Program`).
 
     Batches smaller than the largest one compiled so far are padded to it (rows are independent), so
     evaluating one design after optimising S starts runs the same executable.
@@ -64,47 +66,55 @@ class DesignProgram:
         The design problem whose static parts the program closes over (its structure).
     """
 
-    def __init__(self, problem, whole: bool = False):
+    def __init__(self, problem):
         from softjax.core.cache import Program
         from softjax.design.problem import point
+        from softjax.design.segments import response_table
 
         tmpl = problem
 
-        def one(x, l0_given, use_given, values):
-            r, ev = point(tmpl.with_values(values, whole), x, l0_given, use_given)
-            return r, (r, ev)
+        def batch(X, L0, G, W, values):
+            pb = tmpl.with_values(values, W)
+            # every segment state of every start and configuration in one flat batch of solves, with
+            # its derivatives w.r.t. (angle, pressure); the rest of the design (chain, projection,
+            # residuals) is differentiated per start by jacfwd through the linearised responses
+            alpha, _, P = jax.vmap(pb.split)(X)
+            table = response_table(pb.models, pb.actuator, alpha, P)
 
-        def batch(X, L0, G, values):
-            jac = jax.vmap(jax.jacfwd(one, has_aux=True), in_axes=(0, 0, None, None))
-            J, (r, ev) = jac(X, L0, G, values)
+            def one(x, l0_given, row):
+                r, ev = point(pb, x, l0_given, G, row)
+                return r, (r, ev)
+
+            J, (r, ev) = jax.vmap(jax.jacfwd(one, has_aux=True))(X, L0, table)
             return J, r, ev
 
         self.n_seg = len(problem.actuator.kinds)
-        self.program = Program(batch, ("design", problem.structure(), bool(whole)), "design")
+        self.program = Program(batch, ("design", problem.structure()), "design")
         self.rows = 0
 
-    def __call__(self, values, X, l0_given=None):
+    def __call__(self, values, X, l0_given=None, whole=False):
         """``values`` (``Problem.values()``), ``X`` (S, n) bounded designs -> (J (S, m, n) = dr/dx,
         r (S, m), Evaluation with leading axis S). ``l0_given`` (S, n_seg) mm: evaluate the designs
-        with every initial length given (no projection; :func:`softjax.design.problem.evaluate_design`)."""
+        with every initial length given (no projection; :func:`softjax.design.problem.evaluate_design`).
+        ``whole``: with whole fibre counts ``round(fibre_density sin|alpha|)`` (the rounded recipe)."""
         X = np.atleast_2d(np.asarray(X, float))
         S = X.shape[0]
         rows = max(S, self.rows)
         L0 = np.zeros((S, self.n_seg)) if l0_given is None else np.atleast_2d(np.asarray(l0_given, float))
         G = np.asarray(l0_given is not None)  # one switch for the batch
+        W = np.asarray(bool(whole))
         if rows > S:  # pad to the compiled batch: the same executable, the extra rows discarded
             pad = lambda a: np.concatenate([a, np.repeat(a[:1], rows - S, axis=0)])
             X, L0 = pad(X), pad(L0)
         self.rows = rows
-        out = self.program(X, L0, G, values)
+        out = self.program(X, L0, G, W, values)
         return out if rows == S else jax.tree_util.tree_map(lambda a: a[:S], out)
 
 
-def design_program(problem, whole: bool = False) -> DesignProgram:
-    """The :class:`DesignProgram` of ``problem``'s structure (``Problem.structure()``; ``whole``: with
-    whole fibre counts, the rounded recipe's), built once per structure (:func:`softjax.core.cache.memo`)
-    and shared by every problem of that structure."""
-    return memo(("design_program", problem.structure(), bool(whole)), lambda: DesignProgram(problem, whole))
+def design_program(problem) -> DesignProgram:
+    """The :class:`DesignProgram` of ``problem``'s structure (``Problem.structure()``), built once per
+    structure (:func:`softjax.core.cache.memo`) and shared by every problem of that structure."""
+    return memo(("design_program", problem.structure()), lambda: DesignProgram(problem))
 
 
 def _is_design_problem(problem) -> bool:
@@ -156,8 +166,7 @@ class ResidualJacobian:
     def evaluate(self, X, l0_given=None, whole=False):
         """Evaluations (leading axis S) of the bounded designs ``X`` (S, n) by the same compiled
         program (design problems only); ``l0_given``, ``whole`` as in :meth:`DesignProgram.__call__`."""
-        prog = self.design if not whole else design_program(self.problem, True)
-        return prog(self.values, X, l0_given)[2]
+        return self.design(self.values, X, l0_given, whole)[2]
 
     def __call__(self, U):
         """``U`` (S, n) unconstrained points -> (J (S, m, n) = dr/du, r (S, m))."""

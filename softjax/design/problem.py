@@ -40,7 +40,7 @@ import numpy as np
 from softjax.core import units
 from softjax.core.transforms import Var, to_bounded, to_unconstrained
 from softjax.design.chain import link_matrix, measures, twist_matrix
-from softjax.design.segments import Actuator, Response, lines, moduli, responses
+from softjax.design.segments import Actuator, Response, linearised, lines, moduli, responses
 
 PENALTY = 1.0e3
 C1_SOURCE, C2_SOURCE = 100.0, 1000.0
@@ -233,9 +233,9 @@ class Problem(LeastSquaresObjective):
         """Hashable key of everything that shapes this problem's compiled programs: the layout
         (kinds, following line, first link, whether segments have their own moduli), the number of
         configurations, whether twists are matched, the bounds, the objective, the ridge and the
-        models' structure (``models.structure()``; stand-in models without it: the models object).
-        Problems with equal structure share one compiled design program whatever their
-        :meth:`values` (targets, weights, materials)."""
+        models themselves (materials and options: their numbers are compiled in). Problems with equal
+        structure share one compiled design program whatever their :meth:`values` (targets,
+        weights)."""
         m, act = self.models, self.actuator
         # the models enter by value (their numbers are compiled in: traced material parameters trip
         # an XLA CPU (YNNPACK) runtime error in this program, jaxlib 0.10)
@@ -253,7 +253,8 @@ class Problem(LeastSquaresObjective):
 
     def with_values(self, values: dict, whole=None) -> Problem:
         """A copy carrying ``values`` (from :meth:`values`, traced inside a compiled program) and,
-        with ``whole`` (static bool), whole fibre counts (``models.with_whole``).
+        where ``whole`` (a Python or traced boolean scalar) is true, whole fibre counts
+        (``models.with_whole``; stand-in models without it ignore ``whole``).
         Not validated and not hashable: for use inside compiled programs only."""
         import copy
         import dataclasses
@@ -264,7 +265,7 @@ class Problem(LeastSquaresObjective):
         wv = values["weights"]
         object.__setattr__(p, "targets", t)
         object.__setattr__(p, "weights", Weights(wv[0], wv[1], wv[2]))
-        if whole and hasattr(self.models, "with_whole"):
+        if whole is not None and hasattr(self.models, "with_whole"):
             object.__setattr__(p, "models", self.models.with_whole(whole))
         return p
 
@@ -371,12 +372,16 @@ class Evaluation(NamedTuple):
     residuals: jnp.ndarray
 
 
-def _safe_responses(problem: Problem, alpha, P, scale=None):
+def _safe_responses(problem: Problem, alpha, P, scale=None, table=None):
     """Responses (N, n_seg) at the pressures P (N,) with non-ok states replaced by the unloaded one,
     and the per-configuration ok (N,). ``scale`` (n_seg,): relative modulus factors
-    (:func:`softjax.design.segments.responses`; None: the moduli as they are)."""
+    (:func:`softjax.design.segments.responses`; None: the moduli as they are). ``table``: this
+    design's row of a :class:`~softjax.design.segments.ResponseTable` (first derivatives only,
+    :func:`~softjax.design.segments.linearised`) instead of solving here."""
     act, models = problem.actuator, problem.models
-    if scale is None:
+    if table is not None:
+        resp = linearised(table, alpha, P)
+    elif scale is None:
         resp = jax.vmap(lambda p: responses(models, act, alpha, p))(P)  # fields (N, n_seg)
     else:
         resp = jax.vmap(lambda p: responses(models, act, alpha, p, scale))(P)
@@ -427,14 +432,16 @@ def _evaluate_from(problem: Problem, alpha, l0, P, resp, ok_cfg, l0_given=None, 
     return _measure(problem, alpha, l0, P, resp, ok_cfg)
 
 
-def point(problem: Problem, x, l0_given, use_given):
+def point(problem: Problem, x, l0_given, use_given, table=None):
     """Residuals (m,) of the chosen objective and the :class:`Evaluation` of the bounded design ``x``,
     from one set of equilibrium solves: the function the compiled design program differentiates
     (softjax.design.optimise.design_program). ``l0_given`` (n_seg,) mm and the bool ``use_given``:
     where true, the evaluation is that of the design with every initial length given (no projection;
-    :func:`evaluate_design`, the residuals then are its ``"links"`` residuals). Pure JAX."""
+    :func:`evaluate_design`, the residuals then are its ``"links"`` residuals). ``table``: the
+    design's responses solved beforehand (a row of :func:`softjax.design.segments.response_table`;
+    first derivatives only), else they are solved here. Pure JAX."""
     alpha, l0, P = problem.split(x)
-    resp, ok_cfg = _safe_responses(problem, alpha, P)
+    resp, ok_cfg = _safe_responses(problem, alpha, P, table=table)
     ev = _evaluate_from(problem, alpha, l0, P, resp, ok_cfg, l0_given, use_given)
     if problem.objective == "source":
         return _source_from(problem, alpha, l0, P, resp, ok_cfg), ev

@@ -252,6 +252,7 @@ class ElastomerModels:
         self._tube, self._bending = tube, bending
         self.tube_opts = tube.Options() if tube_opts is None else tube_opts
         self.bending_opts = bending.Options() if bending_opts is None else bending_opts
+        self.whole = False  # whole fibre counts besides materials.whole_fibres (see with_whole)
         m = self.materials = materials
         self.Ri = float(m.Ri_mm)
         self.phi_bar = float(units.deg_to_rad(m.phi_bar_deg))
@@ -283,14 +284,16 @@ class ElastomerModels:
         # stable across processes (a key of the traced programs kept on disk, softjax.core.cache.Program)
         return f"ElastomerModels({self.materials!r}, {self.tube_opts!r}, {self.bending_opts!r})"
 
-    def with_whole(self, whole: bool):
-        """A copy whose fibre counts are whole when ``whole`` (static; the fabrication-rounded recipe
-        evaluated by the design program of whole fibres). Used inside compiled programs only; the copy
-        is not hashed."""
+    def with_whole(self, whole):
+        """A copy whose fibre counts are whole where ``whole`` is true: a Python or traced boolean
+        scalar (the design program takes it as an argument, so one compiled program evaluates both the
+        continuous design and its fabrication-rounded recipe). With ``materials.whole_fibres`` the
+        counts are whole whatever ``whole``. Used inside compiled programs; the copy compares and
+        hashes as the original (``whole`` is a value, not configuration)."""
         import copy
 
         m = copy.copy(self)
-        m._whole = bool(whole)
+        m.whole = whole
         return m
 
     def segment_moduli(self, actuator: Actuator):
@@ -311,11 +314,12 @@ class ElastomerModels:
             p = self.tube_params._replace(alpha=jnp.stack([alpha, -alpha]))
         if mu is not None:
             p = p._replace(mu_limited=mu, mu_extensible=mu) if kind == "bending" else p._replace(mu=mu)
-        if self.materials.whole_fibres or getattr(self, "_whole", False):
+        whole = True if self.materials.whole_fibres else self.whole
+        if whole is not False:
             # V_k = n pi r_f^2 / sin|alpha| with the whole count n: density = n / sin|alpha|
             s = jnp.maximum(jnp.abs(jnp.sin(alpha)), 1e-12)
             d = fibre_count(p.density, alpha, True) / s  # p.density: materials.fibre_density
-            p = p._replace(density=d)
+            p = p._replace(density=d if whole is True else jnp.where(whole, d, p.density))
         return p
 
     def limit_pressure(self, kind: str, alpha, mu=None):
@@ -327,20 +331,23 @@ class ElastomerModels:
         p = jax.lax.stop_gradient(self._params(kind, alpha, mu))
         return self._tube.limit_pressure(p, opts=self.tube_opts).load
 
-    def respond(self, kind: str, alpha, pressure, mu=None) -> Response:
+    def respond(self, kind: str, alpha, pressure, mu=None, p_limit=None) -> Response:
         """State of a ``kind`` segment with fibre angle ``alpha`` (rad) at ``pressure`` (MPa).
 
         ``mu``: the segment's modulus, MPa (tube wall, or the bending model's effective modulus;
         None: the actuator's, :meth:`segment_moduli`). ``feasible`` is the model's ``ok``: for a tube
-        segment, converged, stable, admissible and at most its :meth:`limit_pressure`; for a bending
-        segment, ``softjax.bending.solve(...).ok``. Jittable, vmappable; assumes valid input.
+        segment, converged, stable, admissible and at most its :meth:`limit_pressure` (``p_limit``,
+        MPa, when the caller has it already); for a bending segment, ``softjax.bending.solve(...).ok``.
+        Jittable, vmappable; assumes valid input.
         """
         p = self._params(kind, alpha, mu)
         if kind == "bending":
             st = self._bending.solve(p, pressure, opts=self.bending_opts)
             one = jnp.ones_like(st.kappa)
             return Response(one, 0.0 * one, st.kappa, st.ok)
-        st = self._tube.solve(p, pressure, opts=self.tube_opts, p_limit=self.limit_pressure(kind, alpha, mu))
+        if p_limit is None:
+            p_limit = self.limit_pressure(kind, alpha, mu)
+        st = self._tube.solve(p, pressure, opts=self.tube_opts, p_limit=p_limit)
         return Response(st.lambda_z, st.tau, 0.0 * st.lambda_z, st.ok)
 
     def line_length(self, kind: str, alpha, resp: Response, l0, follow: str):
@@ -412,6 +419,98 @@ def responses(models, actuator: Actuator, alpha, pressure, scale=None) -> Respon
         *(jnp.stack([jnp.asarray(o[f], float) for o in out]) for f in range(3)),
         jnp.stack([jnp.asarray(o.feasible) for o in out]),
     )
+
+
+class ResponseTable(NamedTuple):
+    """Every segment's response at every configuration of a batch of designs and its first derivatives
+    (:func:`response_table`): ``value`` a :class:`Response` with fields (S, N, n_seg); ``d_alpha``,
+    ``d_pressure`` (S, N, n_seg, 3): d(lambda_z, tau, kappa)/d(the segment's fibre angle, rad) and
+    /d(the configuration's pressure, MPa)."""
+
+    value: Response
+    d_alpha: jnp.ndarray
+    d_pressure: jnp.ndarray
+
+
+def response_table(models, actuator: Actuator, alpha, P) -> ResponseTable:
+    """The responses of every segment at every configuration of S designs, from one flat batch of solves.
+
+    The states of one segment kind at all S x N x n_kind (design, configuration, segment) points go
+    through one ``vmap`` of :meth:`ElastomerModels.respond`, with their derivatives w.r.t. the angle
+    and the pressure from ``jax.jacfwd`` (implicit differentiation through the solves); a tube
+    segment's limit pressure depends on its angle only, so it is searched once per (design, segment),
+    S x n_kind searches in one ``vmap``, and handed to the solves. Flat batches keep the traced
+    program shallow (one batching level instead of one per nested loop: designs, configurations,
+    segments). Pure JAX.
+
+    Parameters
+    ----------
+    models : ElastomerModels
+        The physics.
+    actuator : Actuator
+        The layout.
+    alpha : array (S, n_seg)
+        Fibre angles, rad.
+    P : array (S, N)
+        Configuration pressures, MPa.
+
+    Returns
+    -------
+    ResponseTable
+        Fields (S, N, n_seg) and derivatives (S, N, n_seg, 3).
+    """
+    kinds = actuator.kinds
+    S, n = alpha.shape
+    N = P.shape[1]
+    mu = moduli(models, actuator)
+    val = jnp.zeros((S, N, n, 3))
+    d_a = jnp.zeros((S, N, n, 3))
+    d_p = jnp.zeros((S, N, n, 3))
+    ok = jnp.zeros((S, N, n), bool)
+    for kind in dict.fromkeys(kinds):
+        idx = np.array([i for i, k in enumerate(kinds) if k == kind])
+        nk = len(idx)
+        a = alpha[:, idx]  # (S, nk)
+        m = None if mu is None else jnp.broadcast_to(jnp.asarray(mu[idx], float), (S, nk))
+        lim = None
+        if kind != "bending":
+            lim = jax.vmap(lambda a_, m_, k=kind: models.limit_pressure(k, a_, m_))(
+                a.ravel(), None if m is None else m.ravel()).reshape(S, nk)
+
+        def fields(a_, p_, m_, l_, k=kind):
+            r = models.respond(k, a_, p_, mu=m_, p_limit=l_)
+            v = jnp.stack([r.lambda_z, r.tau, r.kappa])
+            return v, (v, r.feasible)
+
+        def one(a_, p_, m_, l_):
+            (ja, jp), (v, f) = jax.jacfwd(fields, argnums=(0, 1), has_aux=True)(a_, p_, m_, l_)
+            return v, ja, jp, f
+
+        def grid(x, nk=nk):  # (S, nk) -> (S N nk,): every configuration of every design
+            return None if x is None else jnp.broadcast_to(x[:, None, :], (S, N, nk)).ravel()
+
+        v, ja, jp, f = jax.vmap(one)(grid(a), jnp.broadcast_to(P[:, :, None], (S, N, nk)).ravel(),
+                                     grid(m), grid(lim))
+        val = val.at[:, :, idx].set(v.reshape(S, N, nk, 3))
+        d_a = d_a.at[:, :, idx].set(ja.reshape(S, N, nk, 3))
+        d_p = d_p.at[:, :, idx].set(jp.reshape(S, N, nk, 3))
+        ok = ok.at[:, :, idx].set(f.reshape(S, N, nk))
+    return ResponseTable(Response(val[..., 0], val[..., 1], val[..., 2], ok), d_a, d_p)
+
+
+def linearised(table: ResponseTable, alpha, P) -> Response:
+    """One design's responses (fields (N, n_seg)) from its row of a :class:`ResponseTable`, carrying
+    the first derivatives w.r.t. ``alpha`` (n_seg,) rad and ``P`` (N,) MPa: the tabulated value plus
+    ``d_alpha (alpha - stop_gradient(alpha)) + d_pressure (P - stop_gradient(P))``, which is the value
+    exactly (the increments are zero) and whose forward derivative is the tabulated one. Exact for
+    first derivatives only (the design program's ``jacfwd``); second derivatives need
+    :func:`responses`."""
+    da = alpha - jax.lax.stop_gradient(alpha)
+    dP = P - jax.lax.stop_gradient(P)
+    v = table.value
+    f = [getattr(v, name) + table.d_alpha[..., j] * da[None, :] + table.d_pressure[..., j] * dP[:, None]
+         for j, name in enumerate(("lambda_z", "tau", "kappa"))]
+    return Response(f[0], f[1], f[2], v.feasible)
 
 
 def lines(models, actuator: Actuator, alpha, resp: Response, l0):

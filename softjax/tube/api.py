@@ -19,8 +19,8 @@ validate and raise.
 
 Limit points: soft single-family tubes reach a pressure maximum (twist, fibre unwinding,
 ballooning). :func:`limit_pressure` follows a displacement-like path with ``ri`` prescribed and
-unknowns (lambda_z, tau, P) (P enters R1 linearly), then refines the first maximum with
-:func:`softjax.core.continuation.first_maximum`. The path covers ``ri`` up to
+unknowns (lambda_z, tau, P) (P enters R1 linearly) until P first decreases, and refines that
+maximum, in one loop (:func:`softjax.core.continuation.march_to_maximum`). The path covers ``ri`` up to
 ``Options.ri_max_ratio * Ri``; states beyond that range are not admissible (nothing is known about
 a limit point there).
 """
@@ -35,12 +35,10 @@ import jax.numpy as jnp
 import numpy as np
 
 from softjax.core import defaults, units
-from softjax.core.continuation import LimitPoint, first_maximum, path
+from softjax.core.continuation import LimitPoint, march_to_maximum, path
 from softjax.core.contract import Output, Sweepable, jit_with_options, ok_flag, raise_for
 from softjax.core.solver import SolverOptions
-from softjax.core.solver import attach as _attach
 from softjax.core.solver import solve as _root
-from softjax.core.solver import tangent as _tangent
 from softjax.core.validation import check_fibre_angle, check_number, check_range, check_scalar
 from softjax.materials import get_material
 from softjax.tube.model import (
@@ -74,8 +72,12 @@ class Options(NamedTuple):
         ``"free"``, ``"blocked_extension"`` (lambda_z held at ``constraint``) or ``"blocked_twist"``
         (tau held at ``constraint``), see the module docstring.
     quad : tuple of int
-        Gauss-Legendre points (elastomer wall, fibre layer); (6, 2) agrees with a (40, 8) rule to
-        1e-10 (tested).
+        ``(n_wall, n_fibre)``, how the wall integrals are evaluated (docs/physics.md section 2.3).
+        ``n_wall = 0`` (the default (0, 2)): the neo-Hookean matrix terms of both layers in closed
+        form (exact for a matrix law linear in I1), the fibre terms by ``n_fibre`` Gauss-Legendre
+        points on the fibre layer. ``n_wall > 0``: everything by Gauss-Legendre, ``n_wall`` points on
+        the elastomer wall and ``n_fibre`` on the fibre layer (the reference formulation; the default
+        agrees with (40, 8) to 1e-12, tested). Two integers, n_wall >= 0, n_fibre >= 1.
     solver : softjax.core.solver.SolverOptions
         Newton tolerance and iteration limits of every root solve.
     ri_max_ratio : float
@@ -106,6 +108,11 @@ def _check_opts(opts) -> Options:
         raise TypeError(f"opts must be a softjax.tube.Options, got {type(opts).__name__}")
     if opts.mode not in MODES:
         raise ValueError(f"opts.mode = {opts.mode!r} is not one of {MODES}")
+    q = opts.quad
+    is_int = lambda n: not isinstance(n, bool) and isinstance(n, (int, np.integer))  # noqa: E731
+    if not (isinstance(q, tuple) and len(q) == 2 and all(map(is_int, q)) and q[0] >= 0 and q[1] >= 1):
+        raise ValueError(f"opts.quad = {q!r} is outside the allowed range: a tuple of two integers "
+                         "(n_wall, n_fibre) with n_wall >= 0 (0: closed-form wall) and n_fibre >= 1")
     return opts
 
 
@@ -355,10 +362,11 @@ def ramp(params: TubeParams, pressures, *, opts: Options = Options(), constraint
 def limit_pressure(params: TubeParams, *, opts: Options = Options(), constraint=None) -> LimitPoint:
     """First pressure maximum on the loaded branch, internal units (jittable).
 
-    Path: ``ri`` prescribed from its P = 0 value to ``opts.ri_max_ratio * Ri`` in ``opts.n_steps``
-    steps, unknowns = the mode's free kinematic variables with ``ri`` replaced by P; the first
-    decrease of P is refined as the root of dP/dri (implicit derivative; regula falsi,
-    :func:`softjax.core.continuation.first_maximum`).
+    Path: ``ri`` prescribed from its P = 0 value towards ``opts.ri_max_ratio * Ri`` in ``opts.n_steps``
+    samples, unknowns = the mode's free kinematic variables with ``ri`` replaced by P, marched until P
+    first decreases; that maximum is refined as the root of dP/dri (the slope from the solve's own
+    Jacobian; regula falsi), all in one loop with one solve per trip
+    (:func:`softjax.core.continuation.march_to_maximum`).
 
     Parameters
     ----------
@@ -388,34 +396,12 @@ def limit_pressure(params: TubeParams, *, opts: Options = Options(), constraint=
     unk = np.array(unknowns(mode, "radius"))
     res = residual_function(mode, "radius", opts.quad)
     controls = jnp.linspace(ri0, opts.ri_max_ratio * params.Ri, opts.n_steps)
-    set_ri = lambda a, s: (a[0], a[1].at[1].set(s / a[0].Ri))
-    sols = path(res, base[unk], (params, base), set_ri, controls, opts.solver)
-    loads = sols.y[:, list(unk).index(3)] * params.mu
-
-    def load_of_control(s):
-        y0 = jax.lax.stop_gradient(
-            jnp.stack([jnp.interp(s, controls, sols.y[:, j]) for j in range(len(unk))]))
-        sol = _root(res, y0, set_ri((params, base), s), opts.solver)
-        v = jnp.stack(physical(base.at[1].set(s / params.Ri).at[unk].set(sol.y), params))
-        return v[3], v, sol.converged
-
-    def slope_of_control(s):
-        y0 = jax.lax.stop_gradient(
-            jnp.stack([jnp.interp(s, controls, sols.y[:, j]) for j in range(len(unk))]))
-        at = lambda s_: set_ri((params, base), s_)
-        sol = _root(res, y0, at(s), opts.solver)
-        dy = _tangent(res, sol, at, s)
-        v = jnp.stack(physical(base.at[1].set(s / params.Ri).at[unk].set(sol.y), params))
-        return v[3], dy[i_load] * params.mu, v, sol.converged
-
-    def attach(s, v):
-        y = _attach(res, scaled(*v, params)[unk], set_ri((params, base), s))
-        v = jnp.stack(physical(base.at[1].set(s / params.Ri).at[unk].set(y), params))
-        return v[3], v
-
+    set_ri = lambda a, s: (a[0], a[1].at[1].set(s / a[0].Ri))  # noqa: E731
     i_load = list(unk).index(3)
-    return first_maximum(load_of_control, controls, loads, sols.converged, attach=attach, y_like=base,
-                         slope_of_control=slope_of_control)
+    lp = march_to_maximum(res, base[unk], (params, base), set_ri, controls,
+                          lambda y, a: y[i_load] * a[0].mu, opts.solver)
+    v = jnp.stack(physical(base.at[1].set(lp.control / params.Ri).at[unk].set(lp.y), params))
+    return LimitPoint(lp.found, lp.control, lp.load, v)
 
 
 class TouchState(NamedTuple):

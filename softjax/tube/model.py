@@ -11,12 +11,19 @@ Inner layer: neo-Hookean ``mu``; outer layer: ``W = c1 mu/2 (I1 - 3) + c2 sum_k 
 (:func:`composite_energy`) with the mixture fractions of :func:`volume_fractions`. Stresses come from
 ``jax.grad`` of the law w.r.t. its invariants (:func:`invariants`, everything in r^2) and the structure
 of this F (:func:`_layer_integrals`, the compact kernel; no generic 3 x 3 F). Equilibrium (integrals
-over the deformed wall, evaluated with Gauss-Legendre in the reference ``R`` per layer,
-``dr = R dR / (r lambda_z)``)::
+over the deformed wall, written in the reference ``R`` per layer, ``dr = R dR / (r lambda_z)``)::
 
     R1 = int (s'_tt - s'_rr)/r dr - P            (radial, A.14; MPa)
     R2 = pi int (2 s'_zz - s'_rr - s'_tt) r dr    (reduced axial load, closed ends, A.19; N)
     R3 = 2 pi int s'_tz r^2 dr                    (end torque, A.16; N mm)
+
+``quad = (n_wall, n_fibre)`` picks how they are evaluated. The default ``(0, 2)`` (:data:`QUAD`):
+the matrix terms 2 W_1 B of both layers (the whole elastomer wall, and the c1 mu/2 (I1 - 3) part
+of the fibre layer) in closed form (:func:`_matrix_integrals`: W_1 is constant for a matrix law
+linear in I1, and the integrands are then rational in R^2), and only the fibre terms (W_4) by
+``n_fibre`` Gauss-Legendre points on the fibre layer. ``n_wall > 0``: everything by Gauss-Legendre,
+``n_wall`` points on the elastomer wall and ``n_fibre`` on the fibre layer (the general reference
+formulation, valid for any law; the tests use (40, 8)).
 
 Energy form (independent check, :func:`potential_energy`): with
 ``Pi = 2 pi int W R dR - P pi ri^2 lambda_z`` per unit reference length, exactly (any state)::
@@ -51,7 +58,9 @@ from softjax.materials import LinearFibre, NeoHookean, linear_fibre, neo_hookean
 from softjax.materials.kinematics import hoop_axial_direction
 from softjax.materials.quantity import energy_of_F, invariant_derivatives
 
-QUAD = (6, 2)  # Gauss-Legendre points (elastomer wall, fibre layer); 1e-14 of a (40, 8) rule (tested)
+QUAD = (0, 2)  # (elastomer wall, fibre layer): 0 = matrix terms in closed form, 2 Gauss points for the
+#                fibre terms; (n_wall > 0, n_fibre) = all Gauss-Legendre (the (40, 8) reference, tested)
+ENERGY_WALL_POINTS = 12  # Gauss points on the wall of the energy form (potential_energy) when n_wall = 0
 MODES = ("free", "blocked_extension", "blocked_twist")
 # which of v = (lambda_z, ri, tau, P) are unknown under pressure control, and which equations hold
 _KIN = {"free": (0, 1, 2), "blocked_extension": (1, 2), "blocked_twist": (0, 1)}
@@ -133,15 +142,29 @@ def volume_fractions(params: TubeParams):
     return VL / total, Vk / total
 
 
+def _gauss(n: int, a, b):
+    """:func:`softjax.core.quadrature.gauss_legendre` on [a, b]; n = 0: no points (empty arrays)."""
+    if n == 0:
+        return jnp.zeros((0,)), jnp.zeros((0,))
+    return gauss_legendre(n, a, b)
+
+
+def gauss_quad(quad=QUAD):
+    """The all-Gauss rule standing in for ``quad`` where every layer needs points (the energy form):
+    ``quad`` itself when n_wall > 0, else (:data:`ENERGY_WALL_POINTS`, n_fibre)."""
+    return quad if quad[0] > 0 else (ENERGY_WALL_POINTS, quad[1])
+
+
 def quadrature(params: TubeParams, quad=QUAD):
     """Reference nodes R (nq,), weights w (nq,), c1 (nq,), c2 (nq,) for both layers.
 
     Gauss-Legendre (:func:`softjax.core.quadrature.gauss_legendre`) with ``quad = (n_wall, n_fibre)``
-    points on [Ri, Rm] (elastomer, c1 = 1, c2 = 0) and [Rm, Ro] (fibre layer), nq = n_wall + n_fibre.
+    points on [Ri, Rm] (elastomer, c1 = 1, c2 = 0) and [Rm, Ro] (fibre layer), nq = n_wall + n_fibre
+    (n_wall = 0, the closed-form wall: the fibre-layer points only).
     """
     Ri, Rm, Ro = radii(params)
     c1, c2 = volume_fractions(params)
-    out = [gauss_legendre(n, a, b) for (a, b, n) in ((Ri, Rm, quad[0]), (Rm, Ro, quad[1]))]
+    out = [_gauss(n, a, b) for (a, b, n) in ((Ri, Rm, quad[0]), (Rm, Ro, quad[1]))]
     R = jnp.concatenate([out[0][0], out[1][0]])
     w = jnp.concatenate([out[0][1], out[1][1]])
     n0, n1 = quad
@@ -169,13 +192,14 @@ def layers(params: TubeParams, quad=QUAD):
     """The wall's two layers as (R (nq,), w (nq,), LayerParams, alpha (n_fam,)) per layer.
 
     Gauss-Legendre (:func:`softjax.core.quadrature.gauss_legendre`) with ``quad = (n_wall, n_fibre)``
-    points on [Ri, Rm] (elastomer: c1 = 1, c2 = 0, no fibres, ``alpha`` of shape (0,)) and [Rm, Ro]
-    (fibre layer: the mixture fractions of :func:`volume_fractions`, every fibre family).
+    points on [Ri, Rm] (elastomer: c1 = 1, c2 = 0, no fibres, ``alpha`` of shape (0,); no points
+    when n_wall = 0) and [Rm, Ro] (fibre layer: the mixture fractions of :func:`volume_fractions`,
+    every fibre family).
     """
     Ri, Rm, Ro = radii(params)
     c1, c2 = volume_fractions(params)
-    R0, w0 = gauss_legendre(quad[0], Ri, Rm)
-    R1, w1 = gauss_legendre(quad[1], Rm, Ro)
+    R0, w0 = _gauss(quad[0], Ri, Rm)
+    R1, w1 = _gauss(quad[1], Rm, Ro)
     alpha = jnp.asarray(params.alpha, float)
     return ((R0, w0, _layer(params, 1.0, 0.0), alpha[:0]), (R1, w1, _layer(params, c1, c2), alpha))
 
@@ -202,8 +226,11 @@ def invariants(R, lam, ri, tau, Ri, ca, sa):
     return rr, Brr, Btt, Brr + Btt + lam * lam, I4, q
 
 
-def _layer_integrals(R, w, layer: LayerParams, alpha, lam, ri, tau, Ri):
+def _layer_integrals(R, w, layer: LayerParams, alpha, lam, ri, tau, Ri, matrix=True):
     """One layer's share of (radial MPa, axial N, torque N mm), Gauss-Legendre in the reference R.
+
+    ``matrix`` (static): with False only the fibre (W_4) terms are integrated, the 2 W_1 B terms
+    being left to the closed form :func:`_matrix_integrals`.
 
     sigma' = 2 W_1 B + sum_k 2 W_4k s_k (x) s_k (A.12) with (W_1, W_4) = grad of the layer's law
     :func:`composite_energy` w.r.t. its invariants (:func:`softjax.materials.quantity.
@@ -233,20 +260,81 @@ def _layer_integrals(R, w, layer: LayerParams, alpha, lam, ri, tau, Ri):
         f_zz = sum(2.0 * W4[j] * lam2 * sa[j] * sa[j] for j in range(nf))
         f_tz = sum(2.0 * W4[j] * q[j] * lam * sa[j] for j in range(nf))
         wR = w[k] * R[k] / lam
-        radial = radial + wR / rr * (2.0 * W1 * (Btt - Brr) + f_tt)
-        axial = axial + wR * (2.0 * W1 * (2.0 * lam2 - Brr - Btt) + 2.0 * f_zz - f_tt)
-        torque = torque + wR * rr * (2.0 * W1 * tau * lam2 + f_tz)
+        if matrix:
+            radial = radial + wR / rr * (2.0 * W1 * (Btt - Brr) + f_tt)
+            axial = axial + wR * (2.0 * W1 * (2.0 * lam2 - Brr - Btt) + 2.0 * f_zz - f_tt)
+            torque = torque + wR * rr * (2.0 * W1 * tau * lam2 + f_tz)
+        else:
+            radial = radial + wR / rr * f_tt
+            axial = axial + wR * (2.0 * f_zz - f_tt)
+            torque = torque + wR * rr * f_tz
+    return jnp.stack([radial, jnp.pi * axial, 2.0 * jnp.pi * torque])
+
+
+def matrix_W1(layer: LayerParams, n_fam: int):
+    """W_1 = dW/dI1 of the layer's law :func:`composite_energy` (:func:`softjax.materials.quantity.
+    invariant_derivatives`) at the reference invariants I1 = 3, I4_k = 1. The closed form
+    :func:`_matrix_integrals` takes it as the constant of the whole layer: exact for a matrix linear
+    in I1 (neo-Hookean, W_1 = c1 mu/2) whose fibre part does not depend on I1 (linear fibres)."""
+    return invariant_derivatives(composite_energy, jnp.asarray(3.0, float), jnp.ones((n_fam,)), layer)[0]
+
+
+def _matrix_integrals(W1, Ra, h, dR2a, lam, ri, tau, Ri):
+    """Closed-form share of the matrix terms 2 W_1 B of one layer [Ra, Rb = Ra + h] (W_1 constant)
+    in (radial MPa, axial N, torque N mm); ``dR2a`` = Ra^2 - Ri^2 (0 for the wall).
+
+    With s = r^2 = a + R^2/lambda, a = ri^2 - Ri^2/lambda, D = Rb^2 - Ra^2 = h (2 Ra + h),
+    d = s_b - s_a = D/lambda, the integrands (:func:`_layer_integrals`) are rational in u = R^2::
+
+        radial = 2 W1 int (R/(lam s)) (B_tt - B_rr) dR
+               = 2 W1 [ (2 ln(Rb/Ra) - ln(s_b/s_a) + a d/(s_a s_b)) / (2 lam) + tau^2 lam D/2 ]
+        axial  = pi 2 W1/lam int R (2 lam^2 - B_rr - B_tt) dR
+               = pi 2 W1/lam [ lam^2 D - D/lam + a (ln(s_b/s_a)/2 - ln(Rb/Ra)) - tau^2 lam^2 D (s_a + s_b)/4 ]
+        torque = 2 pi 2 W1 tau lam int R s dR = 2 pi 2 W1 tau lam D (s_a + s_b)/4
+
+    from int dR/R = ln(Rb/Ra), int R^3/s^2 dR = lam^2/2 [ln(s_b/s_a) + a (1/s_b - 1/s_a)],
+    int R^3/s dR = lam^2/2 [d - a ln(s_b/s_a)], int s/R dR = a ln(Rb/Ra) + D/(2 lam) and
+    int R s dR = D (s_a + s_b)/4. Conditioned for a thin layer: D and d from h without differences
+    of squares, both logarithms as log1p (ln(Rb/Ra) = log1p(h/Ra), ln(s_b/s_a) = log1p(d/s_a)),
+    1/s_a - 1/s_b as d/(s_a s_b). Scalar operations only.
+    """
+    il = 1.0 / lam
+    ri2 = ri * ri
+    D = h * (2.0 * Ra + h)
+    d = D * il
+    sa = ri2 + dR2a * il
+    sb = sa + d
+    a = ri2 - Ri * Ri * il
+    LR = jnp.log1p(h / Ra)
+    Ls = jnp.log1p(d / sa)
+    m = 2.0 * W1
+    t2l2 = tau * tau * lam * lam
+    q = 0.25 * D * (sa + sb)  # int R s dR
+    radial = m * (0.5 * il * (2.0 * LR - Ls + a * d / (sa * sb)) + 0.5 * t2l2 * il * D)
+    axial = m * il * (lam * lam * D - d + a * (0.5 * Ls - LR) - t2l2 * q)
+    torque = m * tau * lam * q
     return jnp.stack([radial, jnp.pi * axial, 2.0 * jnp.pi * torque])
 
 
 def wall_integrals(lam, ri, tau, params: TubeParams, quad=QUAD):
     """(int (s'_tt - s'_rr)/r dr [MPa], R2 [N], R3 [N mm]) at the state (lam, ri mm, tau rad/mm).
 
-    The sum of both layers' :func:`_layer_integrals` (the compact kernel every solve, stability check
-    and limit search evaluates); :func:`potential_energy` is the independent energy form.
+    The compact kernel every solve, stability check and limit search evaluates; :func:`potential_energy`
+    is the independent energy form. ``quad = (0, n_fibre)`` (the default): the matrix terms of both
+    layers in closed form (:func:`_matrix_integrals`, W_1 from the law by :func:`matrix_W1`) plus the
+    fibre terms by ``n_fibre`` Gauss points on the fibre layer (:func:`_layer_integrals` with
+    ``matrix=False``); n_wall > 0: both layers' :func:`_layer_integrals` (all Gauss, any law).
     """
-    total = sum(_layer_integrals(R, w, layer, a, lam, ri, tau, params.Ri)
-                for R, w, layer, a in layers(params, quad))
+    if quad[0] > 0:
+        total = sum(_layer_integrals(R, w, layer, a, lam, ri, tau, params.Ri)
+                    for R, w, layer, a in layers(params, quad))
+        return total[0], total[1], total[2]
+    (_, _, wall, _), (Rf, wf, fib, alpha) = layers(params, quad)
+    Ri, Rm, _ = radii(params)
+    total = (_matrix_integrals(matrix_W1(wall, 0), Ri, params.wall, 0.0, lam, ri, tau, Ri)
+             + _matrix_integrals(matrix_W1(fib, alpha.shape[0]), Rm, params.fibre_layer,
+                                 params.wall * (Ri + Rm), lam, ri, tau, Ri)
+             + _layer_integrals(Rf, wf, fib, alpha, lam, ri, tau, Ri, matrix=False))
     return total[0], total[1], total[2]
 
 
@@ -306,9 +394,11 @@ def potential_energy(lam, ri, tau, P, params: TubeParams, quad=QUAD):
     """Pi = 2 pi int_{Ri}^{Ro} W(F) R dR - P pi ri^2 lambda_z, N (energy per reference length).
 
     Strain energy from the energies directly (no stress); pressure work on the closed cavity
-    (wall and end caps) of current volume pi ri^2 lambda_z per reference length.
+    (wall and end caps) of current volume pi ri^2 lambda_z per reference length. Gauss-Legendre by
+    :func:`gauss_quad` (``quad``; with the closed-form wall, n_wall = 0, :data:`ENERGY_WALL_POINTS`
+    points on the wall): an independent formulation of the same physics.
     """
-    R, w, c1, c2 = quadrature(params, quad)
+    R, w, c1, c2 = quadrature(params, gauss_quad(quad))
     r = current_radius(R, lam, ri, params.Ri)
     S = hoop_axial_direction(params.alpha)
 
@@ -385,15 +475,18 @@ def admissible(v, params: TubeParams, quad=QUAD, ri_max_ratio=4.0):
     """Physically possible and inside the searched range, at the full scaled variables v (4,).
 
     True when lambda_z, ri, tau, ro are finite, lambda_z > 0, 0 < ri < ro, every diagonal entry
-    of F (R/(r lambda_z), r/R, lambda_z) is finite and positive at the quadrature points and at
-    both faces R = Ri, Ro (no layer compressed through zero stretch: a root with lambda_z < 0 is the
-    tube turned inside out), and ``ri <= ri_max_ratio * Ri`` (the range :func:`softjax.tube.
-    limit_pressure` searches). Boolean scalar, jittable.
+    of F (R/(r lambda_z), r/R, lambda_z) is finite and positive at the faces R = Ri, Rm, Ro and at
+    the quadrature points of ``quad`` (no layer compressed through zero stretch: a root with
+    lambda_z < 0 is the tube turned inside out), and ``ri <= ri_max_ratio * Ri`` (the range
+    :func:`softjax.tube.limit_pressure` searches). Checking the faces is exact for the whole section:
+    r^2 is affine in R^2, so it is positive through [Ri, Ro] when it is at both ends. Boolean
+    scalar, jittable.
     """
     lam, ri, tau, _ = physical(v, params)
-    Ri, _, Ro = radii(params)
-    R = jnp.concatenate([jnp.atleast_1d(jnp.asarray(Ri, float)), jnp.asarray(quadrature(params, quad)[0]),
-                         jnp.atleast_1d(jnp.asarray(Ro, float))])
+    Ri, Rm, Ro = radii(params)
+    faces = [jnp.atleast_1d(jnp.asarray(x, float)) for x in (Ri, Rm)]
+    R = jnp.concatenate(faces + [jnp.asarray(quadrature(params, quad)[0], float),
+                                 jnp.atleast_1d(jnp.asarray(Ro, float))])
     r = current_radius(R, lam, ri, params.Ri)
     F = jnp.stack([R / (r * lam), r / R, jnp.broadcast_to(lam, R.shape)])
     ro = r[-1]
