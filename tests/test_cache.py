@@ -45,3 +45,20 @@ def test_program_traced_once_then_loaded_from_disk_with_equal_results():
     v3, _ = again(x[:3], w[:3])  # another shape: another program (traced, not the 5-element one)
     assert again.exported == 1
     np.testing.assert_allclose(float(v3), float(np.sum(w[:3] * np.sin(x[:3]) ** 2)), rtol=1e-14)
+
+
+def test_a_program_jax_cannot_export_still_runs_and_says_why_it_was_not_kept():
+    if not jax.config.jax_enable_compilation_cache or not jax.config.jax_compilation_cache_dir:
+        return  # nothing is kept without a cache folder
+    calls = []
+
+    def with_callback(x):  # a host callback: jax.export refuses it
+        jax.debug.callback(lambda v: calls.append(float(v)), x[0])
+        return 2.0 * x
+
+    prog = cache.Program(with_callback, ("test-callback", uuid.uuid4().hex), "test")
+    y = prog(np.arange(3.0))
+    jax.effects_barrier()
+    np.testing.assert_array_equal(np.asarray(y), [0.0, 2.0, 4.0])
+    assert calls == [0.0]
+    assert prog.exported == 0 and prog.not_kept == 1 and prog.reason.startswith("not exportable")

@@ -213,6 +213,8 @@ class Program:
         self._jit = jax.jit(fn)
         self._by_shape: dict = {}
         self.loaded = self.exported = 0  # programs loaded from / written to disk (diagnostics)
+        self.not_kept = 0  # shapes traced but not kept on disk (JAX could not export them, or no folder)
+        self.reason = ""  # why the last of those was not kept
 
     @staticmethod
     def _signature(args):
@@ -255,7 +257,9 @@ class Program:
             pass
         try:
             exp = export.export(self._jit)(*args)
-        except Exception:  # a program JAX cannot export: jit it as it is
+        except Exception as e:  # a program JAX cannot export: jit it as it is (counted, with the reason)
+            self.not_kept += 1
+            self.reason = f"not exportable: {type(e).__name__}: {e}"[:300]
             return self._jit
         try:
             names = sorted(_namedtuples(exp.in_tree) | _namedtuples(exp.out_tree))
@@ -270,8 +274,9 @@ class Program:
             os.replace(tmp, path)
             self.exported += 1
             _prune(os.path.dirname(path))
-        except Exception:  # a read-only or full folder: the program still runs
-            pass
+        except Exception as e:  # a read-only or full folder: the program still runs (counted)
+            self.not_kept += 1
+            self.reason = f"not written: {type(e).__name__}: {e}"[:300]
         return jax.jit(exp.call)
 
     def cache_size(self) -> int:

@@ -40,7 +40,7 @@ import numpy as np
 from softjax.core import units
 from softjax.core.transforms import Var, to_bounded, to_unconstrained
 from softjax.design.chain import link_matrix, measures, twist_matrix
-from softjax.design.segments import Actuator, Response, linearised, lines, moduli, responses
+from softjax.design.segments import Actuator, Response, base_moduli, linearised, lines, moduli, responses
 
 PENALTY = 1.0e3
 C1_SOURCE, C2_SOURCE = 100.0, 1000.0
@@ -376,11 +376,13 @@ def _safe_responses(problem: Problem, alpha, P, scale=None, table=None):
     """Responses (N, n_seg) at the pressures P (N,) with non-ok states replaced by the unloaded one,
     and the per-configuration ok (N,). ``scale`` (n_seg,): relative modulus factors
     (:func:`softjax.design.segments.responses`; None: the moduli as they are). ``table``: this
-    design's row of a :class:`~softjax.design.segments.ResponseTable` (first derivatives only,
-    :func:`~softjax.design.segments.linearised`) instead of solving here."""
+    design's row of a :class:`~softjax.design.segments.ResponseTable` built at these angles,
+    pressures and moduli (first derivatives only, :func:`~softjax.design.segments.linearised`)
+    instead of solving here."""
     act, models = problem.actuator, problem.models
     if table is not None:
-        resp = linearised(table, alpha, P)
+        mu = None if scale is None else jnp.asarray(base_moduli(models, act)) * scale
+        resp = linearised(table, alpha, P, mu)
     elif scale is None:
         resp = jax.vmap(lambda p: responses(models, act, alpha, p))(P)  # fields (N, n_seg)
     else:

@@ -424,35 +424,42 @@ def responses(models, actuator: Actuator, alpha, pressure, scale=None) -> Respon
 class ResponseTable(NamedTuple):
     """Every segment's response at every configuration of a batch of designs and its first derivatives
     (:func:`response_table`): ``value`` a :class:`Response` with fields (S, N, n_seg); ``d_alpha``,
-    ``d_pressure`` (S, N, n_seg, 3): d(lambda_z, tau, kappa)/d(the segment's fibre angle, rad) and
-    /d(the configuration's pressure, MPa)."""
+    ``d_pressure``, ``d_modulus`` (S, N, n_seg, 3): d(lambda_z, tau, kappa)/d(the segment's fibre
+    angle, rad), /d(the configuration's pressure, MPa) and /d(the segment's modulus, MPa; zero when
+    the table was built without moduli); None when built without derivatives."""
 
     value: Response
-    d_alpha: jnp.ndarray
-    d_pressure: jnp.ndarray
+    d_alpha: jnp.ndarray | None
+    d_pressure: jnp.ndarray | None
+    d_modulus: jnp.ndarray | None
 
 
-def response_table(models, actuator: Actuator, alpha, P) -> ResponseTable:
+def response_table(models, actuator: Actuator, alpha, P, scale=None,
+                   derivatives: bool = True) -> ResponseTable:
     """The responses of every segment at every configuration of S designs, from one flat batch of solves.
 
     The states of one segment kind at all S x N x n_kind (design, configuration, segment) points go
-    through one ``vmap`` of :meth:`ElastomerModels.respond`, with their derivatives w.r.t. the angle
-    and the pressure from ``jax.jacfwd`` (implicit differentiation through the solves); a tube
-    segment's limit pressure depends on its angle only, so it is searched once per (design, segment),
-    S x n_kind searches in one ``vmap``, and handed to the solves. Flat batches keep the traced
-    program shallow (one batching level instead of one per nested loop: designs, configurations,
-    segments). Pure JAX.
+    through one ``vmap`` of :meth:`ElastomerModels.respond`, with (``derivatives``) their derivatives
+    w.r.t. the angle, the pressure and the modulus from ``jax.jacfwd`` (implicit differentiation
+    through the solves); a tube segment's limit pressure depends on its angle and modulus only, so it
+    is searched once per (design, segment), S x n_kind searches in one ``vmap``, and handed to the
+    solves. Flat batches keep the traced program shallow (one batching level instead of one per
+    nested loop: designs, configurations, segments). Pure JAX.
 
     Parameters
     ----------
     models : ElastomerModels
-        The physics.
+        The physics (stand-in models: ``respond`` only).
     actuator : Actuator
         The layout.
     alpha : array (S, n_seg)
         Fibre angles, rad.
     P : array (S, N)
         Configuration pressures, MPa.
+    scale : array (S, n_seg), optional
+        Relative factors of every segment's modulus (:func:`base_moduli`; as :func:`responses`).
+    derivatives : bool
+        Also the first derivatives (static).
 
     Returns
     -------
@@ -463,52 +470,67 @@ def response_table(models, actuator: Actuator, alpha, P) -> ResponseTable:
     S, n = alpha.shape
     N = P.shape[1]
     mu = moduli(models, actuator)
+    if scale is not None:
+        mu = jnp.asarray(base_moduli(models, actuator)) * scale  # (S, n)
+    elif mu is not None:
+        mu = jnp.broadcast_to(jnp.asarray(mu, float), (S, n))
     val = jnp.zeros((S, N, n, 3))
-    d_a = jnp.zeros((S, N, n, 3))
-    d_p = jnp.zeros((S, N, n, 3))
+    ders = [jnp.zeros((S, N, n, 3)) for _ in range(3)]
     ok = jnp.zeros((S, N, n), bool)
     for kind in dict.fromkeys(kinds):
         idx = np.array([i for i, k in enumerate(kinds) if k == kind])
         nk = len(idx)
         a = alpha[:, idx]  # (S, nk)
-        m = None if mu is None else jnp.broadcast_to(jnp.asarray(mu[idx], float), (S, nk))
+        m = None if mu is None else mu[:, idx]
         lim = None
-        if kind != "bending":
+        if kind != "bending" and hasattr(models, "limit_pressure"):  # (stand-in models decide themselves)
             lim = jax.vmap(lambda a_, m_, k=kind: models.limit_pressure(k, a_, m_))(
                 a.ravel(), None if m is None else m.ravel()).reshape(S, nk)
 
         def fields(a_, p_, m_, l_, k=kind):
-            r = models.respond(k, a_, p_, mu=m_, p_limit=l_)
+            kw = {} if m_ is None else {"mu": m_}
+            r = models.respond(k, a_, p_, **kw, **({} if l_ is None else {"p_limit": l_}))
             v = jnp.stack([r.lambda_z, r.tau, r.kappa])
             return v, (v, r.feasible)
 
         def one(a_, p_, m_, l_):
-            (ja, jp), (v, f) = jax.jacfwd(fields, argnums=(0, 1), has_aux=True)(a_, p_, m_, l_)
-            return v, ja, jp, f
+            if not derivatives:
+                v, (_, f) = fields(a_, p_, m_, l_)
+                return v, None, None, None, f
+            if m_ is None:
+                (ja, jp), (v, f) = jax.jacfwd(fields, argnums=(0, 1), has_aux=True)(a_, p_, m_, l_)
+                return v, ja, jp, jnp.zeros_like(ja), f
+            (ja, jp, jm), (v, f) = jax.jacfwd(fields, argnums=(0, 1, 2), has_aux=True)(a_, p_, m_, l_)
+            return v, ja, jp, jm, f
 
         def grid(x, nk=nk):  # (S, nk) -> (S N nk,): every configuration of every design
             return None if x is None else jnp.broadcast_to(x[:, None, :], (S, N, nk)).ravel()
 
-        v, ja, jp, f = jax.vmap(one)(grid(a), jnp.broadcast_to(P[:, :, None], (S, N, nk)).ravel(),
-                                     grid(m), grid(lim))
+        v, ja, jp, jm, f = jax.vmap(one)(grid(a), jnp.broadcast_to(P[:, :, None], (S, N, nk)).ravel(),
+                                         grid(m), grid(lim))
         val = val.at[:, :, idx].set(v.reshape(S, N, nk, 3))
-        d_a = d_a.at[:, :, idx].set(ja.reshape(S, N, nk, 3))
-        d_p = d_p.at[:, :, idx].set(jp.reshape(S, N, nk, 3))
+        if derivatives:
+            ders = [d.at[:, :, idx].set(x.reshape(S, N, nk, 3)) for d, x in zip(ders, (ja, jp, jm))]
         ok = ok.at[:, :, idx].set(f.reshape(S, N, nk))
-    return ResponseTable(Response(val[..., 0], val[..., 1], val[..., 2], ok), d_a, d_p)
+    value = Response(val[..., 0], val[..., 1], val[..., 2], ok)
+    return ResponseTable(value, *(ders if derivatives else (None, None, None)))
 
 
-def linearised(table: ResponseTable, alpha, P) -> Response:
+def linearised(table: ResponseTable, alpha, P, mu=None) -> Response:
     """One design's responses (fields (N, n_seg)) from its row of a :class:`ResponseTable`, carrying
-    the first derivatives w.r.t. ``alpha`` (n_seg,) rad and ``P`` (N,) MPa: the tabulated value plus
-    ``d_alpha (alpha - stop_gradient(alpha)) + d_pressure (P - stop_gradient(P))``, which is the value
-    exactly (the increments are zero) and whose forward derivative is the tabulated one. Exact for
-    first derivatives only (the design program's ``jacfwd``); second derivatives need
-    :func:`responses`."""
-    da = alpha - jax.lax.stop_gradient(alpha)
-    dP = P - jax.lax.stop_gradient(P)
+    the first derivatives w.r.t. ``alpha`` (n_seg,) rad, ``P`` (N,) MPa and ``mu`` (n_seg,) MPa (the
+    segments' moduli, optional): the tabulated value plus ``d_alpha (alpha - stop_gradient(alpha))``
+    and the like, which is the value exactly (the increments are zero) and whose forward derivative is
+    the tabulated one. Exact for first derivatives only (``jacfwd`` of a design or of a perturbation);
+    second derivatives need :func:`responses`. A table without derivatives gives its values."""
     v = table.value
-    f = [getattr(v, name) + table.d_alpha[..., j] * da[None, :] + table.d_pressure[..., j] * dP[:, None]
+    if table.d_alpha is None:
+        return v
+    sg = jax.lax.stop_gradient
+    incs = [(table.d_alpha, (alpha - sg(alpha))[None, :]), (table.d_pressure, (P - sg(P))[:, None])]
+    if mu is not None:
+        incs.append((table.d_modulus, (mu - sg(mu))[None, :]))
+    f = [getattr(v, name) + sum(d[..., j] * inc for d, inc in incs)
          for j, name in enumerate(("lambda_z", "tau", "kappa"))]
     return Response(f[0], f[1], f[2], v.feasible)
 

@@ -47,7 +47,7 @@ import numpy as np
 from softjax.core import units
 from softjax.design.chain import link_matrix, measures
 from softjax.design.problem import PENALTY, LeastSquaresObjective, _safe_responses, link_residuals
-from softjax.design.segments import lines
+from softjax.design.segments import lines, response_table
 
 #: quantities of a :class:`Tolerances`, their design-file key stem and unit
 QUANTITIES = (
@@ -228,7 +228,7 @@ class Perturbed(NamedTuple):
     residuals: jnp.ndarray
 
 
-def measures_of(delta, problem, alpha, l0, pressures) -> Perturbed:
+def measures_of(delta, problem, alpha, l0, pressures, table=None) -> Perturbed:
     """Every measure at every configuration of the design perturbed by ``delta``. Pure JAX.
 
     Parameters
@@ -244,6 +244,10 @@ def measures_of(delta, problem, alpha, l0, pressures) -> Perturbed:
     pressures : array (N,)
         Its configuration pressures, MPa.
 
+    table : ResponseTable row, optional
+        The perturbed design's responses solved beforehand (:func:`perturbed_table`; first
+        derivatives only), else solved here.
+
     Returns
     -------
     Perturbed
@@ -251,22 +255,39 @@ def measures_of(delta, problem, alpha, l0, pressures) -> Perturbed:
         value is finite; read them only where ``ok``.
     """
     act = problem.actuator
-    n = len(act.kinds)
+    a, l_act, w, scale = perturbed(delta, act, alpha, l0)
+    P = jnp.asarray(pressures, float)
+    resp, ok = _safe_responses(problem, a, P, scale, table)
+    ell, psi, theta = jax.vmap(lambda r: lines(problem.models, act, a, r, l_act))(resp)
+    m = jax.vmap(lambda e, p, th: measures(act, e, p, th))(ell, psi, theta)
+    links = m.links + (jnp.asarray(boundary_matrix(act)) @ w)[None, :]
+    r = link_residuals(problem, links, m.bends, m.twists, ok, P)
+    return Perturbed(links, units.rad_to_deg(m.bends), units.rad_to_deg(m.twists), ok, r)
+
+
+def perturbed(delta, actuator, alpha, l0):
+    """The design perturbed by ``delta`` (user units, :func:`components`' order): fibre angles (n_seg,)
+    rad, actuator lengths (n_seg,) mm (winding taken up at the boundaries), windings (n_seg - 1,) mm
+    and the relative modulus factors (n_seg,) (elastomer or bending modulus). Pure JAX."""
+    n = len(actuator.kinds)
     delta = jnp.asarray(delta, float)
     da, dl, w = delta[:n], delta[n:2 * n], delta[2 * n:3 * n - 1]
     se, sb = delta[3 * n - 1], delta[3 * n]
     a = jnp.asarray(alpha, float) + units.deg_to_rad(da)
     wz = jnp.concatenate([jnp.zeros(1), w, jnp.zeros(1)])
     l_act = jnp.asarray(l0, float) + dl - 0.5 * (wz[:-1] + wz[1:])
-    bend = jnp.array([k == "bending" for k in act.kinds])
-    scale = jnp.where(bend, 1.0 + sb, 1.0 + se)
-    P = jnp.asarray(pressures, float)
-    resp, ok = _safe_responses(problem, a, P, scale)
-    ell, psi, theta = jax.vmap(lambda r: lines(problem.models, act, a, r, l_act))(resp)
-    m = jax.vmap(lambda e, p, th: measures(act, e, p, th))(ell, psi, theta)
-    links = m.links + (jnp.asarray(boundary_matrix(act)) @ w)[None, :]
-    r = link_residuals(problem, links, m.bends, m.twists, ok, P)
-    return Perturbed(links, units.rad_to_deg(m.bends), units.rad_to_deg(m.twists), ok, r)
+    bend = jnp.array([k == "bending" for k in actuator.kinds])
+    return a, l_act, w, jnp.where(bend, 1.0 + sb, 1.0 + se)
+
+
+def perturbed_table(problem, deltas, alpha, pressures, derivatives: bool = True):
+    """The responses of the designs perturbed by each of ``deltas`` (S, d), one flat batch of solves
+    (:func:`softjax.design.segments.response_table`, with ``derivatives`` w.r.t. angle, pressure and
+    modulus for a linearisation). Pure JAX."""
+    act = problem.actuator
+    a, _, _, scale = jax.vmap(lambda d: perturbed(d, act, alpha, jnp.zeros_like(alpha)))(deltas)
+    P = jnp.broadcast_to(jnp.asarray(pressures, float), (a.shape[0], jnp.shape(pressures)[0]))
+    return response_table(problem.models, act, a, P, scale, derivatives)
 
 
 def output_names(problem) -> list[tuple[str, str, str]]:
@@ -338,13 +359,15 @@ def linearised(problem, ev, comps: Components) -> Linearised:
     """
     import time
 
-    def f(delta, a, l0, P):
-        p = measures_of(delta, problem, a, l0, P)
+    def f(delta, a, l0, P, row):
+        p = measures_of(delta, problem, a, l0, P, row)
         return flat_outputs(p), p.ok
 
     def both(delta, a, l0, P):
-        J = jax.jacfwd(lambda d: f(d, a, l0, P)[0])(delta)
-        y, ok = f(delta, a, l0, P)
+        # the states at the mean perturbation, with their derivatives, in one flat batch of solves
+        row = jax.tree_util.tree_map(lambda x: x[0], perturbed_table(problem, delta[None], a, P))
+        J = jax.jacfwd(lambda d: f(d, a, l0, P, row)[0])(delta)
+        y, ok = f(delta, a, l0, P, row)
         return y, J, ok
 
     args = (jnp.asarray(comps.mean), *_design(problem, ev))
@@ -374,13 +397,19 @@ class MonteCarlo(NamedTuple):
 
 def monte_carlo_map(problem):
     """The batched forward map ``(deltas (S, d), alpha, l0, P) -> (outputs (S, N, k), ok (S, N),
-    residuals (S, m))`` of ``problem`` (a ``jax.vmap`` of :func:`measures_of`; jit it)."""
+    residuals (S, m))`` of ``problem``: every sample's states in one flat batch of solves
+    (:func:`perturbed_table`), then a ``jax.vmap`` of :func:`measures_of` (jit it)."""
 
-    def one(delta, a, l0, P):
-        p = measures_of(delta, problem, a, l0, P)
+    def one(delta, a, l0, P, row):
+        p = measures_of(delta, problem, a, l0, P, row)
         return flat_outputs(p), p.ok, p.residuals
 
-    return jax.vmap(one, in_axes=(0, None, None, None))
+    def batch(deltas, a, l0, P):
+        # every sample's states in one flat batch of solves, then the chain per sample
+        table = perturbed_table(problem, deltas, a, P, derivatives=False)
+        return jax.vmap(one, in_axes=(0, None, None, None, 0))(deltas, a, l0, P, table)
+
+    return batch
 
 
 def monte_carlo(problem, ev, deltas) -> MonteCarlo:
