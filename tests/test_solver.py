@@ -123,3 +123,37 @@ def test_minimize_bounded_respects_bounds():
     f = lambda x, a: jnp.sum((x - a) ** 2)
     res = minimize_bounded(f, jnp.zeros(3), (-jnp.ones(3), 0.5 * jnp.ones(3)), (jnp.array([1.0, 0.2, -3.0]),))
     np.testing.assert_allclose(res.params, [0.5, 0.2, -1.0], atol=1e-8)
+
+
+def _res2(y, th):
+    # a root that depends nonlinearly on both parameters
+    return jnp.array([y[0] ** 3 + y[0] * th[1] - th[0], y[1] - jnp.sin(y[0] * th[0])])
+
+
+def _f2(th, unrolled=False):
+    from softjax.core.solver import solve_unrolled
+
+    sol = (solve_unrolled if unrolled else solve)(_res2, jnp.array([0.5, 0.5]), th)
+    return jnp.sum(sol.y ** 2) + sol.y[0] * sol.y[1]
+
+
+def test_second_derivatives_through_the_solve_are_exact():
+    th = jnp.array([1.3, 0.7])
+    H = jax.hessian(_f2)(th)  # forward over reverse
+    H_ff = jax.jacfwd(jax.jacfwd(_f2))(th)
+    H_rr = jax.jacrev(jax.jacrev(_f2))(th)
+    H_unrolled = jax.hessian(lambda t: _f2(t, unrolled=True))(th)  # differentiating Newton itself
+    np.testing.assert_allclose(H_ff, H, rtol=1e-12, atol=1e-14)
+    np.testing.assert_allclose(H_rr, H, rtol=1e-12, atol=1e-14)
+    np.testing.assert_allclose(H, H_unrolled, rtol=1e-10, atol=1e-12)
+    g, h = jax.grad(_f2), 1e-5
+    H_fd = np.stack([(g(th + h * e) - g(th - h * e)) / (2 * h) for e in np.eye(2)])
+    np.testing.assert_allclose(H, H_fd, rtol=1e-7)
+
+
+def test_a_residual_that_captures_a_traced_array_is_refused():
+    def f(th):
+        return solve(lambda y, _: _res2(y, th), jnp.array([0.5, 0.5]), None).y[0]
+
+    with pytest.raises(TypeError, match="captures a traced array"):
+        jax.grad(f)(jnp.array([1.3, 0.7]))

@@ -6,21 +6,25 @@ shape ``(n,)``, scaled by the model to be O(1). :func:`solve` finds ``y*`` with
 ``residual(y*, args) = 0`` and returns a :class:`Solution` carrying the converged flag, the
 residual norm and the iteration count. It works under ``jit``, ``vmap`` and ``grad``.
 
-Implicit differentiation lives here and only here. At a root ``F(y*(theta), theta) = 0``, so
+Implicit differentiation lives here and only here (:func:`_implicit`). At a root
+``F(y*(theta), theta) = 0``, so
 
-    (dF/dy) (dy*/dtheta) = - dF/dtheta                                   (forward, JVP)
-    (dF/dy)^T  w        = v ,   vjp(v) = - w^T dF/dtheta                  (reverse, VJP)
+    J dy* = - (dF/dtheta) dtheta,   J = dF/dy at (y*, theta)             (forward, JVP)
+    J^T w = v,   vjp(v) = - w^T dF/dtheta                                 (reverse, VJP: the transpose)
 
-``jax.lax.custom_root`` builds both from ``tangent_solve``, which solves the linear system with
-the Jacobian ``J = dF/dy`` at the root (:func:`linear_solve`: closed form for n <= 3, LU above;
-the models have 1-6 unknowns).
-The Newton iterations themselves are never differentiated, so gradients cost one linear solve.
+The JVP rule solves the first system with the Jacobian the Newton iteration already holds at the
+root (:func:`linear_solve`: closed form for n <= 3, LU above; the models have 1-6 unknowns) and one
+JVP of ``F`` w.r.t. ``theta``; JAX transposes it for reverse mode. ``J`` enters the rule as a value
+whose own derivative is ``d(dF/dy)`` along (dy*, dtheta) (:func:`_jacobian_at`), so second and higher
+derivatives are exact as well, while first derivatives evaluate no Jacobian again. The Newton
+iterations themselves are never differentiated, so gradients cost one linear solve.
 
 Optimisers (least squares, bounded minimisation) live in :mod:`softjax.core.optim`.
 """
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable
 from typing import Any, NamedTuple
 
@@ -154,32 +158,71 @@ def _newton(f, y0, opts: SolverOptions):
     return s.y, (s.rn <= opts.tol) & jnp.isfinite(s.rn) & jnp.all(jnp.isfinite(s.y)), s.rn, s.it, s.J
 
 
-def _tangent_solve(g, b):
-    # g is the linear map v -> J v with J = dF/dy at the root; materialise J and solve J x = b.
-    J = jax.jacfwd(g)(b)
-    return linear_solve(J, b)
+@functools.partial(jax.custom_jvp, nondiff_argnums=(0,))
+def _implicit(residual: Residual, y, J, args):
+    """``y``, a root of ``residual(., args)`` found without derivatives, with the implicit derivatives
+    attached (module docstring). ``J``: dF/dy at the root (or None: evaluated when differentiated)."""
+    return y
+
+
+@_implicit.defjvp
+def _implicit_jvp(residual, primals, tangents):
+    y, J, args = primals
+    dargs = tangents[2]
+    y = _implicit(residual, y, J, args)  # the root again, differentiable for higher derivatives
+    J = _jacobian_at(residual, y, args) if J is None else _jacobian_given(residual, J, y, args)
+    # J dy = - (dF/dtheta) dtheta
+    dF = jax.jvp(lambda a: residual(y, a), (args,), (dargs,))[1]
+    return y, -linear_solve(J, dF)
+
+
+def _jacobian_at(residual, y, args):
+    return jax.jacfwd(lambda x: residual(x, args))(y)
+
+
+@functools.partial(jax.custom_jvp, nondiff_argnums=(0,))
+def _jacobian_given(residual: Residual, J, y, args):
+    """``J`` = dF/dy at (y, args), already evaluated; its derivative is d(dF/dy) along (dy, dargs)."""
+    return J
+
+
+@_jacobian_given.defjvp
+def _jacobian_given_jvp(residual, primals, tangents):
+    J, y, args = primals
+    _, dy, dargs = tangents
+    _, dJ = jax.jvp(lambda x, a: _jacobian_at(residual, x, a), (y, args), (dy, dargs))
+    return J, dJ
+
+
+def _refuse_traced_closure(residual):
+    """The implicit derivatives are taken w.r.t. ``args`` only: a residual that captures a traced
+    array (a closure or ``functools.partial`` over one) would silently lose its derivatives."""
+    vals = []
+    for c in getattr(residual, "__closure__", None) or ():
+        try:
+            vals.append(c.cell_contents)
+        except ValueError:  # an empty cell
+            pass
+    if isinstance(residual, functools.partial):
+        vals += list(residual.args) + list(residual.keywords.values())
+    if any(isinstance(leaf, jax.core.Tracer) for v in vals for leaf in jax.tree_util.tree_leaves(v)):
+        raise TypeError("softjax.core.solver: the residual captures a traced array; pass every "
+                        "array it depends on through args (residual(y, args)) so that its implicit "
+                        "derivatives are taken")
 
 
 def solve(residual: Residual, y0, args, opts: SolverOptions = SolverOptions()) -> Solution:
     """Root of ``residual(., args)`` from ``y0`` (n,), differentiable w.r.t. ``args`` implicitly.
 
-    The returned ``y`` is differentiable (JVP and VJP) with respect to every array in ``args``
-    through the implicit function theorem (see module docstring); it does not depend on ``y0``.
-    ``converged`` must be checked: a non-converged ``y`` is the last iterate, not an answer.
+    The returned ``y`` is differentiable (JVP and VJP, any order) with respect to every array in
+    ``args`` through the implicit function theorem (see module docstring); it does not depend on
+    ``y0``. ``converged`` must be checked: a non-converged ``y`` is the last iterate, not an answer.
     """
-    y0 = jnp.asarray(y0, dtype=float)
-
-    def f(y):
-        return residual(y, args)
-
-    def newton(f_, y_init):
-        y, conv, rn, it, J = _newton(f_, jax.lax.stop_gradient(y_init), opts)
-        # aux travels as floats: custom_root's JVP rule mishandles bool/int auxiliaries
-        return y, (jnp.stack([conv.astype(y.dtype), rn, it.astype(y.dtype)]), J)
-
-    y, (aux, J) = jax.lax.custom_root(f, y0, newton, _tangent_solve, has_aux=True)
-    aux, J = jax.lax.stop_gradient(aux), jax.lax.stop_gradient(J)
-    return Solution(y, aux[0] > 0.5, aux[1], aux[2].astype(jnp.int32), J)
+    _refuse_traced_closure(residual)
+    y0 = jax.lax.stop_gradient(jnp.asarray(y0, dtype=float))
+    fixed = jax.lax.stop_gradient(args)
+    y, conv, rn, it, J = _newton(lambda y_: residual(y_, fixed), y0, opts)
+    return Solution(_implicit(residual, y, J, args), conv, rn, it, J)
 
 
 def tangent(residual: Residual, sol: Solution, args_of, s) -> jax.Array:
@@ -191,17 +234,14 @@ def tangent(residual: Residual, sol: Solution, args_of, s) -> jax.Array:
     return -linear_solve(sol.jacobian, jax.lax.stop_gradient(dR))
 
 
-def attach(residual: Residual, y, args) -> jax.Array:
+def attach(residual: Residual, y, args, jacobian=None) -> jax.Array:
     """A root ``y`` (n,) of ``residual(., args)`` found elsewhere (e.g. in a loop run without
-    gradients) with the implicit derivatives of :func:`solve` attached: ``custom_root`` with the
-    identity as its solver, so the same linear system as above and no Newton iteration. ``y`` must
-    be converged; its own derivatives are discarded."""
+    gradients) with the implicit derivatives of :func:`solve` attached: the same linear system, no
+    Newton iteration. ``y`` must be converged; its own derivatives are discarded. ``jacobian``:
+    dF/dy at ``y`` if the caller has it (else evaluated, only when differentiated)."""
     y = jax.lax.stop_gradient(jnp.asarray(y, dtype=float))
-
-    def f(x):
-        return residual(x, args)
-
-    return jax.lax.custom_root(f, y, lambda f_, y_init: y_init, _tangent_solve)
+    J = None if jacobian is None else jax.lax.stop_gradient(jacobian)
+    return _implicit(residual, y, J, args)
 
 
 def solve_unrolled(residual: Residual, y0, args, n_iter: int = 30) -> Solution:
