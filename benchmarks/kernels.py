@@ -42,6 +42,17 @@ def count_eqns(jaxpr) -> int:
     return n
 
 
+def program_size(name, fn, args):
+    """Print the jaxpr equations of ``fn(*args)`` and its trace + lower and compile times."""
+    eq = count_eqns(jax.make_jaxpr(fn)(*args).jaxpr)
+    t0 = time.perf_counter()
+    lowered = jax.jit(fn).lower(*args)
+    t1 = time.perf_counter()
+    lowered.compile()
+    t2 = time.perf_counter()
+    print(f"  {name:34s} {eq:6d} jaxpr equations; trace + lower {t1 - t0:.2f} s, compile {t2 - t1:.2f} s")
+
+
 def main():
     params = tube.make_params((40.0, -40.0), elastomer="Smooth-Sil 950")
     from softjax.tube import model
@@ -81,13 +92,7 @@ def main():
 
     for name, fn, args in (("map chunk 181 x 81 (ramp + limit)", jax.vmap(chunk), (angles,)),
                            ("eager tube.state program", eager_state, (p1,))):
-        eq = count_eqns(jax.make_jaxpr(fn)(*args).jaxpr)
-        t0 = time.perf_counter()
-        lowered = jax.jit(fn).lower(*args)
-        t1 = time.perf_counter()
-        lowered.compile()
-        t2 = time.perf_counter()
-        print(f"  {name:34s} {eq:6d} jaxpr equations; trace + lower {t1 - t0:.2f} s, compile {t2 - t1:.2f} s")
+        program_size(name, fn, args)
 
     # the design program of the main job (index finger, 4 starts): residuals, Jacobian and evaluation
     import numpy as np
@@ -101,14 +106,7 @@ def main():
     fn = DesignProgram(pb).program.fn
     X = np.tile(np.asarray(pb.x0_source()), (4, 1))
     args = (X, np.zeros((4, len(pb.actuator.kinds))), np.asarray(False), np.asarray(False), pb.values())
-    eq = count_eqns(jax.make_jaxpr(fn)(*args).jaxpr)
-    t0 = time.perf_counter()
-    lowered = jax.jit(fn).lower(*args)
-    t1 = time.perf_counter()
-    lowered.compile()
-    t2 = time.perf_counter()
-    print(f"  {'design program (index finger, 4 starts)':34s} {eq:6d} jaxpr equations; trace + lower "
-          f"{t1 - t0:.2f} s, compile {t2 - t1:.2f} s")
+    program_size("design program (index finger, 4 starts)", fn, args)
 
 
 if __name__ == "__main__":

@@ -22,6 +22,17 @@ import jax.numpy as jnp
 from softjax.core.solver import Residual, Solution, SolverOptions, attach, solve, tangent
 
 
+def _predict(y1, s1, t1, y2, s2, n_ok, s):
+    """The quadratic predictor of :func:`path` at ``s`` from the last converged state ``y1`` (control
+    ``s1``, tangent ``t1``) and the one before (``y2``, ``s2``), after ``n_ok`` converged states:
+    ``y1 + t1 h + c h^2`` (linear after one state, ``y1`` before any or when not finite)."""
+    h, d = s - s1, s2 - s1
+    quad = (n_ok >= 2) & (d != 0)
+    c = (y2 - y1 - t1 * d) / jnp.where(quad, d * d, 1.0)
+    extrap = y1 + t1 * h + jnp.where(quad, c * h * h, 0.0)
+    return jnp.where((n_ok >= 1) & jnp.all(jnp.isfinite(extrap)), extrap, y1)
+
+
 def path(
     residual: Residual,
     y0,
@@ -49,13 +60,7 @@ def path(
 
     def step(carry, s):
         y1, s1, t1, y2, s2, n_ok = carry
-        guess = y1
-        if predictor:
-            h, d = s - s1, s2 - s1
-            quad = (n_ok >= 2) & (d != 0)
-            c = (y2 - y1 - t1 * d) / jnp.where(quad, d * d, 1.0)
-            extrap = y1 + t1 * h + jnp.where(quad, c * h * h, 0.0)
-            guess = jnp.where((n_ok >= 1) & jnp.all(jnp.isfinite(extrap)), extrap, y1)
+        guess = _predict(y1, s1, t1, y2, s2, n_ok, s) if predictor else y1
         a = set_param(args, s)
         sol = solve(residual, guess, a, opts)
         ok = sol.converged
@@ -296,11 +301,7 @@ def march_to_maximum(
         march = c.phase == 0
         # the march's control and quadratic predictor (as path)
         s_m = controls[jnp.minimum(c.k, m - 1)]
-        h, d = s_m - c.s1, c.s2 - c.s1
-        quad = (c.k >= 2) & (d != 0)
-        cc = (c.y2 - c.y1 - c.t1 * d) / jnp.where(quad, d * d, 1.0)
-        extrap = c.y1 + c.t1 * h + jnp.where(quad, cc * h * h, 0.0)
-        guess_m = jnp.where((c.k >= 1) & jnp.all(jnp.isfinite(extrap)), extrap, c.y1)
+        guess_m = _predict(c.y1, c.s1, c.t1, c.y2, c.s2, c.k, s_m)  # as path (k converged samples)
         # the refinement's control: regula falsi (Illinois) or the midpoint, and its interpolated guess
         rf = (c.a * c.gb - c.b * c.ga) / jnp.where(c.gb != c.ga, c.gb - c.ga, 1.0)
         use_rf = (c.ga > 0) & (c.gb < 0) & (rf > c.a) & (rf < c.b)

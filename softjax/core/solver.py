@@ -15,7 +15,7 @@ Implicit differentiation lives here and only here (:func:`_implicit`). At a root
 The JVP rule solves the first system with the Jacobian the Newton iteration already holds at the
 root (:func:`linear_solve`: closed form for n <= 3, LU above; the models have 1-6 unknowns) and one
 JVP of ``F`` w.r.t. ``theta``; JAX transposes it for reverse mode. ``J`` enters the rule as a value
-whose own derivative is ``d(dF/dy)`` along (dy*, dtheta) (:func:`_jacobian_at`), so second and higher
+whose own derivative is ``d(dF/dy)`` along (dy*, dtheta) (:func:`_jacobian_given`), so second and higher
 derivatives are exact as well, while first derivatives evaluate no Jacobian again. The Newton
 iterations themselves are never differentiated, so gradients cost one linear solve.
 
