@@ -21,6 +21,8 @@ from pathlib import Path
 
 import numpy as np
 
+from softjax.plots import style
+
 C_PLUS, C_MINUS = "#1f4e9c", "#b8322a"
 C_BEND, C_TUBE, C_LIMIT = "#e07b00", "#5b8fd1", "#f3c98b"
 NAMES = ("fabrication.png", "fabrication.svg")
@@ -74,7 +76,8 @@ def figure(rec: dict):
     Returns
     -------
     matplotlib.figure.Figure
-        Side view to scale, mm. The caller saves and closes it (:func:`save` does both).
+        Side view to scale, mm, laid out already (:func:`softjax.plots.style.tight_once`). The caller
+        saves and closes it (:func:`save` does both).
     """
     import matplotlib.pyplot as plt
     from matplotlib.patches import Rectangle
@@ -180,8 +183,7 @@ def figure(rec: dict):
     ax.set_title(f"{rec['name']}: fabrication drawing, side view to scale (mm, degrees; fibre angles "
                  "from the hoop direction)", fontsize=10)
     ax.legend(loc="upper left", bbox_to_anchor=(0.0, -0.16), fontsize=7, ncol=2, frameon=False)
-    fig.tight_layout()
-    return fig
+    return style.tight_once(fig)
 
 
 def save(rec: dict, out) -> list[Path]:
@@ -197,14 +199,17 @@ def save(rec: dict, out) -> list[Path]:
     Returns
     -------
     list of Path
-        fabrication.png and fabrication.svg.
+        fabrication.png and fabrication.svg, both cropped to the drawing (as ``bbox_inches="tight"``,
+        with one bounding box measured once for both files).
     """
+    import matplotlib as mpl
     import matplotlib.pyplot as plt
 
     from softjax.io.outputs import save_figure
 
     fig = figure(rec)
     try:
-        return [save_figure(fig, Path(out) / name, dpi=DPI, bbox_inches="tight") for name in NAMES]
+        box = fig.get_tightbbox(fig.canvas.get_renderer()).padded(mpl.rcParams["savefig.pad_inches"])
+        return [save_figure(fig, Path(out) / name, dpi=DPI, bbox_inches=box) for name in NAMES]
     finally:
         plt.close(fig)

@@ -716,6 +716,7 @@ def figures(problem, sim, reference=None, title: str | None = None, bands=None) 
         ``("configurations_3d.png", fig)`` (the followed line in 3-D, mm), ``("configurations_2d.png",
         fig)`` (a planar design: one side view x-z; a design that twists: side view x-z and top view x-y,
         mm) and ``("errors.png", fig)`` (design - target per link, mm, and per joint, degrees, by name).
+        Each is laid out already (:func:`softjax.plots.style.tight_once`), so saving it draws it once.
         The caller saves and closes them (:func:`plot` does both).
     """
     import matplotlib.pyplot as plt  # the backend is the caller's (the CLI selects Agg)
@@ -770,7 +771,7 @@ def figures(problem, sim, reference=None, title: str | None = None, bands=None) 
         fig.suptitle(f"{name}: {act.follow} line at the {t.n} configuration pressures\n{what}"
                      + ("\n(planar: no segment twists, so one side view shows the whole motion)"
                         if planar else ""))
-        fig.tight_layout()
+        style.tight_once(fig)
         figs.append(("configurations_2d.png", fig))
         # --- errors per link and per joint, by name
         groups = [(sim.links_mm - np.asarray(t.links_mm), "link length", "mm", link_names(act), "link"),
@@ -795,7 +796,7 @@ def figures(problem, sim, reference=None, title: str | None = None, bands=None) 
             ax.grid(axis="x", visible=False)
         fig.legend(*axs[0].get_legend_handles_labels(), loc="lower center", ncol=min(t.n, 4))
         fig.suptitle(f"{name}: design − target per link and joint, at each configuration pressure")
-        fig.tight_layout(rect=(0.0, 0.1, 1.0, 1.0))
+        style.tight_once(fig, rect=(0.0, 0.1, 1.0, 1.0))
         figs.append(("errors.png", fig))
     return figs
 

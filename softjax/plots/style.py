@@ -14,7 +14,7 @@ Plot functions wrap their drawing in ``with style.context():`` (:func:`context`)
 from __future__ import annotations
 
 __all__ = ["PALETTE", "CYCLE", "SEQUENTIAL", "DIVERGING", "RC", "SIZES", "MASKS", "context", "label",
-           "caption", "mask_handles", "fmt"]
+           "caption", "mask_handles", "fmt", "tight_once"]
 
 PALETTE = {
     "black": "#000000",
@@ -72,6 +72,30 @@ def context():
     rc = dict(RC)
     rc["axes.prop_cycle"] = cycler(color=CYCLE)
     return mpl.rc_context(rc)
+
+
+def tight_once(fig, **kw):
+    """Lay ``fig`` out once, now: ``fig.tight_layout(**kw)`` and then no layout engine.
+
+    ``tight_layout`` leaves a placeholder layout engine on the figure, and ``savefig`` lays out (draws
+    without rendering) every figure that has one before drawing it; without the engine a saved figure
+    is drawn once.
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        The finished figure.
+    **kw
+        Passed to ``fig.tight_layout`` (``rect``, ``pad``, ...).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        ``fig``.
+    """
+    fig.tight_layout(**kw)
+    fig.set_layout_engine(None)
+    return fig
 
 
 def label(name: str, unit: str | None = None) -> str:
