@@ -6,6 +6,7 @@ Physics in :mod:`softjax.bending.model`; solves, ramps, the limit search and the
 implements the model contract of :mod:`softjax.core.contract`.
 """
 
+from softjax import _config  # noqa: F401  (float64 and the cache, whichever part is imported first)
 from softjax.bending.api import *  # noqa: F401,F403
 from softjax.bending.api import __all__ as _api_all
 from softjax.bending.fit import BendFit, fit_modulus  # noqa: F401

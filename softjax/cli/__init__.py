@@ -24,6 +24,8 @@ import argparse
 import importlib
 import sys
 
+from softjax import _config  # noqa: F401  (float64 and the cache, whichever part is imported first)
+
 COMMANDS = {
     "demo": ("softjax.cli.demo", "fibre-reinforced tube states along a pressure ramp (prints, saves a plot)"),
     "design": ("softjax.cli.design", "design a multi-segment elastomer actuator from a TOML design file"),

@@ -5,3 +5,5 @@
 * :mod:`.units`, :mod:`.validation`, :mod:`.errors` -- user-unit conversion, input checks, error types;
 * :mod:`.transforms` -- bounded <-> unconstrained design-variable maps (forward and inverse).
 """
+
+from softjax import _config  # noqa: F401  (float64 and the cache, whichever part is imported first)

@@ -10,6 +10,7 @@ chapter-3 pipe crawler), :mod:`.run` (:func:`design_file`: load a file and desig
 point behind ``softjax design``).
 """
 
+from softjax import _config  # noqa: F401  (float64 and the cache, whichever part is imported first)
 from softjax.design.chain import Measures, Pose, forward, link_matrix, measures
 from softjax.design.problem import Bounds, Problem, Targets, Weights
 from softjax.design.run import design, design_file

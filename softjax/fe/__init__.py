@@ -5,6 +5,7 @@
 * :func:`validity`: where the analytical tube agrees with that FE model (no FElupe needed).
 """
 
+from softjax import _config  # noqa: F401  (float64 and the cache, whichever part is imported first)
 from softjax.fe.validity import STUDY, validity
 
 __all__ = ["validity", "STUDY", "solve_ramp", "FEOptions", "FETubeResult", "thick_layer_params",

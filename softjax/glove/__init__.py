@@ -4,5 +4,6 @@
 lengths; :mod:`.file` reads glove files; :mod:`.plot` draws them.
 """
 
+from softjax import _config  # noqa: F401  (float64 and the cache, whichever part is imported first)
 from softjax.glove.designer import *  # noqa: F401,F403
 from softjax.glove.file import load as load_glove  # noqa: F401

@@ -5,5 +5,6 @@
 the energies.
 """
 
+from softjax import _config  # noqa: F401  (float64 and the cache, whichever part is imported first)
 from softjax.materials.laws import *  # noqa: F401,F403
 from softjax.materials.laws import LIBRARY  # noqa: F401

@@ -6,6 +6,7 @@ motion, the mapping from joints to the actuator's following line), :mod:`.target
 file's target table), :mod:`.synthetic` (documented synthetic recordings), :mod:`.plot` (the figure).
 """
 
+from softjax import _config  # noqa: F401  (float64 and the cache, whichever part is imported first)
 from softjax.motion.measures import MotionTargets, Series, targets_from_recording
 from softjax.motion.recording import DIGITS, FINGER_SENSORS, THUMB_SENSORS, Recording, digit_kind, read_csv
 

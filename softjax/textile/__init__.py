@@ -8,6 +8,7 @@ and :func:`critical_pressure_kpa`; all in :mod:`softjax.textile.api`. The physic
 tests in :mod:`softjax.textile.fit`.
 """
 
+from softjax import _config  # noqa: F401  (float64 and the cache, whichever part is imported first)
 from softjax.textile.api import *  # noqa: F401,F403
 from softjax.textile.api import __all__ as _api_all
 from softjax.textile.fit import HGOFit, SheetData, fit_hgo  # noqa: F401

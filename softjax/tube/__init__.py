@@ -5,6 +5,7 @@ touch state and the eager API in :mod:`softjax.tube.api`. The package implements
 of :mod:`softjax.core.contract`: use only the names in ``__all__``.
 """
 
+from softjax import _config  # noqa: F401  (float64 and the cache, whichever part is imported first)
 from softjax.tube.api import (
     MAP_CHUNK_STATES,
     MODES,
