@@ -279,6 +279,15 @@ class Program:
             self.reason = f"not written: {type(e).__name__}: {e}"[:300]
         return jax.jit(exp.call)
 
+    def compiled(self, *args):
+        """This program compiled ahead of time for the shapes of ``args`` (from disk where kept, as a
+        call would): a ``jax.stages.Compiled`` to call with arguments of those shapes."""
+        sig = self._signature(args)
+        f = self._by_shape.get(sig)
+        if f is None:
+            f = self._by_shape[sig] = self._build(args, sig)
+        return f.lower(*args).compile()
+
     def cache_size(self) -> int:
         """Compiled executables behind this program (every shape, traced or loaded)."""
         return sum(f._cache_size() for f in {id(f): f for f in self._by_shape.values()}.values())

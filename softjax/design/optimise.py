@@ -111,6 +111,22 @@ class DesignProgram:
         return out if rows == S else jax.tree_util.tree_map(lambda a: a[:S], out)
 
 
+def values_program(problem):
+    """The compiled batched residuals and Jacobian ``(X (S, n), values) -> (J (S, m, n), r (S, m))``
+    of a problem with ``structure()``, ``values()`` and ``residuals_given(values, x)`` (a
+    :class:`~softjax.design.tolerance.RobustProblem`): a :class:`softjax.core.cache.Program` keyed by
+    the structure, so the numbers are arguments and the traced program is kept on disk."""
+    from softjax.core.cache import Program
+
+    def f(x, values):
+        r = problem.residuals_given(values, x)
+        return r, r
+
+    name = type(problem).__name__
+    return Program(jax.vmap(jax.jacfwd(f, has_aux=True), in_axes=(0, None)), (name, problem.structure()),
+                   name.lower())
+
+
 def design_program(problem) -> DesignProgram:
     """The :class:`DesignProgram` of ``problem``'s structure (``Problem.structure()``), built once per
     structure (:func:`softjax.core.cache.memo`) and shared by every problem of that structure."""
@@ -149,6 +165,13 @@ class ResidualJacobian:
             self.values = problem.values()
             self.problem = problem
             self._of_x = None
+        elif callable(getattr(problem, "residuals_given", None)):
+            # structure (static) and values (traced) like a design problem: one program per
+            # structure, kept on disk, so a later process loads it instead of tracing it again
+            self.design = None
+            prog = memo((type(problem).__name__, problem.structure()), lambda: values_program(problem))
+            vals = problem.values()
+            self._of_x = lambda X, args: prog(X, vals)
         else:
             self.design = None
             self._of_x = residual_and_jacobian(problem.residuals_of_x)

@@ -325,19 +325,48 @@ class Linearised(NamedTuple):
     compile_s: float
 
 
-def _executable(problem, name, fun, args):
-    """``fun`` compiled ahead of time for ``args`` (their shapes), once per problem, name and shapes
-    (:func:`softjax.design.optimise.compiled`); returns (executable, seconds spent compiling here)."""
+def _executable(problem, name, build, args):
+    """``build(problem)`` (a function of ``args``) compiled ahead of time for ``args`` (their shapes),
+    once per problem, name and shapes (:func:`softjax.design.optimise.compiled`); returns (callable of
+    ``args``, seconds spent compiling here).
+
+    The program is a :class:`softjax.core.cache.Program` keyed by the problem's structure with its
+    :meth:`~softjax.design.problem.Problem.values` as arguments (``build`` gets the problem carrying
+    them traced), so a later process loads it from disk instead of tracing it again, and problems of
+    equal structure share it."""
     import time
 
-    from softjax.core.cache import memoised
+    from softjax.core.cache import Program, memo, memoised
     from softjax.design.optimise import compiled
 
     shapes = tuple((tuple(np.shape(a)), str(jnp.asarray(a).dtype)) for a in args)
     cached = memoised((problem, (name, shapes)))
+    key = (name, problem.structure())
+    prog = memo(("tolerance_program", key), lambda: Program(
+        lambda values, *a: build(problem.with_values(values))(*a), key, name))
+    values = problem.values()
     t0 = time.perf_counter()
-    exe = compiled(problem, (name, shapes), lambda: jax.jit(fun).lower(*args).compile())
-    return exe, 0.0 if cached else time.perf_counter() - t0
+    exe = compiled(problem, (name, shapes), lambda: prog.compiled(values, *args))
+    return (lambda *a: exe(values, *a)), 0.0 if cached else time.perf_counter() - t0
+
+
+def linearised_map(problem):
+    """The linearised propagation's map ``(delta (d,), alpha, l0, P) -> (outputs (N, k), d outputs /
+    d delta (N, k, d), ok (N,))`` of ``problem`` at the perturbation ``delta`` (the mean): the states
+    and their first derivatives in one flat batch of solves (:func:`perturbed_table`), then
+    ``jax.jacfwd`` of :func:`measures_of` through them (jit it)."""
+
+    def f(delta, a, l0, P, row):
+        p = measures_of(delta, problem, a, l0, P, row)
+        return flat_outputs(p), p.ok
+
+    def both(delta, a, l0, P):
+        row = jax.tree_util.tree_map(lambda x: x[0], perturbed_table(problem, delta[None], a, P))
+        J = jax.jacfwd(lambda d: f(d, a, l0, P, row)[0])(delta)
+        y, ok = f(delta, a, l0, P, row)
+        return y, J, ok
+
+    return both
 
 
 def linearised(problem, ev, comps: Components) -> Linearised:
@@ -359,19 +388,8 @@ def linearised(problem, ev, comps: Components) -> Linearised:
     """
     import time
 
-    def f(delta, a, l0, P, row):
-        p = measures_of(delta, problem, a, l0, P, row)
-        return flat_outputs(p), p.ok
-
-    def both(delta, a, l0, P):
-        # the states at the mean perturbation, with their derivatives, in one flat batch of solves
-        row = jax.tree_util.tree_map(lambda x: x[0], perturbed_table(problem, delta[None], a, P))
-        J = jax.jacfwd(lambda d: f(d, a, l0, P, row)[0])(delta)
-        y, ok = f(delta, a, l0, P, row)
-        return y, J, ok
-
     args = (jnp.asarray(comps.mean), *_design(problem, ev))
-    fun, compile_s = _executable(problem, "tolerance_linearised", both, args)
+    fun, compile_s = _executable(problem, "tolerance_linearised", linearised_map, args)
     t0 = time.perf_counter()
     y, J, ok = jax.block_until_ready(fun(*args))
     wall = time.perf_counter() - t0
@@ -432,7 +450,7 @@ def monte_carlo(problem, ev, deltas) -> MonteCarlo:
     import time
 
     args = (jnp.asarray(deltas, float), *_design(problem, ev))
-    fun, compile_s = _executable(problem, "tolerance_monte_carlo", monte_carlo_map(problem), args)
+    fun, compile_s = _executable(problem, "tolerance_monte_carlo", monte_carlo_map, args)
     t0 = time.perf_counter()
     y, ok, r = jax.block_until_ready(fun(*args))
     wall = time.perf_counter() - t0
@@ -773,17 +791,39 @@ class RobustProblem(LeastSquaresObjective):
     def residuals_of_x(self, x):
         """Residual vector at the bounded design x (n,): (m (1 + d),) linearised, (K m,) samples.
         Pure JAX."""
-        ev = self.problem.evaluate(x)
+        return self.residuals_given(self.values(), x)
+
+    # ---- compiled programs: structure (static) and values (traced), as Problem --------------------
+    def structure(self):
+        """Hashable key of everything that shapes the compiled robust program: the nominal problem's
+        :meth:`~softjax.design.problem.Problem.structure`, the mode, the number of tolerance
+        components and of samples. Robust problems of equal structure share one compiled program
+        (kept on disk, :class:`softjax.core.cache.Program`) whatever their :meth:`values`."""
+        return (self.problem.structure(), self.mode, len(self.mean), self.K)
+
+    def values(self) -> dict:
+        """The numbers the compiled program takes as arguments (NumPy pytree): the nominal problem's
+        :meth:`~softjax.design.problem.Problem.values`, the components' mean and standard deviation
+        (d,) and the samples (K, d), user units."""
+        d = len(self.mean)
+        return {"nominal": self.problem.values(), "mean": np.asarray(self.mean, float),
+                "sd": np.asarray(self.sd, float),
+                "deltas": np.asarray(self.deltas, float).reshape(self.K, d)}
+
+    def residuals_given(self, values: dict, x):
+        """:meth:`residuals_of_x` with the numbers ``values`` (:meth:`values`, traced inside a compiled
+        program). Pure JAX."""
+        pb = self.problem.with_values(values["nominal"])
+        ev = pb.evaluate(x)
 
         def r(d):
-            return measures_of(d, self.problem, ev.alpha, ev.l0, ev.pressures).residuals
+            return measures_of(d, pb, ev.alpha, ev.l0, ev.pressures).residuals
 
         if self.mode == "samples":
-            D = jnp.asarray(np.asarray(self.deltas, float))
-            return jax.vmap(r)(D).ravel() / math.sqrt(self.K)
-        mean = jnp.asarray(np.asarray(self.mean, float))
+            return jax.vmap(r)(values["deltas"]).ravel() / math.sqrt(self.K)
+        mean = values["mean"]
         J = jax.jacfwd(r)(mean)  # (m, d)
-        return jnp.concatenate([r(mean), (J * jnp.asarray(np.asarray(self.sd, float))).ravel()])
+        return jnp.concatenate([r(mean), (J * values["sd"]).ravel()])
 
     def infeasible_configurations(self, r) -> np.ndarray:
         """Penalised configurations per residual vector (S, M): of the mean perturbation
