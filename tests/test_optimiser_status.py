@@ -229,3 +229,42 @@ def test_heartbeat_reports_a_long_wait_and_is_silent_when_quiet():
     with Heartbeat(None, "x", "y", every=0.01) as hb:
         time.sleep(0.05)
     assert hb.elapsed >= 0.05
+
+
+# ---- a design that meets every target has converged ------------------------------------------------
+
+
+def test_residual_tolerance_stops_as_converged_when_every_residual_is_within_it():
+    res = least_squares(rosenbrock, [-1.2, 1.0], r_abs=1e-6)
+    r = np.asarray(rosenbrock(jnp.asarray(res.u[0])))
+    assert res.status == ("converged",) and res.criterion == ("residual_tolerance",)
+    assert res.stopped_by == ("r_abs",) and np.all(np.abs(r) <= 1e-6)
+    assert res.message[0].startswith("converged (every residual within its tolerance, largest |r|/tolerance ")
+    ratio = float(res.message[0].split("tolerance ")[-1].split(")")[0])
+    np.testing.assert_allclose(ratio, np.max(np.abs(r)) / 1e-6, atol=0.005)
+    # already within it at the start: no iteration at all
+    at = least_squares(rosenbrock, [1.0, 1.0], r_abs=1e-6)
+    assert at.stopped_by == ("r_abs",) and at.start_iterations[0] == 0 and at.iterations == 0
+
+
+def test_targets_a_design_can_reach_are_met_and_reported_converged(index):
+    """Targets generated from a design of the same layout (the glove's use: the index finger's own
+    simulated motion) are met to 1 micrometre and 0.001 degree; the run is converged by that test,
+    not left to the optimiser's arithmetic (iteration limit at |grad| ~ 1e-6)."""
+    from softjax.core.transforms import to_bounded
+    from softjax.design.optimise import evaluate_designs, optimise
+    from softjax.design.problem import TARGET_DEG, TARGET_MM, Targets
+
+    df, models = index
+    pb = df.problem(models)
+    x_true = np.asarray(pb.x0_source())  # the published design: its own motion is reachable
+    ev = evaluate_designs(pb, x_true[None])
+    t = Targets(tuple(map(tuple, ev.links[0])), tuple(map(tuple, np.rad2deg(ev.bends[0]))), name="own")
+    reach = Problem(pb.actuator, t, pb.bounds, pb.weights, "links", models)
+    assert reach.residual_tolerances().shape == (t.n * (np.shape(t.links_mm)[1] + np.shape(t.bends_deg)[1]),)
+    x_start = np.asarray(to_bounded(reach.variables, reach.u_from_x(x_true) + 0.05))  # a nearby start
+    res = optimise(reach, reach.u_from_x(x_start)[None], "lm", max_iter=100, verbose=None)
+    assert res.status == ("converged",) and res.criterion == ("residual_tolerance",), res.message
+    got = evaluate_designs(reach, np.asarray(to_bounded(reach.variables, jnp.asarray(res.u[0])))[None])
+    assert np.max(np.abs(got.links[0] - ev.links[0])) <= TARGET_MM * 1.000001
+    assert np.max(np.abs(np.rad2deg(got.bends[0] - ev.bends[0]))) <= TARGET_DEG * 1.000001

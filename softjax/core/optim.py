@@ -80,9 +80,9 @@ LOG_LEGEND = (
     "           active k = starts still iterating; s = elapsed time")
 """The column legend the Levenberg-Marquardt log prints once (``verbose`` of :func:`least_squares`)."""
 
-STOP_REASONS = ("f_abs", "ftol", "gtol", "xtol", "stalled", "max_iter", "nonfinite")
+STOP_REASONS = ("r_abs", "f_abs", "ftol", "gtol", "xtol", "stalled", "max_iter", "nonfinite")
 """Why a start of :func:`least_squares` stopped (``OptResult.stopped_by``, the test that fired first); the
-first four are convergence criteria (see :data:`CRITERIA`)."""
+first five are convergence criteria (see :data:`CRITERIA`)."""
 
 STATUSES = ("converged", "iteration_limit", "stalled", "infeasible", "nonfinite")
 """The outcome of one start (``OptResult.status``): ``"converged"`` (a convergence criterion decided it,
@@ -92,6 +92,7 @@ point reached still has infeasible configurations, i.e. penalty residuals, whate
 ``"nonfinite"`` (the objective at the start is not finite). Only ``"converged"`` is a success."""
 
 CRITERIA = {
+    "r_abs": "residual_tolerance",
     "f_abs": "objective_floor",
     "ftol": "relative_change",
     "gtol": "gradient",
@@ -102,8 +103,9 @@ CRITERIA = {
 }
 """``OptResult.criterion`` of each stop reason: the convergence criteria ``"gradient"`` (``|grad f| <
 gtol``), ``"relative_change"`` (``|f_k - f_{k-1}| <= ftol f``), ``"step"`` (trust radius ``<= xtol (1 +
-|u|)``), ``"objective_floor"`` (``f < f_abs``); and the criteria of a failure, ``"iteration_limit"``,
-``"patience"`` (the stall window), ``"nonfinite"``."""
+|u|)``), ``"objective_floor"`` (``f < f_abs``), ``"residual_tolerance"`` (every ``|r_i| <= r_abs_i``:
+the question the residuals ask is answered, e.g. every design target met); and the criteria of a
+failure, ``"iteration_limit"``, ``"patience"`` (the stall window), ``"nonfinite"``."""
 
 
 class OptResult(NamedTuple):
@@ -170,7 +172,8 @@ class OptResult(NamedTuple):
 
 
 def describe(status: str, criterion: str, iterations: int, value: float, grad_norm: float,
-             relative_change: float, tolerance: float | None = None, infeasible: int = 0) -> str:
+             relative_change: float, tolerance: float | None = None, infeasible: int = 0,
+             ratio: float | None = None) -> str:
     """One line stating an optimisation outcome and the numbers that decided it.
 
     Parameters
@@ -187,6 +190,8 @@ def describe(status: str, criterion: str, iterations: int, value: float, grad_no
         The tolerance the criterion compared against (the iteration limit for ``"iteration_limit"``).
     infeasible : int
         Number of infeasible (penalised) configurations at the point reached.
+    ratio : float, optional
+        ``max_i |r_i| / r_abs_i`` at the point reached (the ``"residual_tolerance"`` criterion).
 
     Returns
     -------
@@ -201,6 +206,8 @@ def describe(status: str, criterion: str, iterations: int, value: float, grad_no
         "projected_gradient": f"|projected grad| {grad_norm:.1e}{tol}",
         "step": f"step{tol.replace('<', '<=')} (1 + |u|)",
         "objective_floor": f"objective {value:.1e}{tol}",
+        "residual_tolerance": "every residual within its tolerance"
+        + ("" if ratio is None else f", largest |r|/tolerance {ratio:.2f}"),
         "iteration_limit": f"iteration limit {tolerance if tolerance is not None else iterations:g} reached; "
         f"|grad| {grad_norm:.1e}, relative change {relative_change:.0e}",
         "patience": f"stalled: no progress over the patience window; |grad| {grad_norm:.1e}, "
@@ -288,6 +295,7 @@ def least_squares(
     gtol: float = 1e-8,
     xtol: float = 1e-10,
     f_abs: float = 1e-14,
+    r_abs=None,
     delta0: float = 1.0,
     patience: int = 10,
     jacobian: Callable | None = None,
@@ -303,6 +311,7 @@ def least_squares(
     along their transforms.
 
     A start stops at the first of these tests that holds (:data:`STOP_REASONS`, :data:`CRITERIA`):
+    every ``|r_i| <= r_abs_i`` (residual tolerance, when ``r_abs`` is given; also tested at the start);
     ``f < f_abs`` (objective floor); relative change ``<= ftol``: an accepted step decreased f by
     less than ``ftol f``, or a rejected step changed f by at most ``ftol f`` while the model predicted
     at most that decrease (Moré's MINPACK test: at the rounding floor no step can decrease f any
@@ -324,6 +333,10 @@ def least_squares(
         Iteration limit of the batched loop.
     ftol, gtol, xtol, f_abs : float
         Stopping tolerances (see above); ``ftol = 0`` disables the relative-change test.
+    r_abs : float or array (m,), optional
+        Tolerance of every residual: a start whose residuals are all within it has answered the
+        question they ask (a design: every target met to the precision that matters) and stops as
+        converged. None (default): no such test.
     delta0 : float
         Initial trust radius in ``u``.
     patience : int
@@ -362,6 +375,14 @@ def least_squares(
     delta = np.full(S, float(delta0))
     reason = np.where(np.isfinite(f), "", "nonfinite").astype(object)
     done = ~np.isfinite(f)
+    r_tol = None if r_abs is None else np.broadcast_to(np.asarray(r_abs, float), r.shape[1:])
+
+    def within(res):  # every residual within its tolerance (S,)
+        return np.zeros(S, bool) if r_tol is None else np.all(np.abs(res) <= r_tol, axis=1)
+
+    met = within(r) & ~done
+    reason[met] = "r_abs"
+    done = done | met
     stop_it = np.zeros(S, int)
     relchg = np.full(S, np.nan)
     evals = S
@@ -373,6 +394,9 @@ def least_squares(
             verbose("  " + line)
     it = 0
     for it in range(1, max_iter + 1):
+        if np.all(done):
+            it -= 1
+            break
         active = ~done
         step = np.zeros_like(U)
         for s in range(S):
@@ -403,8 +427,8 @@ def least_squares(
         f_hist.append(f.copy())
         stalled = (f_hist[max(0, it - patience)] - f) <= 1e-8 * f if it >= patience else np.zeros(S, bool)
         unorm = np.linalg.norm(U, axis=1)
-        for name, hit in (("f_abs", f < f_abs), ("ftol", chg <= ftol), ("gtol", gn < gtol),
-                          ("xtol", delta <= xtol * (1.0 + unorm)), ("stalled", stalled)):
+        for name, hit in (("r_abs", within(r)), ("f_abs", f < f_abs), ("ftol", chg <= ftol),
+                          ("gtol", gn < gtol), ("xtol", delta <= xtol * (1.0 + unorm)), ("stalled", stalled)):
             new = hit & ~done  # the first test a start meets is why it stopped
             reason[new] = name
             stop_it[new] = it
@@ -421,7 +445,8 @@ def least_squares(
                 shown, t_shown = now, tick
             for s in np.flatnonzero(active & done):
                 verbose(f"  start {s} stopped: " + _describe_lm(reason[s], it, f[s], gn[s], relchg[s], 0,
-                                                                  ftol, gtol, xtol, f_abs, max_iter))
+                                                                  ftol, gtol, xtol, f_abs, max_iter,
+                                                                  _ratio(r[s], r_tol)))
         if np.all(done):
             break
     gn = 2.0 * np.linalg.norm(np.einsum("smn,sm->sn", J, r), axis=1)
@@ -433,7 +458,7 @@ def least_squares(
     criterion = tuple(CRITERIA[x] for x in stopped)
     message = tuple(
         _describe_lm(stopped[s], int(stop_it[s]), f[s], gn[s], relchg[s], int(n_inf[s]), ftol, gtol, xtol,
-                     f_abs, max_iter)
+                     f_abs, max_iter, _ratio(r[s], r_tol))
         for s in range(S)
     )
     if verbose is not None:
@@ -450,16 +475,27 @@ _LOG_EVERY_S = 2.0  # ... and at least this often (s)
 
 def _lm_status(reason: str, n_infeasible: int) -> str:
     """:data:`STATUSES` entry of a stop reason (``"infeasible"`` when configurations are penalised)."""
-    st = "converged" if reason in ("f_abs", "ftol", "gtol", "xtol") else {
+    st = "converged" if reason in ("r_abs", "f_abs", "ftol", "gtol", "xtol") else {
         "stalled": "stalled", "max_iter": "iteration_limit"}.get(reason, "nonfinite")
     return "infeasible" if n_infeasible > 0 and st != "nonfinite" else st
 
 
+def _ratio(r, r_tol) -> float | None:
+    """``max_i |r_i| / r_abs_i`` of one residual vector (None without tolerances; residuals with a zero
+    tolerance count only when they are not zero)."""
+    if r_tol is None:
+        return None
+    with np.errstate(divide="ignore", invalid="ignore"):
+        q = np.where(r_tol > 0, np.abs(r) / np.where(r_tol > 0, r_tol, 1.0), np.where(r == 0, 0.0, np.inf))
+    return float(np.max(q)) if q.size else 0.0
+
+
 def _describe_lm(reason, iterations, value, grad_norm, relative_change, n_infeasible, ftol, gtol, xtol, f_abs,
-                 max_iter) -> str:
+                 max_iter, ratio=None) -> str:
     tol = {"f_abs": f_abs, "ftol": ftol, "gtol": gtol, "xtol": xtol, "max_iter": max_iter}.get(reason)
     return describe(_lm_status(reason, n_infeasible), CRITERIA[reason], int(iterations), float(value),
-                    float(grad_norm), float(relative_change), tol, int(n_infeasible))
+                    float(grad_norm), float(relative_change), tol, int(n_infeasible),
+                    ratio if reason == "r_abs" else None)
 
 
 def minimize_bounded(fun: Callable, x0, bounds, args=(), maxiter: int = 200, tol: float = 1e-9,

@@ -235,8 +235,10 @@ def levenberg_marquardt(problem, U0, max_iter: int = 100, verbose: Callable | No
     fun : ResidualJacobian, optional
         The compiled ``_res_and_jac(problem)`` to reuse (else built here).
     **tolerances
-        ``ftol``, ``gtol``, ``xtol``, ``f_abs``, ``delta0``, ``patience`` of
-        :func:`softjax.core.optim.least_squares` (its defaults otherwise).
+        ``ftol``, ``gtol``, ``xtol``, ``f_abs``, ``r_abs``, ``delta0``, ``patience`` of
+        :func:`softjax.core.optim.least_squares` (its defaults otherwise; ``r_abs`` defaults to the
+        problem's ``residual_tolerances()`` where it has them: a design meeting every target to
+        1 micrometre and 0.001 degree has converged).
 
     Returns
     -------
@@ -257,6 +259,8 @@ def levenberg_marquardt(problem, U0, max_iter: int = 100, verbose: Callable | No
 
     if verbose is not None:
         verbose(f"  Levenberg-Marquardt, {len(np.atleast_2d(U0))} start(s), at most {max_iter} iterations")
+    if "r_abs" not in tolerances and callable(getattr(problem, "residual_tolerances", None)):
+        tolerances["r_abs"] = problem.residual_tolerances()  # every target met: converged
     return least_squares(None, U0, max_iter=max_iter, jacobian=jacobian, verbose=verbose,
                          infeasible=getattr(problem, "infeasible_configurations", None), **tolerances)
 

@@ -43,6 +43,13 @@ from softjax.design.chain import link_matrix, measures, twist_matrix
 from softjax.design.segments import Actuator, Response, base_moduli, linearised, lines, moduli, responses
 
 PENALTY = 1.0e3
+
+TARGET_MM = 1e-3
+"""A link length within this of its target (mm, 1 micrometre) is met: far below any fabrication
+resolution (the recipe rounds to 0.5 mm), so an optimiser that reaches it has answered the design
+question (:meth:`Problem.residual_tolerances`)."""
+TARGET_DEG = 1e-3
+"""A bend or twist angle within this of its target (degrees) is met (as :data:`TARGET_MM`)."""
 C1_SOURCE, C2_SOURCE = 100.0, 1000.0
 
 
@@ -227,6 +234,22 @@ class Problem(LeastSquaresObjective):
         if self.objective == "source":
             return source_residuals(self, x)
         return self.evaluate(x).residuals
+
+    def residual_tolerances(self):
+        """Tolerance of every residual (m,) of the ``"links"`` objective: the weight times
+        :data:`TARGET_MM` for a link, :data:`TARGET_DEG` for a bend or twist. A design whose residuals
+        are all within them meets every target (a stopping test of
+        :func:`softjax.core.optim.least_squares`: ``r_abs``). None for the ``"source"`` objective,
+        whose residuals are not target errors."""
+        if self.objective != "links":
+            return None
+        t, w = self.targets, self.weights
+        n_l = np.shape(t.links_mm)[1]
+        n_j = np.shape(t.bends_deg)[1]
+        row = [w.link_mm * TARGET_MM] * n_l + [w.bend_deg * TARGET_DEG] * n_j
+        if t.twists_deg is not None:
+            row += [w.twist_deg * TARGET_DEG] * n_j
+        return np.tile(np.asarray(row, float), t.n)
 
     # ---- compiled programs: structure (static) and values (traced) -------------------------
     def structure(self):
