@@ -147,3 +147,33 @@ def test_views_follow_the_motion(figs):
     assert len(_data_axes(figs["index"]["configurations_2d.png"])) == 1  # planar: one side view
     thumb = [ax.get_ylabel() for ax in _data_axes(figs["thumb"]["configurations_2d.png"])]
     assert thumb == ["z (mm)", "y (mm)"]  # twist: side and top views
+
+
+def test_errors_figure_names_the_exact_design_and_the_rounded_recipe(index):
+    """What is built is the rounded recipe: errors.png draws its errors (diamonds) beside the exact
+    design's bars, each labelled, with both largest errors in the titles and the caption."""
+    pb, sim = index
+    off = sim._replace(links_mm=sim.links_mm + 0.02, bends_deg=sim.bends_deg - 0.3)
+    out = dict(recipe.figures(pb, sim, title="index", rounded=off))
+    try:
+        fig = out["errors.png"]
+        link_ax, bend_ax = _data_axes(fig)[:2]
+        for ax, e in ((link_ax, off.links_mm - np.asarray(pb.targets.links_mm)),
+                      (bend_ax, off.bends_deg - np.asarray(pb.targets.bends_deg))):
+            marks = [ln for ln in ax.get_lines() if ln.get_marker() == "D"]
+            assert len(marks) == pb.targets.n  # one series of diamonds per configuration
+            for c, ln in enumerate(marks):
+                np.testing.assert_allclose(ln.get_ydata(), e[c], rtol=1e-12)
+            assert "exact" in ax.get_title() and "rounded recipe" in ax.get_title()
+        assert "0.02 mm" in link_ax.get_title() and "0.3°" in bend_ax.get_title()
+        labels = [t for t, _ in _legend_items(fig)]
+        assert "rounded recipe, as built" in labels and any("exact design" in t for t in labels)
+        from matplotlib.offsetbox import AnchoredText
+
+        f2 = out["configurations_2d.png"]
+        boxes = [a for ax in f2.axes for a in ax.artists if isinstance(a, AnchoredText)]
+        text = " ".join(b.txt.get_text() for b in boxes)
+        assert "exact design:" in text and "rounded recipe (as built):" in text
+    finally:
+        for f in out.values():
+            plt.close(f)

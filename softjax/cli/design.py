@@ -333,7 +333,7 @@ def _actuator_job(args, df, t0, extra=None) -> int:
     figs = []
     if not args.no_plots:
         with Heartbeat(say, "drawing the figures", "figures drawn in {s:.1f} s", short="drawing"):
-            figs = recipe.figures(pb, sim, title=df.name, bands=bands)
+            figs = recipe.figures(pb, sim, title=df.name, bands=bands, rounded=rounded[2])
     n_files = 1 + (0 if args.no_plots else 2 + len(figs)) + (0 if extra is None else 3 - bool(args.no_plots))
     with Heartbeat(say, f"writing {n_files} file(s) to {args.out}", "written in {s:.1f} s",
                    short="writing"), \

@@ -602,13 +602,19 @@ def configuration_lines(problem, sim, reference=None) -> list[dict]:
     return out
 
 
-def _max_error_lines(problem, sim) -> list[str]:
-    mx = max_errors(problem, sim)
-    out = [f"largest |design − target| over {problem.targets.n} configurations:",
-           f"link length {style.fmt(mx['link_mm'], 'mm', 2)}, "
-           f"bend angle {style.fmt(mx['bend_deg'], 'deg', 2)}"]
-    if "twist_deg" in mx:
-        out[-1] += f", twist angle {style.fmt(mx['twist_deg'], 'deg', 2)}"
+def _max_error_lines(problem, sim, rounded=None) -> list[str]:
+    """Caption lines: the largest errors of the exact design and (``rounded``, a Simulation) of the
+    fabrication-rounded recipe, each named."""
+    out = [f"largest |design − target| over {problem.targets.n} configurations:"]
+    for label, s in (("exact design", sim), ("rounded recipe (as built)", rounded)):
+        if s is None:
+            continue
+        mx = max_errors(problem, s)
+        line = (f"{label}: link length {style.fmt(mx['link_mm'], 'mm', 2)}, "
+                f"bend angle {style.fmt(mx['bend_deg'], 'deg', 2)}")
+        if "twist_deg" in mx:
+            line += f", twist angle {style.fmt(mx['twist_deg'], 'deg', 2)}"
+        out.append(line)
     return out
 
 
@@ -686,7 +692,7 @@ def _draw_configurations(ax, lines, colors, axes_ij, names):
                         va="bottom", fontsize=8, fontweight="bold", color="0.15", zorder=7)
 
 
-def figures(problem, sim, reference=None, title: str | None = None, bands=None) -> list:
+def figures(problem, sim, reference=None, title: str | None = None, bands=None, rounded=None) -> list:
     """The figures of a finished design, not saved.
 
     The target of every configuration is drawn as what it is (:func:`configuration_lines`): its link
@@ -709,6 +715,10 @@ def figures(problem, sim, reference=None, title: str | None = None, bands=None) 
         Fabrication scatter per configuration (:func:`softjax.design.tolerance.sample_chains`:
         ``points`` (s, n_joints + 1, 3) joints and tip of feasible Monte Carlo samples, ``lines`` a few
         sample lines, mm): drawn as faint lines and, in the 2-D views, dashed 1-sigma ellipses.
+    rounded : Simulation, optional
+        The fabrication-rounded recipe at the same pressures (:func:`softjax.design.run.evaluate_rounded`):
+        its errors are drawn in ``errors.png`` (black diamonds on the exact design's bars) and named
+        in the captions next to the exact design's, since the rounded recipe is what gets built.
 
     Returns
     -------
@@ -730,7 +740,7 @@ def figures(problem, sim, reference=None, title: str | None = None, bands=None) 
     names = joint_names(act)
     planar = is_planar(problem, sim)
     handles = _legend_handles(colors, lines, reference, bands)
-    caption = _max_error_lines(problem, sim)
+    caption = _max_error_lines(problem, sim, rounded)
     what = "a design that meets its targets lies inside the bands, its dots inside the circles"
     pts = np.vstack([d[k] for d in lines for k in ("target_line", "design_line")] + [np.zeros((1, 3))])
     figs = []
@@ -774,39 +784,58 @@ def figures(problem, sim, reference=None, title: str | None = None, bands=None) 
         style.tight_once(fig)
         figs.append(("configurations_2d.png", fig))
         # --- errors per link and per joint, by name
-        groups = [(sim.links_mm - np.asarray(t.links_mm), "link length", "mm", link_names(act), "link"),
-                  (sim.bends_deg - np.asarray(t.bends_deg), "bend angle", "°", names, "joint")]
-        if t.twists_deg is not None:
-            groups.append((sim.twists_deg - np.asarray(t.twists_deg), "twist angle", "°", names, "joint"))
+        def errs(s):
+            out = [s.links_mm - np.asarray(t.links_mm), s.bends_deg - np.asarray(t.bends_deg)]
+            if t.twists_deg is not None:
+                out.append(s.twists_deg - np.asarray(t.twists_deg))
+            return out
+
+        groups = [(e, q, unit, lab, w_) for e, (q, unit, lab, w_) in zip(errs(sim), [
+            ("link length", "mm", link_names(act), "link"), ("bend angle", "°", names, "joint"),
+            ("twist angle", "°", names, "joint")])]
+        built = errs(rounded) if rounded is not None else [None] * len(groups)
         fig, axs = plt.subplots(1, len(groups), figsize=(4.6 * len(groups) + 1.6, 4.2), squeeze=False)
         axs = axs[0]
-        for ax, (e, q, unit, labels, what_) in zip(axs, groups):
+        for ax, (e, q, unit, labels, what_), eb in zip(axs, groups, built):
             n = e.shape[1]
             wdt = 0.8 / t.n
             for c in range(t.n):
-                ax.bar(np.arange(n) + (c - (t.n - 1) / 2) * wdt, e[c], wdt, color=colors[c],
-                       label=f"configuration {c + 1}: P = {lines[c]['pressure_kpa']:.1f} kPa")
+                xs = np.arange(n) + (c - (t.n - 1) / 2) * wdt
+                ax.bar(xs, e[c], wdt, color=colors[c], label=f"configuration {c + 1}: P = "
+                       f"{lines[c]['pressure_kpa']:.1f} kPa (bar: exact design)")
+                if eb is not None:
+                    ax.plot(xs, eb[c], "D", color="k", ms=4,
+                            label="rounded recipe, as built" if c == 0 else None)
             ax.axhline(0.0, color="k", lw=0.8)
             ax.set_xticks(np.arange(n), labels)
             ax.set_xlabel(what_)
             ax.set_ylabel(style.label(f"{q} error, design − target", "deg" if unit == "°" else unit))
+            u_ = "deg" if unit == "°" else unit
             big = float(np.max(np.abs(e))) if e.size else 0.0
+            title = f"{q}: largest |error| {style.fmt(big, u_, 2)} (exact)"
+            if eb is not None:
+                big_b = float(np.max(np.abs(eb))) if eb.size else 0.0
+                title = (f"{q}: largest |error|\nexact {style.fmt(big, u_, 2)}, "
+                         f"rounded recipe {style.fmt(big_b, u_, 2)}")
+                big = max(big, big_b)
             ax.set_ylim(-1.25 * big - 1e-12, 1.25 * big + 1e-12)
-            ax.set_title(f"{q}: largest |error| {style.fmt(big, 'deg' if unit == '°' else unit, 2)}")
+            ax.set_title(title)
             ax.grid(axis="x", visible=False)
-        fig.legend(*axs[0].get_legend_handles_labels(), loc="lower center", ncol=min(t.n, 4))
+        fig.legend(*axs[0].get_legend_handles_labels(), loc="lower center",
+                   ncol=min(t.n + (rounded is not None), 3))
         fig.suptitle(f"{name}: design − target per link and joint, at each configuration pressure")
         style.tight_once(fig, rect=(0.0, 0.1, 1.0, 1.0))
         figs.append(("errors.png", fig))
     return figs
 
 
-def plot(problem, sim, out, reference=None, title: str | None = None, bands=None) -> list[Path]:
+def plot(problem, sim, out, reference=None, title: str | None = None, bands=None,
+         rounded=None) -> list[Path]:
     """Save :func:`figures` into the folder ``out`` (each PNG atomically: complete or absent).
 
     Parameters
     ----------
-    problem, sim, reference, title, bands
+    problem, sim, reference, title, bands, rounded
         As for :func:`figures`.
     out : str or Path
         Output folder (created if needed).
@@ -820,7 +849,7 @@ def plot(problem, sim, out, reference=None, title: str | None = None, bands=None
 
     from softjax.io.outputs import save_figure
 
-    figs = figures(problem, sim, reference, title, bands)
+    figs = figures(problem, sim, reference, title, bands, rounded)
     try:
         return [save_figure(fig, Path(out) / name, dpi=DPI) for name, fig in figs]
     finally:
