@@ -127,12 +127,16 @@ def test_bands_are_drawn_and_in_the_legend(index):
     bands = tolerance.sample_chains(an, n_points=100, n_lines=5)
     assert bands[0]["points"].shape == (100, 4, 3)
     figs = dict(recipe.figures(pb, simulation_of(pb, ev), bands=bands))
+    tol = {recipe.TOLERANCE_BAND, recipe.TOLERANCE_SAMPLES}
     try:
-        fig = figs["configurations_2d.png"]
-        gids = {ln.get_gid() for ax in fig.axes for ln in ax.get_lines()}
-        labels = {t.get_text() for ax in fig.axes if ax.get_legend() for t in ax.get_legend().get_texts()}
-        assert recipe.TOLERANCE_BAND in gids and recipe.TOLERANCE_SAMPLES in gids
-        assert gids - {None} <= labels
+        views = (("configurations_2d.png", tol), ("configurations_3d.png", {recipe.TOLERANCE_SAMPLES}))
+        for name, drawn in views:
+            fig = figs[name]
+            gids = {ln.get_gid() for ax in fig.axes for ln in ax.get_lines()}
+            labels = {t.get_text() for ax in fig.axes if ax.get_legend() for t in ax.get_legend().get_texts()}
+            # what is drawn is in the legend, and the legend names nothing that is not drawn (no
+            # ellipses in 3-D)
+            assert gids & tol == drawn and labels & tol == drawn, name
     finally:
         for f in figs.values():
             plt.close(f)

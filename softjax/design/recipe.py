@@ -645,7 +645,9 @@ def _draw_bands(ax, bands, colors, axes_ij):
                     ax.plot(e[:, 0], e[:, 1], color=col, lw=1.0, ls="--", zorder=4, gid=TOLERANCE_BAND)
 
 
-def _legend_handles(colors, lines, reference, bands=None):
+def _legend_handles(colors, lines, reference, bands=None, ellipses=True):
+    """Legend entries of the configuration figures; ``ellipses``: the view draws the 1-sigma ellipses
+    of :func:`_draw_bands` (the 2-D views; the 3-D view draws only the sample lines)."""
     from matplotlib.lines import Line2D
 
     h = [Line2D([], [], color=colors[c], lw=2.2,
@@ -657,8 +659,8 @@ def _legend_handles(colors, lines, reference, bands=None):
           Line2D([], [], ls="none", marker="o", ms=3.5, color="0.2", label=DESIGN_JOINT),
           Line2D([], [], ls="none", marker=">", ms=8, color="k", label=BASE)]
     if bands is not None:
-        h += [Line2D([], [], color="0.2", lw=1.0, ls="--", label=TOLERANCE_BAND),
-              Line2D([], [], color="0.2", lw=0.5, alpha=0.4, label=TOLERANCE_SAMPLES)]
+        h += [Line2D([], [], color="0.2", lw=1.0, ls="--", label=TOLERANCE_BAND)] if ellipses else []
+        h += [Line2D([], [], color="0.2", lw=0.5, alpha=0.4, label=TOLERANCE_SAMPLES)]
     return h
 
 
@@ -758,7 +760,8 @@ def figures(problem, sim, reference=None, title: str | None = None, bands=None, 
         ax.set_box_aspect((1, 1, 1))
         ax.view_init(elev=18, azim=-62)
         fig.suptitle(f"{name}: {act.follow} line in 3-D at the {t.n} configuration pressures\n{what}")
-        _legend_column(fig, (0.62, 0.06, 0.37, 0.82), handles, caption)
+        _legend_column(fig, (0.62, 0.06, 0.37, 0.82),
+                       _legend_handles(colors, lines, reference, bands, ellipses=False), caption)
         figs.append(("configurations_3d.png", fig))
         # --- side view (planar) or side and top views (a design that twists)
         views = [((0, 2), "side view (x–z): the bending plane")]
