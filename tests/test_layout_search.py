@@ -109,6 +109,33 @@ def test_thumb_search_finds_a_twisting_segment_is_needed(thumb_search):
     assert any(c.pareto for c in r.ranked) and best.pareto
 
 
+def test_pareto_figure_rings_exactly_the_pareto_optimal_candidates(thumb_search):
+    """pareto.png marks every candidate the search calls Pareto-optimal (objective, segments, cost),
+    where it is drawn, and draws no front line through objectives no layout reaches."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from softjax.design import layout_report
+
+    r = thumb_search
+    fig = layout_report.figure(r, "thumb")
+    try:
+        ax = fig.axes[0]
+        rings = [c for c in ax.collections if c.get_gid() == layout_report.PARETO_GID]
+        assert len(rings) == 1
+        front = [c for c in r.candidates if c.objective is not None and c.pareto]
+        pts = rings[0].get_offsets()
+        assert len(pts) == len(front) >= 1
+        np.testing.assert_allclose(np.sort(pts[:, 1]), np.sort([max(c.objective, 1e-12) for c in front]),
+                                   rtol=1e-12)
+        assert np.all(np.abs(pts[:, 0] - np.round(pts[:, 0])) <= 0.08)  # at their segment counts
+        assert not ax.get_lines()  # no step line joining the front
+    finally:
+        plt.close(fig)
+
+
 def _known_targets(df, models):
     """Targets of a known 6-segment layout no shipped file has: twist, bend, extend, bend, bend, extend."""
     known = Layout(((1, 0), (0, 1), (0, 0), (0, 1)), (DS, DS, DS))

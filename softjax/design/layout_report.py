@@ -117,10 +117,15 @@ def write_json(rec: dict, path) -> Path:
     return _write_json(rec, path)
 
 
+PARETO_GID = "pareto"
+"""``gid`` of the rings :func:`figure` draws around the Pareto-optimal candidates."""
+
+
 def figure(result, title: str = ""):
     """The Pareto figure, not saved: objective (log scale) against segment count, every fitted
-    candidate (colour: fabrication cost; hollow: screened only), the Pareto front joined, the chosen
-    layout ringed and labelled.
+    candidate (colour: fabrication cost; hollow: screened only), every Pareto-optimal one (in
+    objective, segments and cost: the CSV's ``pareto = yes`` rows) ringed in red, the chosen layout
+    ringed and labelled.
 
     Returns
     -------
@@ -139,12 +144,13 @@ def figure(result, title: str = ""):
                     label="designed", vmin=cost.min(), vmax=cost.max())
     ax.scatter(n[~designed] + jitter[~designed], f[~designed], facecolors="none", edgecolors="0.5", s=24,
                label="screened only")
-    front = sorted([c for c in fitted if c.pareto], key=lambda c: (c.layout.n_segments, c.objective))
-    if front:
-        # the best objective reached with at most k segments (the front projected on segments)
-        ks = sorted({c.layout.n_segments for c in front})
-        best = [min(c.objective for c in front if c.layout.n_segments <= k) for k in ks]
-        ax.step(ks, np.maximum(best, 1e-12), where="post", color="tab:red", lw=1.5, label="Pareto front")
+    # the Pareto set is over three criteria (objective, segments, cost): each member is ringed where it
+    # is drawn, rather than joined by a curve in two of them (which would suggest objectives that
+    # layouts with more segments do not reach)
+    front = np.array([c.pareto for c in fitted])
+    if front.any():
+        ax.scatter(n[front] + jitter[front], f[front], s=90, facecolors="none", edgecolors="tab:red", lw=1.2,
+                   gid=PARETO_GID, label=f"Pareto-optimal in (objective, segments, cost): {int(front.sum())}")
     top = result.best
     ax.scatter([top.layout.n_segments], [max(top.objective, 1e-12)], s=160, facecolors="none",
                edgecolors="tab:red", lw=2, label="chosen")
