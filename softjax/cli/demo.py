@@ -6,7 +6,9 @@ Example::
 
 Prints lambda_z, ri, ro/Ro and twist per pressure step (flagging every state that is not ``ok``: past
 the limit point, not admissible, unstable or not converged) and writes ``tube_demo.png`` (stretch and
-twist vs pressure) into ``--out``.
+twist vs pressure) into ``--out``. The last line, ``RESULT: ...``, gives the state at the highest
+pressure step that is ok (lambda_z, ri mm, ro/Ro, twist deg/mm), the limit pressure (kPa) and how many
+steps are ok.
 """
 
 from __future__ import annotations
@@ -104,7 +106,8 @@ def _figure(p_kpa, lam, tau, ok, limit, args, angles):
 
 
 def run(args) -> int:
-    """Run the demo (parsed ``args`` from :func:`add_arguments`); returns the exit code 0."""
+    """Run the demo (parsed ``args`` from :func:`add_arguments`); returns the exit code 0 (the last line
+    printed is the ``RESULT:`` line)."""
     out = check_out(args.out, ("tube_demo.png",))
     import jax
     import jax.numpy as jnp
@@ -153,4 +156,22 @@ def run(args) -> int:
     with OutputSet(out) as tmp:
         save_figures([("tube_demo.png", fig)], tmp, 150)
     note(f"wrote {os.path.join(out, 'tube_demo.png')}")
+    note(_result(p_kpa, ok, states, Ro, limit, searched))
     return 0
+
+
+def _result(p_kpa, ok, states, Ro, limit, searched) -> str:
+    """The one ``RESULT:`` line: the state at the highest ok pressure step (the table's numbers, at the
+    table's precision), the limit pressure and how many steps are ok."""
+    from softjax.core import units
+
+    lim = (f"limit pressure {limit:.4g} kPa" if limit is not None
+           else f"no limit pressure below {searched:.4g} kPa")
+    n_ok, n = int(ok.sum()), int(ok.size)
+    if not n_ok:
+        return (f"RESULT: no state ok from {p_kpa[0]:.2f} to {p_kpa[-1]:.2f} kPa; {lim}; "
+                f"0 of {n} states ok")
+    i = int(np.flatnonzero(ok)[-1])
+    return (f"RESULT: at {p_kpa[i]:.2f} kPa (highest ok step) lambda_z {float(states.lambda_z[i]):.4f}, "
+            f"ri {float(states.ri[i]):.4f} mm, ro/Ro {float(states.ro[i]) / Ro:.4f}, "
+            f"twist {float(units.rad_to_deg(states.tau[i])):.5f} deg/mm; {lim}; {n_ok} of {n} states ok")

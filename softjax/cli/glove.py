@@ -7,7 +7,10 @@ finger (and thumb.png), DIR/width_curve.png (omega(W, P_op(W)) with the requirem
 the maximum and the kink) and DIR/overview.png. ``--requirements NAME`` (alias ``--targets``, as for the
 elastomer design files) selects a ``[requirement_sets.NAME]`` table of the glove file. Progress on every
 wait (compiling, sampling the width curve with the time left, refining its maximum, each finger,
-drawing, writing) with elapsed times; ``--quiet`` silences it.
+drawing, writing) with elapsed times; ``--quiet`` silences it. The last line printed (also with
+``--quiet``), ``RESULT: ...``, gives the width(s) (mm), the operating pressure(s) (kPa), each finger's
+bend per unit length against its requirement (deg/mm), the thumb's bend (deg) and whether every
+requirement is met (:func:`unmet`).
 
 ``--out`` and the glove file are checked before any work; DIR is written as one complete set
 (:class:`softjax.io.outputs.OutputSet`): an interrupted or failed run leaves the previous set, or
@@ -95,4 +98,44 @@ def run(args) -> int:
         names = [written(_io.write_json(result, tmp / "glove.json")).name]
         names += [p.name for p in save_figures(figs, tmp, DPI)]
     note(f"wrote {', '.join(names)} to {out} ({time.perf_counter() - t0:.1f} s)")
+    note(_result(design))
     return 0
+
+
+def unmet(design) -> list[str]:
+    """The requirements a designed glove misses, one phrase each (empty: every requirement met): per
+    finger, a bend per unit length below its requirement, an operating pressure above the limit, a width
+    outside the range, or an operating state that is not stable and converged."""
+    spec = design.spec
+    lo, hi = spec.width_range_mm
+    bad = []
+    for f in design.fingers:
+        op, need = f.op, f.required_omega_deg_per_mm
+        if not op.omega_deg_per_mm >= need * (1.0 - 1e-6):
+            bad.append(f"{f.name} bends {op.omega_deg_per_mm:.3f} < {need:.3f} deg/mm")
+        if not op.pressure_kpa <= spec.pressure_limit_kpa * (1.0 + 1e-9):
+            bad.append(f"{f.name} needs {op.pressure_kpa:.1f} > {spec.pressure_limit_kpa:g} kPa")
+        if not lo - 1e-9 <= op.width_mm <= hi + 1e-9:
+            bad.append(f"{f.name} width {op.width_mm:.3f} mm outside {lo:g}-{hi:g} mm")
+        if not (op.stable and op.converged):
+            bad.append(f"{f.name} state not stable and converged")
+    return bad
+
+
+def _result(design) -> str:
+    """The one ``RESULT:`` line: the width(s) (mm) and operating pressure(s) (kPa), each finger's bend per
+    unit length against its requirement (deg/mm), the thumb's bend (deg) and whether every requirement is
+    met."""
+    fs = design.fingers
+    if design.shared_width_mm is not None:
+        width = f"shared width {design.shared_width_mm:.3f} mm"
+    else:
+        width = "widths " + ", ".join(f"{f.name} {f.op.width_mm:.3f}" for f in fs) + " mm"
+    ps = [f"{f.op.pressure_kpa:.1f}" for f in fs]
+    at = f"at {ps[0]} kPa" if len(set(ps)) == 1 else "at " + ", ".join(
+        f"{f.name} {p}" for f, p in zip(fs, ps)) + " kPa"
+    bends = ", ".join(f"{f.name} {f.op.omega_deg_per_mm:.3f}/{f.required_omega_deg_per_mm:.3f}" for f in fs)
+    thumb = "" if design.thumb is None else f"; thumb {design.thumb.bend_deg:.1f} deg"
+    bad = unmet(design)
+    verdict = "every requirement met" if not bad else "REQUIREMENTS NOT MET: " + "; ".join(bad)
+    return f"RESULT: {width} {at}; bend/needed {bends} deg/mm{thumb}; {verdict}"

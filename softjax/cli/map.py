@@ -3,6 +3,8 @@
 ``--out`` is a folder (default ``out/map_<name>``) holding ``map_<name>.png`` and ``map_<name>.npz``
 (or ``.csv``); it is written as one complete set (:class:`softjax.io.outputs.OutputSet`): an
 interrupted run leaves the previous set or nothing new, and nothing is written outside ``--out``.
+The last line printed (also with ``--quiet``), ``RESULT: ...``, gives the range of the plotted output
+over the ok cells, the axes and how many cells are masked and why.
 
 Examples::
 
@@ -133,7 +135,8 @@ def _stem(args) -> str:
 
 
 def run(args) -> int:
-    """Compute and write the map (parsed ``args`` from :func:`add_arguments`); returns 0."""
+    """Compute and write the map (parsed ``args`` from :func:`add_arguments`); returns 0 (the last line
+    printed is the ``RESULT:`` line)."""
     from softjax.io.outputs import OutputSet
 
     name = args.map
@@ -194,7 +197,43 @@ def run(args) -> int:
          f"{int(res.not_converged.sum())} not converged")
     for kind, path in files.items():
         note(f"  wrote {kind}: {os.path.abspath(out / os.path.basename(path))}")
+    note(_result(res, args.output))
     return 0
+
+
+def _span(name, values, unit) -> str:
+    """``alpha 0..90 deg`` (or ``pressure 40 kPa`` for a single value) of an axis."""
+    import numpy as np
+
+    v = np.asarray(values, float).ravel()
+    u = "" if unit in (None, "", "-") else f" {unit}"
+    rng = f"{v.min():g}" if v.size == 1 or v.min() == v.max() else f"{v.min():g}..{v.max():g}"
+    return f"{name} {rng}{u}" if u else f"{name} {rng} (dimensionless)"
+
+
+def _result(res, output) -> str:
+    """The one ``RESULT:`` line: the range of the plotted output over the ok cells (those coloured in
+    the figure; 4 significant digits), the axes, and how many cells are masked and why."""
+    import numpy as np
+
+    name = output or res.meta.get("primary") or next(iter(res.outputs))
+    data = np.asarray(res.outputs[name], float)
+    ok = ~np.asarray(res.mask, bool)
+    vals = data[ok & np.isfinite(data)]
+    n, k = int(data.size), int(ok.sum())
+    unit = res.units.get(name, "")
+    u = " (dimensionless)" if unit in (None, "", "-") else f" {unit}"
+    axes = _span(res.x_name, res.x, res.units.get(res.x_name)) + " x " \
+        + _span(res.y_name, res.y, res.units.get(res.y_name))
+    why = [(int(np.asarray(m).sum()), what) for m, what in
+           ((res.beyond_limit, "past the limit point"), (res.inadmissible, "not admissible"),
+            (res.not_converged, "not converged")) if m is not None]
+    why = ", ".join(f"{c} {what}" for c, what in why if c)
+    masked = f"{n - k} cells masked ({why})" if n - k else "no cell masked"
+    if not vals.size:
+        return f"RESULT: {name}: no ok cell among the {n} ({axes}); {masked}"
+    return (f"RESULT: {name} from {vals.min():.4g} to {vals.max():.4g}{u} over the {k} of {n} ok cells "
+            f"({axes}); {masked}")
 
 
 if __name__ == "__main__":  # pragma: no cover

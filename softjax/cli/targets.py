@@ -10,6 +10,9 @@ Writes, as one complete set:
 * DIR/targets.png: raw and smoothed measures against time, selected configurations marked;
 * with ``--design FILE``: DIR/<FILE's name>, that design file with the table appended, checked by the
   design-file loader, ready for ``softjax design DIR/<name> --targets NAME``.
+
+The last line printed, ``RESULT: ...``, gives the number of configurations, the range of their bends
+(deg) and links (mm) (and twists, deg, for the thumb) and the files the target set went to.
 """
 
 from __future__ import annotations
@@ -137,4 +140,22 @@ def run(args) -> int:
     note(f"wrote {', '.join(names)} to {out} ({time.perf_counter() - t0:.1f} s)")
     if merged is not None:
         note(f"next: softjax design {out / design_name} --targets {args.name} --out DIR")
+    note(_result(mt, args, design_name))
     return 0
+
+
+def _result(mt, args, design_name) -> str:
+    """The one ``RESULT:`` line: how many configurations for which digit, the range of their bends (deg),
+    links (mm) and (thumb) twists (deg), at the precision of targets.toml, and where they were written."""
+    import numpy as np
+
+    def span(a):
+        a = np.asarray(a, float)
+        return f"{a.min():.2f}..{a.max():.2f}"
+
+    n = len(mt.time_s)
+    tw = "" if mt.twists_deg is None else f", twists {span(mt.twists_deg)} deg"
+    also = f", appended to {design_name}" if design_name else ""
+    return (f"RESULT: {n} configuration{'s' if n != 1 else ''} for the {args.finger} "
+            f"({mt.time_s[0]:.3f}-{mt.time_s[-1]:.3f} s): bends {span(mt.bends_deg)} deg, links "
+            f"{span(mt.links_mm)} mm{tw}; written as [target_sets.{args.name}] to targets.toml{also}")

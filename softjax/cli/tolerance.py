@@ -10,7 +10,9 @@ Writes DIR/tolerance.json (schema ``softjax.tolerance/1``: the block recipe.json
 :func:`softjax.design.tolerance.report`, with the design analysed) and, unless ``--no-plots``,
 DIR/tolerance_2d.png and DIR/tolerance_3d.png (the configuration figures with the fabrication bands).
 Prints the 1 sigma of every measure per configuration (linearised and Monte Carlo), the feasible
-fraction and the largest sensitivities as sentences. Exit 0; 2 bad input.
+fraction and the largest sensitivities as sentences, then, last (also with ``--quiet``), ``RESULT: ...``:
+the largest 1 sigma link (mm) and bend (deg) scatter over the configurations, linearised and Monte
+Carlo, and how many Monte Carlo samples were feasible. Exit 0; 2 bad input.
 """
 
 from __future__ import annotations
@@ -123,7 +125,37 @@ def run(args) -> int:
     print(f"{block['spread_note']}; feasible fraction {block['feasible_fraction']:.3f}")
     print(f"wrote {args.out / 'tolerance.json'}" + "".join(f", {p.name}" for p in pngs)
           + f" ({time.perf_counter() - t0:.1f} s in all)")
+    print(_result(block), flush=True)
     return 0
+
+
+def _sig3(v: float) -> str:
+    """3 significant digits, trailing zeros kept (2.00, 10.0, 0.0123)."""
+    t = format(v, "#.3g")
+    return t[:-1] if t.endswith(".") else t
+
+
+def _result(block) -> str:
+    """The one ``RESULT:`` line: per measured quantity (link mm, bend deg, twist deg) the largest 1 sigma
+    over every configuration, linearised (with the measure and pressure where it occurs) and Monte Carlo
+    (3 significant digits, as the table), and how many Monte Carlo samples were feasible."""
+    largest = {}  # quantity -> [unit, (sd_lin, name, P) or None, sd_mc or None]
+    for c in block["configurations"]:
+        for o in c["outputs"]:
+            q = largest.setdefault(o["quantity"], [o["unit"], None, None])
+            if o["sd_linearised"] is not None and (q[1] is None or o["sd_linearised"] > q[1][0]):
+                q[1] = (o["sd_linearised"], o["name"], c["pressure_kpa"])
+            if o["sd_monte_carlo"] is not None and (q[2] is None or o["sd_monte_carlo"] > q[2]):
+                q[2] = o["sd_monte_carlo"]
+    parts = []
+    for quantity, (unit, lin, mc) in largest.items():
+        lin_txt = "-" if lin is None else f"{_sig3(lin[0])} {unit} ({lin[1]} at {lin[2]:.1f} kPa)"
+        mc_txt = "-" if mc is None else f"{_sig3(mc)} {unit}"
+        parts.append(f"{quantity} {lin_txt} / {mc_txt}")
+    n, k = block["samples"], block["feasible_samples"]
+    return (f"RESULT: largest 1 sigma over {len(block['configurations'])} configurations, linearised / "
+            f"Monte Carlo: {'; '.join(parts)}; {k} of {n} Monte Carlo samples feasible"
+            + ("" if block["nominal_ok"] else "; the nominal design is NOT ok at every configuration"))
 
 
 def main(argv=None) -> int:
