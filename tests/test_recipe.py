@@ -286,3 +286,35 @@ def test_fabrication_drawing_shows_every_wound_fibre(finger, tmp_path):
     assert [p.name for p in paths] == ["fabrication.png", "fabrication.svg"]
     assert paths[0].read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert "<svg" in paths[1].read_text()[:2000]
+
+
+def test_fabrication_drawing_mandrel_legend_and_notes(finger):
+    """The mandrel is drawn at the recipe's length (allowances included, nothing past the ends), the
+    strain-limited half is named with its material, and the legend and the note box do not overlap."""
+    from matplotlib.patches import Rectangle
+
+    from softjax.plots import use_agg
+
+    use_agg()
+    import matplotlib.pyplot as plt
+
+    *_, rec = finger
+    fig = drawing.figure(rec)
+    try:
+        ax = fig.axes[0]
+        total = rec["mandrel"]["length_rounded_mm"]
+        mandrel = [p for p in ax.patches if isinstance(p, Rectangle) and "mandrel" in str(p.get_label())]
+        assert len(mandrel) == 1
+        assert mandrel[0].get_x() == 0.0 and mandrel[0].get_width() == pytest.approx(total, abs=1e-12)
+        labels = [t.get_text() for t in ax.get_legend().get_texts()]
+        limited = [t for t in labels if t.startswith("strain-limited half")]
+        sl = next(s["strain_limiting_layer"] for s in rec["segments"] if s["type"] == "bending")
+        assert limited and sl["elastomer"] in limited[0] and f"{sl['modulus_kpa']:g} kPa" in limited[0]
+        r = fig.canvas.get_renderer()
+        legend_box = ax.get_legend().get_window_extent(r)
+        notes = [t for t in ax.texts if t.get_text().startswith("Ri ")]
+        assert len(notes) == 1
+        note_box = notes[0].get_bbox_patch().get_window_extent(r)
+        assert not legend_box.overlaps(note_box)
+    finally:
+        plt.close(fig)

@@ -92,9 +92,9 @@ def figure(rec: dict):
         if w > 0:
             ax.add_patch(Rectangle((x0, -Ro), w, 2 * Ro, fc="#dddddd", ec="k", lw=0.6, hatch="xx", zorder=1))
             ax.text(x0 + w / 2, Ro + 1.5, f"allowance\n{w:g}", ha="center", va="bottom", fontsize=7)
-    # the mandrel (radius Ri) runs the whole length, past both ends
-    ax.add_patch(Rectangle((-6.0, -Ri), total + 12.0, 2 * Ri, fc="#f2f2f2", ec="#999999", lw=0.6, ls="--",
-                           zorder=0, label=f"mandrel, radius Ri = {Ri:g}"))
+    # the mandrel (radius Ri): the recipe's mandrel length, allowances included, no more
+    ax.add_patch(Rectangle((0.0, -Ri), total, 2 * Ri, fc="#f2f2f2", ec="#999999", lw=0.6, ls="--",
+                           zorder=0, label=f"mandrel, radius Ri = {Ri:g}, length {total:g}"))
     done = set()
     for k, s in enumerate(segs):
         r = s["rounded"]
@@ -103,7 +103,12 @@ def figure(rec: dict):
         ax.add_patch(Rectangle((x0, -Ro), x1 - x0, 2 * Ro, fc=C_BEND if bend else C_TUBE, alpha=0.13,
                                ec="none", zorder=1))
         if bend:
-            lab = None if "limit" in done else "strain-limited half (bends towards it)"
+            sl = s.get("strain_limiting_layer") or {}
+            what = ", ".join(x for x in (sl.get("elastomer"), f"{sl['modulus_kpa']:g} kPa"
+                                         if sl.get("modulus_kpa") is not None else None) if x)
+            lab = None if "limit" in done else (
+                f"strain-limited half ({sl.get('side', 'bottom')} side" + (f", {what}" if what else "")
+                + "; bends towards it)")
             done.add("limit")
             ax.add_patch(Rectangle((x0, -Ro), x1 - x0, Ro, fc=C_LIMIT, ec="none", alpha=0.55, hatch="////",
                                    zorder=1, label=lab))
@@ -172,7 +177,8 @@ def figure(rec: dict):
         errs = ", ".join(f"{k.split('_')[0]} {v:.3f} {'mm' if k.endswith('mm') else '°'}"
                          for k, v in mx.items() if v is not None)
         notes.append(f"rounded recipe at the design's pressures: max |error| {errs}; {ok}")
-    ax.text(1.0, -0.16, "\n".join(notes), transform=ax.transAxes, fontsize=7.5, va="top", ha="right",
+    # the notes go below the legend (a row of three columns), so the two never share a line
+    ax.text(0.0, -0.30, "\n".join(notes), transform=ax.transAxes, fontsize=7.5, va="top", ha="left",
             bbox=dict(fc="white", ec="#cccccc", alpha=0.9))
     ax.set_aspect("equal")
     ax.set_xlim(-12.0, total + 12.0)
@@ -182,7 +188,7 @@ def figure(rec: dict):
     ax.grid(True, lw=0.3, alpha=0.5)
     ax.set_title(f"{rec['name']}: fabrication drawing, side view to scale (mm, degrees; fibre angles "
                  "from the hoop direction)", fontsize=10)
-    ax.legend(loc="upper left", bbox_to_anchor=(0.0, -0.16), fontsize=7, ncol=2, frameon=False)
+    ax.legend(loc="upper left", bbox_to_anchor=(0.0, -0.15), fontsize=7, ncol=3, frameon=False)
     return style.tight_once(fig)
 
 
