@@ -177,3 +177,19 @@ def test_errors_figure_names_the_exact_design_and_the_rounded_recipe(index):
     finally:
         for f in out.values():
             plt.close(f)
+
+
+def test_joints_sharing_one_twist_get_one_twist_group(figs, thumb):
+    """The thumb twists only before its first joint, so every joint carries the same twist: errors.png
+    draws one twist group naming all the joints, not identical copies; bends keep one group per joint."""
+    pb, sim = thumb
+    tw = np.asarray(pb.targets.twists_deg)
+    assert np.allclose(tw, tw[:, :1]) and np.allclose(sim.twists_deg, sim.twists_deg[:, :1])
+    axes = _data_axes(figs["thumb"]["errors.png"])
+    bend_ax, twist_ax = axes[1], axes[2]
+    ticks = [t.get_text() for t in twist_ax.get_xticklabels()]
+    assert len(ticks) == 1 and all(n in ticks[0] for n in ("CMC", "MCP")) and " = " in ticks[0]
+    assert len(twist_ax.patches) == pb.targets.n  # one bar per configuration
+    heights = sorted(p.get_height() for p in twist_ax.patches)
+    np.testing.assert_allclose(heights, np.sort(sim.twists_deg[:, 0] - tw[:, 0]), atol=1e-12)
+    assert len(bend_ax.get_xticklabels()) == np.shape(pb.targets.bends_deg)[1]

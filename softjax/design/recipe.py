@@ -645,6 +645,21 @@ def _draw_bands(ax, bands, colors, axes_ij):
                     ax.plot(e[:, 0], e[:, 1], color=col, lw=1.0, ls="--", zorder=4, gid=TOLERANCE_BAND)
 
 
+def _merge_equal_joints(group, built, target):
+    """One bar group for joints whose twists (target, design and rounded recipe) are all the same:
+    with no twisting segment between them each carries the twist of the segments before it, and
+    three identical groups would say nothing more. Returns the (possibly merged) group and built."""
+    e, q, unit, labels, what_ = group
+    cols = [e] + [target] + ([built] if built is not None else [])
+    same = [j for j in range(e.shape[1])
+            if all(np.allclose(c[:, j], c[:, 0], rtol=1e-12, atol=1e-12) for c in cols)]
+    if e.shape[1] < 2 or len(same) != e.shape[1]:
+        return group, built
+    merged = (e[:, :1], q, unit, [" = ".join(labels) + "\n(one twist: no twisting segment between them)"],
+              what_)
+    return merged, None if built is None else built[:, :1]
+
+
 def _legend_handles(colors, lines, reference, bands=None, ellipses=True):
     """Legend entries of the configuration figures; ``ellipses``: the view draws the 1-sigma ellipses
     of :func:`_draw_bands` (the 2-D views; the 3-D view draws only the sample lines)."""
@@ -797,6 +812,8 @@ def figures(problem, sim, reference=None, title: str | None = None, bands=None, 
             ("link length", "mm", link_names(act), "link"), ("bend angle", "°", names, "joint"),
             ("twist angle", "°", names, "joint")])]
         built = errs(rounded) if rounded is not None else [None] * len(groups)
+        if t.twists_deg is not None:  # joints that share one twist (no twisting segment between them)
+            groups[2], built[2] = _merge_equal_joints(groups[2], built[2], np.asarray(t.twists_deg))
         fig, axs = plt.subplots(1, len(groups), figsize=(4.6 * len(groups) + 1.6, 4.2), squeeze=False)
         axs = axs[0]
         for ax, (e, q, unit, labels, what_), eb in zip(axs, groups, built):
