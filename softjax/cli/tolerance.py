@@ -55,6 +55,7 @@ def run(args) -> int:
     from softjax import __version__
     from softjax.core import units
     from softjax.core.errors import DesignFileError
+    from softjax.core.optim import Heartbeat
     from softjax.design import designfile, recipe, tolerance
     from softjax.design.optimise import evaluate_given
     from softjax.design.run import simulation_of, tolerance_of
@@ -100,15 +101,17 @@ def run(args) -> int:
            **block}
     figs = []
     if not args.no_plots:
-        sim = simulation_of(pb, ev)
-        named = dict(recipe.figures(pb, sim, title=f"{df.name} (fabrication tolerances)",
-                                    bands=tolerance.sample_chains(an)))
-        import matplotlib.pyplot as plt
+        with Heartbeat(say, "drawing the tolerance figures", "figures drawn in {s:.1f} s", short="drawing"):
+            sim = simulation_of(pb, ev)
+            named = dict(recipe.figures(pb, sim, title=f"{df.name} (fabrication tolerances)",
+                                        bands=tolerance.sample_chains(an)))
+            import matplotlib.pyplot as plt
 
-        plt.close(named.pop("errors.png"))
-        figs = [("tolerance_3d.png", named["configurations_3d.png"]),
-                ("tolerance_2d.png", named["configurations_2d.png"])]
-    with OutputSet(args.out) as tmp:
+            plt.close(named.pop("errors.png"))
+            figs = [("tolerance_3d.png", named["configurations_3d.png"]),
+                    ("tolerance_2d.png", named["configurations_2d.png"])]
+    with Heartbeat(say, f"writing {1 + len(figs)} file(s) to {args.out}", "written in {s:.1f} s",
+                   short="writing"), OutputSet(args.out) as tmp:
         written(write_json(out, tmp / "tolerance.json"))
         pngs = save_figures(figs, tmp, recipe.DPI)
     for c in block["configurations"]:
