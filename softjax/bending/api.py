@@ -72,7 +72,7 @@ from softjax.core.continuation import LimitPoint, first_maximum
 from softjax.core.contract import Output, Sweepable, jit_with_options, ok_flag, raise_for
 from softjax.core.errors import InadmissibleError, LimitPointError
 from softjax.core.solver import solve as _root_solve
-from softjax.core.validation import check_number, check_range
+from softjax.core.validation import check_broadcast, check_fibre_angles, check_number, check_range
 from softjax.materials import get_material
 
 __all__ = [
@@ -179,7 +179,8 @@ def make_params(alpha_deg=(5.0, -5.0), Ri=defaults.RI_MM, Ro=None,
     Parameters
     ----------
     alpha_deg : sequence of float, shape (n_fam,)
-        Fibre angles from the hoop direction, deg (|alpha| <= 90; default +-5 deg).
+        Fibre angles from the hoop direction, deg (|alpha| <= 90; default +-5 deg); any number of
+        families n_fam >= 1 (a single number is one family).
     Ri, Ro : float
         Elastomer inner / outer radius, mm (0 < Ri < Ro <= 1000; default 6.35, and Ro = Ri + 2 mm).
     fibre_layer : float
@@ -205,7 +206,8 @@ def make_params(alpha_deg=(5.0, -5.0), Ri=defaults.RI_MM, Ro=None,
     Raises
     ------
     ValueError
-        Naming the argument, its value and the allowed range.
+        Naming the argument, its value and the allowed range; ``alpha_deg`` empty (no family),
+        nested, or a number outside [-90, 90].
     """
     for name, val in (("Ri", Ri), ("Ro", Ro), ("fibre_layer", fibre_layer), ("mu_kpa", mu_kpa),
                       ("mu_limited_kpa", mu_limited_kpa), ("mu_extensible_kpa", mu_extensible_kpa),
@@ -227,11 +229,8 @@ def make_params(alpha_deg=(5.0, -5.0), Ri=defaults.RI_MM, Ro=None,
     _check("mu_limited_kpa", mu_l, 0.0, inf, "kPa", lo_inc=False)
     _check("mu_extensible_kpa", mu_e, 0.0, inf, "kPa", lo_inc=False)
     _check("phi_bar_deg", phi_bar_deg, 0.0, 90.0, "deg", lo_inc=False, hi_inc=False)
-    check_range("alpha_deg", alpha_deg, -90.0, 90.0, "deg")  # text and booleans refused before float()
+    check_fibre_angles("alpha_deg", alpha_deg, "deg", one_angle_is_one_family=True)
     alpha = np.atleast_1d(np.asarray(alpha_deg, dtype=float))
-    if alpha.ndim != 1:
-        raise ValueError(f"alpha_deg must be a sequence of angles, got shape {alpha.shape}")
-    _check("alpha_deg", alpha, -90.0, 90.0, "deg")
     mat = get_material(fibre, law="linear fibre")
     E = mat.params.E if E_mpa is None else E_mpa
     _check("E_mpa", E, 0.0, inf, "MPa", lo_inc=False)
@@ -248,7 +247,7 @@ def validate_params(params: BendingParams) -> BendingParams:
     Parameters
     ----------
     params : BendingParams
-        Internal units (mm, MPa, rad).
+        Internal units (mm, MPa, rad); ``alpha`` shape (n_fam,), n_fam >= 1.
 
     Returns
     -------
@@ -257,6 +256,8 @@ def validate_params(params: BendingParams) -> BendingParams:
 
     Raises
     ------
+    TypeError
+        ``params`` is not a :class:`BendingParams`.
     ValueError
         Naming ``params.<field>``, its value and the allowed range.
     """
@@ -269,10 +270,7 @@ def validate_params(params: BendingParams) -> BendingParams:
         _check(f"params.{name}", getattr(params, name), 0.0, inf, "MPa", lo_inc=False)
     _check("params.phi_bar", params.phi_bar, 0.0, 0.5 * math.pi, "rad", lo_inc=False, hi_inc=False)
     _check("params.density", params.density, 0.0, inf, "fibres")
-    alpha = params.alpha
-    if np.ndim(alpha) != 1:
-        raise ValueError(f"params.alpha must have shape (n_fam,), got shape {np.shape(alpha)}")
-    _check("params.alpha", alpha, -0.5 * math.pi, 0.5 * math.pi, "rad")
+    check_fibre_angles("params.alpha", params.alpha, "rad")  # shape (n_fam,), n_fam >= 1
     try:
         ri, ro = float(params.Ri), float(params.Ro)
     except (TypeError, jax.errors.ConcretizationTypeError):
@@ -675,7 +673,7 @@ def state(params: BendingParams, pressure_kpa, *, opts: Options = OPTIONS) -> Be
     params : BendingParams
         Checked with :func:`validate_params`.
     pressure_kpa : float
-        Pressure, kPa (>= 0, scalar).
+        Pressure, kPa (>= 0; one number, not a list or array: use :func:`curvature` for many).
     opts : Options
 
     Returns
@@ -686,7 +684,10 @@ def state(params: BendingParams, pressure_kpa, *, opts: Options = OPTIONS) -> Be
     Raises
     ------
     ValueError
-        Bad parameters or pressure.
+        Bad parameters or pressure (e.g. "pressure_kpa must be a single number (kPa), not a list or
+        array; got [10, 20]").
+    TypeError
+        ``params`` is not a :class:`BendingParams` or ``opts`` not an :class:`Options`.
     softjax.core.errors.InadmissibleError
         The pressure is above the covered range, or the state is compressed through zero stretch.
     softjax.core.errors.LimitPointError, ConvergenceError, UnstableError
@@ -695,8 +696,7 @@ def state(params: BendingParams, pressure_kpa, *, opts: Options = OPTIONS) -> Be
     validate_params(params)
     opts = check_options(opts)
     _check("pressure_kpa", pressure_kpa, 0.0, math.inf, "kPa")
-    if np.ndim(pressure_kpa) != 0:
-        raise ValueError(f"pressure_kpa must be a scalar, got shape {np.shape(pressure_kpa)}")
+    check_number("pressure_kpa", pressure_kpa, "kPa")
     lp = _LIMIT_JIT(params, opts=opts)
     st = _SOLVE_JIT(params, units.kpa_to_mpa(float(pressure_kpa)), opts=opts, limit=lp)
     _raise_if_not_ok(st, params, lp, pressure_kpa, opts)
@@ -747,17 +747,69 @@ def curvature(params: BendingParams, pressure_kpa, *, opts: Options = OPTIONS) -
                      jnp.reshape(st.residual_norm, jnp.shape(p)))
 
 
-def bend_angle_deg(params: BendingParams, pressure_kpa, length_mm, *, opts: Options = OPTIONS):
-    """Bend angle ``psi = kappa l0`` (deg) of a segment of initial length ``length_mm`` (mm, > 0) at
-    ``pressure_kpa`` (kPa); raises as :func:`curvature`."""
+def _check_length(pressure_kpa, length_mm):
+    """``length_mm`` > 0 and broadcastable with ``pressure_kpa``: refused before any solve."""
     _check("length_mm", length_mm, 0.0, math.inf, "mm", lo_inc=False)
+    check_broadcast(("pressure_kpa", pressure_kpa), ("length_mm", length_mm))
+
+
+def bend_angle_deg(params: BendingParams, pressure_kpa, length_mm, *, opts: Options = OPTIONS):
+    """Bend angle ``psi = kappa l0`` (deg) of a segment of initial length ``length_mm`` at ``pressure_kpa``.
+
+    Parameters
+    ----------
+    params : BendingParams
+        Checked with :func:`validate_params`.
+    pressure_kpa : array_like
+        Pressures, kPa (>= 0).
+    length_mm : array_like
+        Initial lengths, mm (> 0); must broadcast with ``pressure_kpa``.
+    opts : Options
+
+    Returns
+    -------
+    jax.Array
+        Bend angles, deg, of the broadcast shape of ``pressure_kpa`` and ``length_mm``.
+
+    Raises
+    ------
+    ValueError
+        A bad length, or ``pressure_kpa`` and ``length_mm`` that do not broadcast (naming both and their
+        shapes; before any solve); otherwise as :func:`curvature`.
+    softjax.core.errors.SoftjaxError
+        As :func:`curvature`.
+    """
+    _check_length(pressure_kpa, length_mm)
     return curvature(params, pressure_kpa, opts=opts).kappa_deg_per_mm * jnp.asarray(length_mm, float)
 
 
 def bend_segment(params: BendingParams, pressure_kpa, length_mm, *, opts: Options = OPTIONS) -> BendSegment:
-    """Bend angle (deg) and top / bottom line lengths (mm) of a segment of initial length ``length_mm``
-    (mm, > 0) at ``pressure_kpa`` (kPa); raises as :func:`curvature`."""
-    _check("length_mm", length_mm, 0.0, math.inf, "mm", lo_inc=False)
+    """Bend angle (deg) and top / bottom line lengths (mm) of a segment of initial length ``length_mm``.
+
+    Parameters
+    ----------
+    params : BendingParams
+        Checked with :func:`validate_params`.
+    pressure_kpa : array_like
+        Pressures, kPa (>= 0).
+    length_mm : array_like
+        Initial lengths, mm (> 0); must broadcast with ``pressure_kpa``.
+    opts : Options
+
+    Returns
+    -------
+    BendSegment
+        Arrays of the broadcast shape of ``pressure_kpa`` and ``length_mm``.
+
+    Raises
+    ------
+    ValueError
+        A bad length, or ``pressure_kpa`` and ``length_mm`` that do not broadcast (naming both and their
+        shapes; before any solve); otherwise as :func:`curvature`.
+    softjax.core.errors.SoftjaxError
+        As :func:`curvature`.
+    """
+    _check_length(pressure_kpa, length_mm)
     k = curvature(params, pressure_kpa, opts=opts).kappa_rad_per_mm
     l0 = jnp.asarray(length_mm, float)
     return BendSegment(units.rad_to_deg(k * l0), top_line_length(params, k, l0, opts=opts),
@@ -771,7 +823,8 @@ def pressure_for_bend_kpa(params: BendingParams, angle_deg, length_mm, *, opts: 
     Raises
     ------
     ValueError
-        Bad parameters, angle or length.
+        Bad parameters, angle or length, or ``angle_deg`` and ``length_mm`` that do not broadcast
+        (naming both and their shapes).
     softjax.core.errors.InadmissibleError
         A bend beyond the largest admissible bend ``admissible_curvature * length``.
     softjax.core.errors.LimitPointError
@@ -781,6 +834,7 @@ def pressure_for_bend_kpa(params: BendingParams, angle_deg, length_mm, *, opts: 
     opts = check_options(opts)
     _check("angle_deg", angle_deg, 0.0, math.inf, "deg")
     _check("length_mm", length_mm, 0.0, math.inf, "mm", lo_inc=False)
+    check_broadcast(("angle_deg", angle_deg), ("length_mm", length_mm))
     ang, length = np.broadcast_arrays(np.asarray(angle_deg, float), np.asarray(length_mm, float))
     k = units.deg_to_rad(angle_deg) / jnp.asarray(length_mm, float)
     k0, k_cov = (float(x) for x in _BOUNDS_JIT(params, opts))

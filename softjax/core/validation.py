@@ -49,16 +49,6 @@ def _flatten(v):
         yield v
 
 
-def check_scalar(name: str, value, unit: str = ""):
-    """Raise ``ValueError`` unless ``value`` is a single finite number (not a list, text or boolean)."""
-    arr = _as_array(name, value)
-    if arr is not None and arr.ndim != 0 and arr.size != 1:
-        u = f" ({unit})" if unit else ""
-        raise ValueError(f"{name} must be a single number{u}, got {value!r}")
-    check_finite(name, value, unit)
-    return value
-
-
 def _show(arr: np.ndarray) -> str:
     if arr.size == 1:
         return f"{float(arr.reshape(())):g}"
@@ -162,3 +152,80 @@ def check_number(name: str, value, unit: str = ""):
         u = f" ({unit})" if unit else ""
         raise ValueError(f"{name} must be a single number{u}, not a list or array; got {value!r}")
     return check_finite(name, value, unit)
+
+
+def check_fibre_angles(name: str, value, unit: str = "deg", *, one_angle_is_one_family: bool = False):
+    """Raise ``ValueError`` unless ``value`` holds one fibre angle per family: a 1-D sequence of one or
+    more finite angles from the hoop direction, each with ``|angle| <= 90 deg`` (``pi/2`` rad).
+
+    Every model takes any number (>= 1) of fibre families; an empty sequence (no family) or a nested
+    one is refused here, at once, rather than by a later shape error or a late ``validate_params``.
+
+    Parameters
+    ----------
+    name : str
+        The argument's name, for the message (``"alpha_deg"``, ``"params.alpha"``).
+    value : object
+        The angles (a tracer's values are not checked, its shape is).
+    unit : str
+        ``"deg"`` (user units, range [-90, 90]) or ``"rad"`` (internal units, [-pi/2, pi/2]).
+    one_angle_is_one_family : bool
+        Accept a single number as one family (``make_params(alpha_deg=30.0)``).
+
+    Returns
+    -------
+    object
+        ``value`` unchanged.
+
+    Raises
+    ------
+    ValueError
+        Naming the argument, the value (or its shape) and what is allowed.
+    """
+    if unit not in ("deg", "rad"):
+        raise ValueError(f"unit = {unit!r} must be 'deg' or 'rad'")
+    hi = 90.0 if unit == "deg" else math.pi / 2
+    arr = _as_array(name, value)  # text, booleans and ragged nesting refused, naming the argument
+    shape = tuple(np.shape(value)) if arr is None else arr.shape
+    if one_angle_is_one_family and shape == ():
+        shape = (1,)
+    if len(shape) != 1 or shape[0] == 0:
+        what = f"shape {shape}" + (": no fibre family" if shape == (0,) else "")
+        shown = repr(value) if arr is None or arr.size <= 8 else f"an array of shape {shape}"
+        raise ValueError(f"{name} must be a 1-D array (or sequence) of one or more fibre angles, one per "
+                         f"family, each in [{-hi:g}, {hi:g}] {unit}; got {shown} ({what})")
+    return check_fibre_angle(name, value) if unit == "deg" else check_range(name, value, -hi, hi, unit)
+
+
+def check_broadcast(*named):
+    """Raise ``ValueError`` unless the arrays broadcast together (NumPy rules); ``named``: pairs
+    ``(name, value)``.
+
+    Parameters
+    ----------
+    *named : tuple of (str, object)
+        Each argument's name and value (a tracer's shape is used as is).
+
+    Returns
+    -------
+    tuple of int
+        The broadcast shape.
+
+    Raises
+    ------
+    ValueError
+        Naming every argument and its shape, e.g. ``"pressure_kpa (shape (3,)) and length_mm (shape
+        (2,)) do not broadcast to one shape; they must ..."``; text, booleans or ragged lists as
+        :func:`check_range`.
+    """
+    shapes = []
+    for name, value in named:
+        arr = _as_array(name, value)
+        shapes.append(tuple(np.shape(value)) if arr is None else arr.shape)
+    try:
+        return np.broadcast_shapes(*shapes)
+    except ValueError:
+        listed = [f"{name} (shape {shape})" for (name, _), shape in zip(named, shapes)]
+        both = " and ".join(listed) if len(listed) <= 2 else ", ".join(listed[:-1]) + " and " + listed[-1]
+        raise ValueError(f"{both} do not broadcast to one shape; they must (NumPy broadcasting: along each "
+                         f"trailing axis the sizes are equal or one of them is 1)") from None

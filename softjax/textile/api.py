@@ -469,6 +469,7 @@ def _stiff_angle(name, stiff, material):
                              f"direction in [0, 90] deg")
         return units.deg_to_rad(_STIFF[key])
     check_range(name, stiff, 0.0, 90.0, "deg")
+    check_number(name, stiff, "deg")  # one stiff direction per layer: not a list, not empty
     return units.deg_to_rad(stiff)
 
 
@@ -476,6 +477,7 @@ def _textile(name, value):
     if isinstance(value, HGO):
         for field, unit in zip(HGO._fields, ("MPa", "MPa", "")):
             check_positive(f"{name}.{field}", getattr(value, field), unit)
+            check_number(f"{name}.{field}", getattr(value, field), unit)
         return HGO(*(jnp.asarray(v, float) for v in value)), None
     try:
         mat = get_material(value, law="hgo")
@@ -500,8 +502,9 @@ def make_params(width=20.0, length=110.0, thickness=defaults.TEXTILE_THICKNESS_M
         Library textile name (HGO law; "top"/"bottom" aliases) or an :class:`softjax.materials.HGO`
         (C, k1 MPa; k2).
     top_stiff, bottom_stiff : str or float, optional
-        "course" (circumferential), "wale" (axial) or an angle in degrees from the hoop direction;
-        None takes the library's (top: course, bottom: wale; a custom HGO needs one).
+        "course" (circumferential), "wale" (axial) or one angle in degrees from the hoop direction, in
+        [0, 90] (a single number: each layer has one stiff direction); None takes the library's (top:
+        course, bottom: wale; a custom HGO needs one).
 
     Returns
     -------
@@ -511,7 +514,8 @@ def make_params(width=20.0, length=110.0, thickness=defaults.TEXTILE_THICKNESS_M
     Raises
     ------
     ValueError
-        Naming the argument, its value and the allowed range.
+        Naming the argument, its value and the allowed range (a list or an empty sequence where one
+        number is expected included).
     """
     check_range("width", width, 0.0, defaults.MAX_LENGTH_MM, "mm", lo_inclusive=False)
     check_range("length", length, 0.0, defaults.MAX_LENGTH_MM, "mm", lo_inclusive=False)
@@ -546,7 +550,7 @@ def validate_params(params: TextileParams) -> TextileParams:
     ------
     ValueError
         Naming ``params.<field>``, the value and the allowed range (W, L, T > 0 mm; C, k1 > 0 MPa,
-        k2 > 0; alphas in [0, pi/2] rad).
+        k2 > 0; alphas one number each, in [0, pi/2] rad).
     """
     if not isinstance(params, TextileParams):
         raise ValueError(f"params must be a softjax.textile.Params (TextileParams, see make_params), got "
@@ -558,6 +562,7 @@ def validate_params(params: TextileParams) -> TextileParams:
             check_positive(f"params.{layer}.{field}", getattr(getattr(params, layer), field), unit)
         alpha = getattr(params, f"{layer}_alpha")
         check_range(f"params.{layer}_alpha", alpha, 0.0, math.pi / 2 + 1e-12, "rad")
+        check_number(f"params.{layer}_alpha", alpha, "rad")  # one stiff direction per layer
     return params
 
 
@@ -670,7 +675,8 @@ def state(params: TextileParams, pressure_kpa, *, opts: Options = Options()) -> 
     params : TextileParams
         From :func:`make_params` (checked by :func:`validate_params`).
     pressure_kpa : float
-        Inner pressure, kPa (>= 0), in the sense of ``opts.definition``.
+        Inner pressure, kPa (>= 0), in the sense of ``opts.definition``; one number, not a list or
+        array (the jittable :func:`ramp` takes many, in MPa).
     opts : Options
         Static configuration (definition etc.).
 
@@ -691,12 +697,16 @@ def state(params: TextileParams, pressure_kpa, *, opts: Options = Options()) -> 
     UnstableError
         The state is unstable under pressure control.
     ValueError
-        Bad input (naming the argument, its value and the allowed range).
+        Bad input (naming the argument, its value and the allowed range), e.g. "pressure_kpa must be a
+        single number (kPa), not a list or array; got [10, 20]".
+    TypeError
+        ``opts`` is not an :class:`Options`.
     """
     opts = _check_opts(opts)
     validate_params(params)
     check_finite("pressure_kpa", pressure_kpa, "kPa")
     check_nonnegative("pressure_kpa", pressure_kpa, "kPa")
+    check_number("pressure_kpa", pressure_kpa, "kPa")  # as tube.state: one pressure, not a list
     P = units.kpa_to_mpa(pressure_kpa)
     s, lp = _solve_full_jit(params, P, opts=opts)
     limit_kpa = float(units.mpa_to_kpa(lp.load)) if bool(lp.found) else None

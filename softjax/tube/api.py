@@ -39,7 +39,7 @@ from softjax.core.continuation import LimitPoint, march_to_maximum, path
 from softjax.core.contract import Output, Sweepable, jit_with_options, ok_flag, raise_for
 from softjax.core.solver import SolverOptions
 from softjax.core.solver import solve as _root
-from softjax.core.validation import check_fibre_angle, check_number, check_range, check_scalar
+from softjax.core.validation import check_fibre_angles, check_number, check_range
 from softjax.materials import get_material
 from softjax.tube.model import (
     MODES,
@@ -130,7 +130,8 @@ def make_params(alpha_deg=(40.0, -40.0), Ri=defaults.RI_MM, wall=defaults.WALL_M
     Parameters
     ----------
     alpha_deg : sequence of float, shape (n_fam,)
-        Fibre angles from the hoop direction, deg, one per family (|alpha| <= 90).
+        Fibre angles from the hoop direction, deg, one per family (|alpha| <= 90); any number of
+        families n_fam >= 1 (a single number is one family).
     Ri, wall, fibre_layer : float
         Inner radius, elastomer wall thickness, effective fibre-layer thickness, mm (> 0). Defaults:
         the thesis geometry (:mod:`softjax.core.defaults`).
@@ -153,14 +154,11 @@ def make_params(alpha_deg=(40.0, -40.0), Ri=defaults.RI_MM, wall=defaults.WALL_M
     Raises
     ------
     ValueError
-        Naming the bad argument, its value and the allowed range.
+        Naming the bad argument, its value and the allowed range; ``alpha_deg`` empty (no family),
+        nested, or a number outside [-90, 90].
     """
-    check_range("alpha_deg", alpha_deg, -90.0, 90.0, "deg")  # text and booleans refused before float()
+    check_fibre_angles("alpha_deg", alpha_deg, "deg", one_angle_is_one_family=True)
     alpha = np.atleast_1d(np.asarray(alpha_deg, dtype=float))
-    if alpha.ndim != 1:
-        raise ValueError(f"alpha_deg must be a 1-D sequence of angles, got shape {alpha.shape}")
-    check_range("alpha_deg", alpha, -90.0, 90.0, "deg")
-    check_fibre_angle("alpha_deg", alpha)
     for name, val in (("Ri", Ri), ("wall", wall), ("fibre_layer", fibre_layer)):
         check_range(name, val, 0.0, defaults.MAX_LENGTH_MM, "mm", lo_inclusive=False)
         check_number(name, val, "mm")
@@ -197,7 +195,7 @@ def validate_params(params: TubeParams) -> TubeParams:
     ----------
     params : TubeParams
         Ri, wall, fibre_layer, r_f mm (> 0); mu, E MPa (> 0); density (>= 0); alpha (n_fam,) rad,
-        |alpha| <= pi/2.
+        n_fam >= 1, |alpha| <= pi/2.
 
     Returns
     -------
@@ -214,10 +212,7 @@ def validate_params(params: TubeParams) -> TubeParams:
     for name in ("Ri", "wall", "fibre_layer", "mu", "E", "r_f"):
         check_range(f"params.{name}", getattr(params, name), 0.0, math.inf, lo_inclusive=False)
     check_range("params.density", params.density, 0.0, math.inf)
-    if np.ndim(params.alpha) != 1 or np.size(params.alpha) == 0:
-        raise ValueError(f"params.alpha must be a 1-D array of fibre angles (rad), got shape "
-                         f"{np.shape(params.alpha)}")
-    check_range("params.alpha", params.alpha, -math.pi / 2, math.pi / 2, "rad")
+    check_fibre_angles("params.alpha", params.alpha, "rad")
     return params
 
 
@@ -528,14 +523,14 @@ def _eager_constraint(mode, constraint):
             raise ValueError("constraint (the blocked lambda_z) is required for mode 'blocked_extension'; "
                              "allowed range (0, inf)")
         check_range("constraint", constraint, 0.0, math.inf, "(lambda_z)", lo_inclusive=False)
-        check_scalar("constraint", constraint)
+        check_number("constraint", constraint)
         return float(constraint)
     if mode == "blocked_twist":
         if constraint is None:
             raise ValueError("constraint (the blocked twist, deg/mm) is required for mode 'blocked_twist'; "
                              "allowed range (-inf, inf) deg/mm")
         check_range("constraint", constraint, -math.inf, math.inf, "deg/mm")
-        check_scalar("constraint", constraint, "deg/mm")
+        check_number("constraint", constraint, "deg/mm")
         return float(units.deg_to_rad(constraint))
     if constraint is not None:
         raise ValueError(f"constraint = {constraint!r} given for mode {mode!r}, which takes none")
@@ -570,7 +565,8 @@ def state(params: TubeParams, pressure_kpa, *, opts: Options = Options(), constr
     params : TubeParams
         From :func:`make_params` (checked by :func:`validate_params`).
     pressure_kpa : float
-        Inner pressure, kPa (>= 0).
+        Inner pressure, kPa (>= 0); one number, not a list or array (the jittable :func:`ramp`
+        takes many, in MPa).
     opts : Options
         Static configuration (mode etc.).
     constraint : float, optional
@@ -595,12 +591,15 @@ def state(params: TubeParams, pressure_kpa, *, opts: Options = Options(), constr
     UnstableError
         The equilibrium is unstable under pressure control.
     ValueError
-        Bad input (naming the argument, its value and the allowed range).
+        Bad input (naming the argument, its value and the allowed range), e.g. "pressure_kpa must be a
+        single number (kPa), not a list or array; got [10, 20]".
+    TypeError
+        ``opts`` is not an :class:`Options`.
     """
     mode = _check_opts(opts).mode
     validate_params(params)
     check_range("pressure_kpa", pressure_kpa, 0.0, math.inf, "kPa")
-    check_scalar("pressure_kpa", pressure_kpa, "kPa")
+    check_number("pressure_kpa", pressure_kpa, "kPa")
     if isinstance(n_ramp, bool) or not isinstance(n_ramp, (int, np.integer)) or n_ramp < 1:
         raise ValueError(f"n_ramp = {n_ramp!r} is outside the allowed range [1, inf) (an integer)")
     c = _eager_constraint(mode, constraint)
