@@ -46,7 +46,7 @@ from typing import NamedTuple
 import numpy as np
 
 from softjax.core import units
-from softjax.motion.recording import Recording
+from softjax.motion.recording import Recording, check_plausible
 
 __all__ = ["Series", "MotionTargets", "joint_measures", "line_matrix", "to_line", "smooth", "stroke",
            "select", "targets_from_recording", "DEFAULT_WINDOW", "DEFAULT_ORDER", "MIN_SPREAD_MM", "SETTLE"]
@@ -320,9 +320,19 @@ def targets_from_recording(rec: Recording, n_configurations: int = 4, first_link
     Returns
     -------
     MotionTargets
+
+    Raises
+    ------
+    DesignFileError
+        The recording is implausible (:func:`softjax.motion.recording.check_plausible`: a corrupt
+        coordinate, coincident sensors, a units mistake, a glitch); :func:`~softjax.motion.read_csv`
+        checks the same, this also covers a :class:`Recording` made in code.
+    ValueError
+        A bad option (offset, smoothing, number of configurations) or a recording that does not move.
     """
     if not np.isfinite(offset_mm) or abs(offset_mm) > 100.0:
         raise ValueError(f"offset_mm = {offset_mm}: must be a finite offset in [-100, 100] mm")
+    check_plausible(rec)
     raw = _series(rec, rec.points_mm, first_link, twist, base_axis, zero_normal)
     sm = _series(rec, smooth(rec.points_mm, window, order), first_link, twist, base_axis, zero_normal)
     s, arc, idx = select(sm, n_configurations)

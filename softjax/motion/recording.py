@@ -24,6 +24,13 @@ may precede the header)::
   order (refused otherwise: unsorted, duplicated or mismatched times, a missing sensor, a
   non-finite value, a malformed row, fewer than :data:`MIN_SAMPLES` samples); every error is a
   :class:`softjax.core.errors.DesignFileError` naming the file, the line and the value.
+* the numbers must also describe a hand (:func:`check_plausible`, refused otherwise, naming the
+  lines, the time and the sensors): no coordinate beyond :data:`MAX_COORDINATE_MM` (a corrupt or
+  sentinel value); every link (the distance between adjacent sensors, rigid on a hand) at least
+  :data:`MIN_LINK_MM` long (coincident sensors, or positions not in mm) and at most
+  :data:`softjax.core.defaults.MAX_LENGTH_MM`, the longest length a design file accepts (a units
+  mistake), as its median over the recording; and in every sample within :data:`LINK_TOLERANCE` of
+  that median (a tracker glitch).
 """
 
 from __future__ import annotations
@@ -36,10 +43,12 @@ from typing import NamedTuple
 
 import numpy as np
 
+from softjax.core import defaults
 from softjax.core.errors import DesignFileError
 
-__all__ = ["HEADER", "FINGER_SENSORS", "THUMB_SENSORS", "DIGITS", "MIN_SAMPLES", "Recording",
-           "read_csv", "write_csv", "digit_kind"]
+__all__ = ["HEADER", "FINGER_SENSORS", "THUMB_SENSORS", "DIGITS", "MIN_SAMPLES", "MAX_COORDINATE_MM",
+           "MIN_LINK_MM", "LINK_TOLERANCE", "LINK_TOLERANCE_MIN_MM", "Recording", "read_csv",
+           "write_csv", "digit_kind", "check_plausible"]
 
 HEADER = ("time_s", "sensor", "x_mm", "y_mm", "z_mm")
 FINGER_SENSORS = ("wrist", "mcp", "pip", "dip", "tip")
@@ -49,6 +58,24 @@ DIGITS = {"index": FINGER_SENSORS, "middle": FINGER_SENSORS, "ring": FINGER_SENS
 """Default sensor names, base to tip, of each digit."""
 MIN_SAMPLES = 5
 """Fewest samples (times) a recording may have."""
+MAX_COORDINATE_MM = 1e9
+"""Largest magnitude of a coordinate, mm (1000 km). No tracker reads this far; such a value is corrupt
+or a tracker's "no signal" sentinel (e.g. 1e300 or 9.9e37), and squaring it in a distance would
+overflow. Smaller but still implausible positions are caught by the link checks, which say what is
+wrong (a units mistake, a glitch)."""
+MIN_LINK_MM = 1.0
+"""Shortest median link (distance between adjacent sensors), mm. The shortest bone a sensor pair spans
+(a little finger's distal phalanx) is over 10 mm; a median below 1 mm means coincident sensors (a
+degenerate recording, e.g. every sensor at the origin) or positions in metres rather than mm."""
+LINK_TOLERANCE = 0.20
+"""Largest relative deviation of any sample's link length from that link's median over the recording.
+A link spans a bone, so its length is constant up to tracker noise (about 1 mm for electromagnetic
+trackers; under 1 mm, 3.5 %, in the shipped synthetic recordings) and the skin moving over the joints
+(a few mm); 20 % of a 26 mm distal link is 5.2 mm, well above both, and far below the jump a tracker
+glitch gives (tens of mm to metres), which would otherwise pass into the targets."""
+LINK_TOLERANCE_MIN_MM = 3.0
+"""Floor of the deviation :data:`LINK_TOLERANCE` allows, mm, so that a short link (below 15 mm) is not
+refused for the tracker noise and skin motion that do not shrink with its length."""
 
 
 class Recording(NamedTuple):
@@ -175,7 +202,80 @@ def read_csv(path, sensors=FINGER_SENSORS) -> Recording:
     if len(t0) < MIN_SAMPLES:
         raise DesignFileError(f"{path}: {len(t0)} samples; a recording needs at least {MIN_SAMPLES}")
     pts = np.stack([np.array([v[1:] for _, v in rows[s]]) for s in sensors], axis=1)
-    return Recording(t0, sensors, pts, str(path), hashlib.sha256(raw).hexdigest(), tuple(sorted(ignored)))
+    rec = Recording(t0, sensors, pts, str(path), hashlib.sha256(raw).hexdigest(), tuple(sorted(ignored)))
+    check_plausible(rec, np.array([[ln for ln, _ in rows[s]] for s in sensors]).T)
+    return rec
+
+
+def check_plausible(rec: Recording, lines=None) -> None:
+    """Refuse a recording whose numbers do not describe a hand (module docstring).
+
+    Checks, in this order: every coordinate finite and within :data:`MAX_COORDINATE_MM`; each link's
+    (adjacent sensors' distance) median over the recording within [:data:`MIN_LINK_MM`,
+    :data:`softjax.core.defaults.MAX_LENGTH_MM`]; and every sample's link within
+    ``max(LINK_TOLERANCE * median, LINK_TOLERANCE_MIN_MM)`` of its median. The first fault found (the
+    earliest sample) is reported.
+
+    Parameters
+    ----------
+    rec : Recording
+        The recording; ``rec.source`` names it in the messages.
+    lines : array (T, S) of int, optional
+        The file's line of each sample and sensor (:func:`read_csv`); without it the messages name the
+        sample's index.
+
+    Raises
+    ------
+    DesignFileError
+        Naming the recording, the line(s) or sample, the time, the sensor(s) and the value.
+    """
+    p = np.asarray(rec.points_mm, float)
+    t = np.asarray(rec.time_s, float)
+    names = tuple(rec.sensors)
+    src = rec.source or "recording"
+
+    def where(k, js):
+        if lines is None:
+            return f"sample {k}"
+        ls = sorted({int(lines[k][j]) for j in js})
+        return f"line{'s' if len(ls) > 1 else ''} {' and '.join(str(x) for x in ls)}"
+
+    bad = ~(np.abs(p) <= MAX_COORDINATE_MM)  # also NaN
+    if np.any(bad):
+        k, j, c = (int(i[0]) for i in np.nonzero(bad))
+        raise DesignFileError(f"{src}: {where(k, [j])}: {'xyz'[c]}_mm = {p[k, j, c]:g} (sensor '{names[j]}', "
+                              f"time_s = {t[k]:g}) is not a position: a coordinate must be finite and "
+                              f"within +-{MAX_COORDINATE_MM:g} mm (a corrupt or 'no signal' value?)")
+    links = np.linalg.norm(np.diff(p, axis=1), axis=-1)  # (T, S-1)
+    med = np.median(links, axis=0)
+    unit = "mm, as the columns x_mm, y_mm, z_mm state"
+    for i, m in enumerate(med):
+        pair = f"{names[i]}-{names[i + 1]}"
+        if m < MIN_LINK_MM:
+            k = int(np.argmax(links[:, i] < MIN_LINK_MM))
+            raise DesignFileError(f"{src}: link {pair} (the distance between sensors '{names[i]}' and "
+                                  f"'{names[i + 1]}') is {m:.3g} mm (median over {len(t)} samples; "
+                                  f"{links[k, i]:.3g} mm at {where(k, [i, i + 1])}, time_s = {t[k]:g}), "
+                                  f"shorter than {MIN_LINK_MM:g} mm: coincident sensors (a degenerate "
+                                  f"recording) or positions not in {unit} (in m?)")
+        if m > defaults.MAX_LENGTH_MM:
+            k = int(np.argmax(links[:, i] > defaults.MAX_LENGTH_MM))
+            raise DesignFileError(f"{src}: link {pair} is {m:.6g} mm (median over {len(t)} samples; "
+                                  f"{links[k, i]:.6g} mm at {where(k, [i, i + 1])}, time_s = {t[k]:g}), "
+                                  f"longer than the {defaults.MAX_LENGTH_MM:g} mm a design file accepts: "
+                                  f"a units mistake? positions must be in {unit}")
+    tol = np.maximum(LINK_TOLERANCE * med, LINK_TOLERANCE_MIN_MM)
+    off = np.abs(links - med) > tol
+    if np.any(off):
+        k = int(np.argmax(np.any(off, axis=1)))
+        i = int(np.argmax(off[k]))
+        n = int(np.count_nonzero(np.any(off, axis=1)))
+        raise DesignFileError(f"{src}: {where(k, [i, i + 1])}: link {names[i]}-{names[i + 1]} is "
+                              f"{links[k, i]:.2f} mm at time_s = {t[k]:g} but {med[i]:.2f} mm over the "
+                              f"recording (median); a rigid link may deviate by at most {tol[i]:.2f} mm "
+                              f"({LINK_TOLERANCE:.0%}, at least {LINK_TOLERANCE_MIN_MM:g} mm): a tracker "
+                              f"glitch of sensor '{names[i]}' or '{names[i + 1]}'? ({n} sample"
+                              f"{'s' if n != 1 else ''} with a link off, this the first)")
 
 
 def write_csv(rec: Recording, path, comments=()) -> Path:
