@@ -19,8 +19,8 @@ from pathlib import Path
 PAUSE_ENV = "SOFTJAX_TEST_PAUSE_WRITING_S"
 
 
-def count(option: str, minimum: int = 1):
-    """An argparse ``type`` for a count option: an integer ``>= minimum``.
+def count(option: str, minimum: int = 1, maximum: int | None = None, maximum_inclusive: bool = True):
+    """An argparse ``type`` for a count option: an integer ``>= minimum`` (and ``<= maximum``).
 
     Parameters
     ----------
@@ -28,6 +28,11 @@ def count(option: str, minimum: int = 1):
         The option's name as the user types it (``"--starts"``), for the message.
     minimum : int
         Smallest allowed value (1: a positive integer).
+    maximum : int, optional
+        Largest allowed value (None: no upper bound); pass the bound the design file applies to the
+        same key (e.g. ``softjax.design.designfile.TOLERANCES["samples"].hi``), not a copy of it.
+    maximum_inclusive : bool
+        False: ``value < maximum`` (a bound such as ``2**63``).
 
     Returns
     -------
@@ -35,14 +40,19 @@ def count(option: str, minimum: int = 1):
         ``text -> int``; raises :class:`argparse.ArgumentTypeError` (argparse then prints the usage
         and ``error: argument --starts: --starts must be a positive integer, got 0`` and exits 2).
     """
-    what = "a positive integer" if minimum == 1 else f"an integer >= {minimum}"
+    if maximum is None:
+        what = "a positive integer" if minimum == 1 else f"an integer >= {minimum}"
+    else:
+        maximum = int(maximum)
+        what = f"an integer in [{minimum}, {maximum}{']' if maximum_inclusive else ')'}"
 
     def parse(text: str) -> int:
         try:
             value = int(text, 10)
         except (TypeError, ValueError):
             raise argparse.ArgumentTypeError(f"{option} must be {what}, got {text!r}") from None
-        if value < minimum:
+        too_big = maximum is not None and (value > maximum if maximum_inclusive else value >= maximum)
+        if value < minimum or too_big:
             raise argparse.ArgumentTypeError(f"{option} must be {what}, got {value}")
         return value
 

@@ -51,6 +51,19 @@ DEFAULT_AXES = {  # standard map -> (x param, x range, y param, y range)
     "textile": ("width", (10.0, 30.0, 41), "pressure", (0.0, 300.0, 61)),
 }
 MODEL_OF = {"extension": "tube", "twist": "tube", "bending": "bending", "textile": "textile"}
+MODEL_OPTIONS = {  # option (argparse dest) -> the models that take it (any other model refuses it)
+    "alpha": ("tube", "bending"), "elastomer": ("tube",), "mu": ("tube", "bending"),
+    "Ri": ("tube", "bending"), "wall": ("tube",), "Ro": ("bending",), "width": ("textile",),
+    "length": ("textile",), "thickness": ("textile",), "top": ("textile",), "bottom": ("textile",),
+    "definition": ("textile",),
+}
+MAKE_PARAMS_KEY = {  # (model, swept parameter) -> its keyword of the model's make_params (same units)
+    ("tube", "alpha"): "alpha_deg", ("tube", "Ri"): "Ri", ("tube", "wall"): "wall", ("tube", "mu"): "mu_kpa",
+    ("tube", "E"): "E_mpa", ("tube", "fibre_density"): "fibre_density",
+    ("bending", "alpha"): "alpha_deg", ("bending", "Ri"): "Ri", ("bending", "Ro"): "Ro",
+    ("bending", "mu"): "mu_kpa", ("bending", "phi_bar"): "phi_bar_deg", ("bending", "E"): "E_mpa",
+    ("textile", "width"): "width", ("textile", "length"): "length", ("textile", "thickness"): "thickness",
+}
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -70,11 +83,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--yparam", default="pressure", help="custom map y parameter (default pressure)")
     p.add_argument("--output", help="output to plot (default: the map's own; see units below)")
     p.add_argument("--pressure", type=float, help="fixed pressure, kPa, when no axis is the pressure")
-    g = p.add_argument_group("materials and geometry (defaults: the thesis actuators)")
+    g = p.add_argument_group("materials and geometry (defaults: the thesis actuators; each option is "
+                             "refused by a model that does not take it)")
     g.add_argument("--alpha", nargs="+", type=float,
-                   help="fibre angles, deg from hoop, one per family (tube custom maps; default 40 -40; "
-                   "twist default 40); the swept alpha keeps this sign pattern")
-    g.add_argument("--elastomer", default="Dragon Skin 10", help="tube elastomer (library name)")
+                   help="fibre angles, deg from hoop, one per family (tube and bending maps; default 40 -40, "
+                   "twist 40, bending 5 -5); the swept alpha keeps this sign pattern")
+    g.add_argument("--elastomer", help="tube elastomer (library name; default Dragon Skin 10)")
     g.add_argument("--mu", type=float, help="elastomer shear modulus, kPa (tube: overrides --elastomer; "
                    "bending: effective mu_bar, default 78)")
     g.add_argument("--Ri", type=float, help="inner radius, mm (default 6.35)")
@@ -83,9 +97,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     g.add_argument("--width", type=float, help="textile width, mm (default 20)")
     g.add_argument("--length", type=float, help="textile length, mm (default 110)")
     g.add_argument("--thickness", type=float, help="textile thickness, mm (default 0.6)")
-    g.add_argument("--top", default="top", help="textile top (high-stretch) material name")
-    g.add_argument("--bottom", default="bottom", help="textile bottom (low-stretch) material name")
-    g.add_argument("--definition", choices=["hoop", "energy"], default="hoop",
+    g.add_argument("--top", help="textile top (high-stretch) material name (default top)")
+    g.add_argument("--bottom", help="textile bottom (low-stretch) material name (default bottom)")
+    g.add_argument("--definition", choices=["hoop", "energy"],
                    help="textile pressure definition (default hoop, as the source)")
     o = p.add_argument_group("output files and execution")
     o.add_argument("--out", help="output folder (default: out/map_<name>) for map_<name>.png + the data; "
@@ -110,22 +124,104 @@ def _axis(spec, default, option):
     return np.linspace(lo, hi, int(n))
 
 
-def _params(model, args, map_name):
+def _param_kw(model, args, map_name):
+    """(the model's make_params, its keywords) for the map's base parameters."""
     from softjax import bending, textile, tube
 
     if model == "tube":
         alpha = args.alpha or ((40.0,) if map_name == "twist" else (40.0, -40.0))
-        kw = {"alpha_deg": tuple(alpha), "elastomer": args.elastomer, "mu_kpa": args.mu}
+        kw = {"alpha_deg": tuple(alpha), "elastomer": args.elastomer or "Dragon Skin 10", "mu_kpa": args.mu}
         kw.update({k: getattr(args, k) for k in ("Ri", "wall") if getattr(args, k) is not None})
-        return tube.make_params(**kw)
+        return tube.make_params, kw
     if model == "bending":
         kw = {"alpha_deg": tuple(args.alpha) if args.alpha else (5.0, -5.0)}
         if args.mu is not None:
             kw["mu_kpa"] = args.mu
         kw.update({k: getattr(args, k) for k in ("Ri", "Ro") if getattr(args, k) is not None})
-        return bending.make_params(**kw)
+        return bending.make_params, kw
     kw = {k: getattr(args, k) for k in ("width", "length", "thickness") if getattr(args, k) is not None}
-    return textile.make_params(top=args.top, bottom=args.bottom, **kw)
+    return textile.make_params, dict(kw, top=args.top or "top", bottom=args.bottom or "bottom")
+
+
+def _params(model, args, map_name):
+    make, kw = _param_kw(model, args, map_name)
+    return make(**kw)
+
+
+def _check_options(args, name, model, axes) -> None:
+    """Refuse, before any work, an option the map would ignore: one its model does not take, --model /
+    --xparam of a standard map, --pressure when an axis is the pressure."""
+    what = f"the {model} model" if name == "custom" else f"the {name} map ({model} model)"
+    for dest, models in MODEL_OPTIONS.items():
+        v = getattr(args, dest)
+        if v is not None and model not in models:
+            shown = " ".join(f"{x:g}" for x in v) if isinstance(v, list) else \
+                (f"{v:g}" if isinstance(v, float) else str(v))
+            raise ValueError(f"--{dest} {shown} does not apply to {what}; it is an option of the "
+                             f"{' and '.join(models)} model{'s' if len(models) > 1 else ''} only")
+    if name != "custom":
+        for opt in ("model", "xparam"):
+            if getattr(args, opt) is not None:
+                raise ValueError(f"--{opt} {getattr(args, opt)} applies only to a custom map (softjax map "
+                                 f"custom), not to the {name} map")
+    if args.pressure is not None and "pressure" in axes:
+        raise ValueError(f"--pressure {args.pressure:g} kPa applies only when no axis is the pressure; here "
+                         f"the {'x' if axes[0] == 'pressure' else 'y'} axis is the pressure")
+
+
+def _check_ends(model, args, name, params, axes) -> None:
+    """Build the model's params at both ends of each swept range (and at the corners of a grid of two
+    parameters) through the model's own make_params, so that a range the model refuses is an error
+    naming --x / --y, the parameter and the value, not a map of masked cells."""
+    import itertools
+    import math
+
+    from softjax.core.validation import check_range
+    from softjax.design.designfile import MATERIALS
+    from softjax.maps import model_of
+
+    make, base = _param_kw(model, args, name)
+    if model == "bending" and "Ro" not in base:
+        base["Ro"] = float(params.Ro)  # the sweep keeps the base Ro (Ri + wall) while it varies Ri
+    ends = []  # (option, parameter, make_params keyword, unit, (lo, hi) or (value,))
+    for opt, (pname, values) in zip(("--x", "--y"), axes):
+        key = MAKE_PARAMS_KEY.get((model, pname))
+        if values is None or pname == "pressure":
+            continue
+        if key is None:
+            allowed = ", ".join(["pressure"] + [k for (mo, k) in MAKE_PARAMS_KEY if mo == model])
+            raise ValueError(f"--{opt[2]}param {pname}: not a {model} map parameter; allowed: {allowed}")
+        lo, hi = float(min(values)), float(max(values))
+        unit = model_of(model).SWEEPABLE[pname].unit.strip("-")
+        if (model, pname) == ("tube", "fibre_density"):  # the design files' cap, one constant
+            cap = MATERIALS["fibre_density"]
+            try:
+                check_range("fibre_density", [lo, hi], cap.lo, cap.hi, cap.unit, cap.lo_inc, cap.hi_inc)
+            except ValueError as exc:
+                raise ValueError(f"{opt}: {exc} (the range a design file allows)") from None
+        ends.append((opt, pname, key, unit, (lo, hi) if lo != hi else (lo,)))
+
+    def value(key, v):
+        if key == "alpha_deg":  # the swept alpha keeps the sign pattern of the base angles
+            return tuple(math.copysign(v, a) for a in base["alpha_deg"])
+        return v
+
+    def text(pname, unit, v):
+        return f"{pname} = {v:g}" + (f" {unit}" if unit else "")
+
+    combos = [((e, v),) for e in ends for v in e[4]]
+    if len(ends) == 2:
+        combos += [tuple(zip(ends, c)) for c in itertools.product(ends[0][4], ends[1][4])]
+    for combo in combos:
+        try:
+            make(**dict(base, **{e[2]: value(e[2], v) for e, v in combo}))
+        except ValueError as exc:
+            opts = " and ".join(e[0] for e, _ in combo)
+            at = " with ".join(text(e[1], e[3], v) for e, v in combo)
+            (e, v), = combo if len(combo) == 1 else ((None, None),)
+            where = "a corner of the grid" if e is None else "the swept value" if len(e[4]) == 1 else \
+                f"the {'low' if v == e[4][0] else 'high'} end of {opts}"
+            raise ValueError(f"{opts}: {at} ({where}) is not a valid {model} design: {exc}") from None
 
 
 def _stem(args) -> str:
@@ -156,7 +252,9 @@ def run(args) -> int:
         model = MODEL_OF[name]
         xp, xd, yp, yd = DEFAULT_AXES[name]
         xv, yv = _axis(args.x, xd, "--x"), _axis(args.y, yd, "--y")
+    _check_options(args, name, model, (xp, yp or "pressure"))
     params = _params(model, args, name)
+    _check_ends(model, args, name, params, ((xp, xv), (yp, yv)))
     from softjax import maps, plots
 
     plots.use_agg()
@@ -172,7 +270,7 @@ def run(args) -> int:
     if model == "textile":
         from softjax import textile
 
-        kw["opts"] = textile.Options(definition=args.definition)
+        kw["opts"] = textile.Options(definition=args.definition or "hoop")
     res = maps.sweep_map(model, (xp, xv), (yp, yv) if yp else None, pressure_kpa=args.pressure, **kw)
     if name != "custom":
         res.meta["standard"], res.meta["primary"] = name, maps.STANDARD_OUTPUT[name]

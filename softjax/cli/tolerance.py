@@ -32,9 +32,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--recipe", default=None,
                         help="recipe.json of the design to analyse (default: the file's published design)")
     parser.add_argument("--targets", default="default", help="target set ('default' or a [target_sets] name)")
-    parser.add_argument("--samples", type=count("--samples", 10), default=None,
-                        help="Monte Carlo samples (overrides [tolerances] samples; at least 10)")
-    parser.add_argument("--seed", type=count("--seed", 0), default=None, help="seed of the samples")
+    from softjax.design.designfile import TOLERANCES  # the design file's ranges of the same keys
+
+    n, sd = TOLERANCES["samples"], TOLERANCES["seed"]
+    parser.add_argument("--samples", type=count("--samples", int(n.lo), n.hi, n.hi_inc), default=None,
+                        help="Monte Carlo samples (overrides [tolerances] samples; "
+                        f"{int(n.lo)} to {int(n.hi)}, as in the design file)")
+    parser.add_argument("--seed", type=count("--seed", int(sd.lo), sd.hi, sd.hi_inc), default=None,
+                        help=f"seed of the samples (an integer in [{int(sd.lo)}, {int(sd.hi)}), as in the "
+                        "design file)")
     parser.add_argument("--top", type=count("--top"), default=3,
                         help="contributions kept per measure in the sensitivity table (default 3)")
     parser.add_argument("--no-plots", action="store_true", help="write tolerance.json only")

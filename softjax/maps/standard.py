@@ -28,6 +28,7 @@ values are NaN.
 from __future__ import annotations
 
 import dataclasses
+import math
 import time
 
 import jax
@@ -118,9 +119,21 @@ def _check_axis(m, name, values):
     if name == "pressure":
         check_nonnegative(name, v, PRESSURE_UNIT)
     else:
-        sw = m.SWEEPABLE[name]
-        check_range(name, v, sw.lo, sw.hi, sw.unit)
+        check_range(name, v, *_interval(m.SWEEPABLE[name]))
     return v
+
+
+def _interval(sw):
+    """(lo, hi, unit, lo_inclusive, hi_inclusive) of a Sweepable for :func:`check_range`, with an
+    inclusive bound one float inside a round number written as the open bound it means: lo =
+    ``math.ulp(0.0)`` is "> 0", printed "(0, ...", not "[4.94066e-324, ..."; hi =
+    ``math.nextafter(90.0, 0.0)`` is "< 90", printed "..., 90)" (the same floats are allowed)."""
+    lo, hi, lo_inc, hi_inc = sw.lo, sw.hi, True, True
+    if lo == math.ulp(0.0):
+        lo, lo_inc = 0.0, False
+    if math.isfinite(hi) and float(f"{hi:g}") != hi and math.nextafter(float(f"{hi:g}"), -math.inf) == hi:
+        hi, hi_inc = float(f"{hi:g}"), False
+    return lo, hi, sw.unit, lo_inc, hi_inc
 
 
 AXIS_NAMES = {  # (model, parameter) -> axis name without the unit (when the model gives none)
