@@ -18,6 +18,7 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 README = ROOT / "README.md"
+FILES_DOC = ROOT / "docs" / "files.md"  # the documentation site's page of file formats
 
 
 def _block(heading: str) -> list[str]:
@@ -105,7 +106,7 @@ def test_readme_command_runs(line, outdir, monkeypatch):
 
 # ------------------------------------------------------------------------- schemas against real outputs
 def _section(start: str, end: str) -> str:
-    text = README.read_text(encoding="utf-8")
+    text = FILES_DOC.read_text(encoding="utf-8")
     a = text.index(start)
     return text[a:text.index(end, a)]
 
@@ -132,19 +133,19 @@ def _keys(obj, depth=2) -> set[str]:
 
 
 SCHEMAS = [
-    # (output file under the command's --out, README section start, section end, keys not named there)
-    ("out/index_finger/recipe.json", "`recipe.json` (schema", "### Textile glove", set()),
+    # (output file under the command's --out, docs/files.md section start, section end, keys not named)
+    ("out/index_finger/recipe.json", "## `recipe.json`", "## `layouts.csv`", set()),
     # tip_closure_mm is keyed by the names of the segments the glove file's fingers get
-    ("out/glove/glove.json", "`glove.json` (schema", "### Targets from a motion recording",
-     {"s1", "s2", "s3", "s4", "s5"}),
-    ("out/targets/targets.json", "Outputs (one complete set in `--out`)", "## Notebooks", set()),
+    ("out/glove/glove.json", "## `glove.json`", "## `targets.toml`", {"s1", "s2", "s3", "s4", "s5"}),
+    ("out/targets/targets.json", "## `targets.toml`", "## Map outputs", set()),
 ]
 
 
 @pytest.mark.parametrize("path, start, end, exempt", SCHEMAS, ids=[s[0] for s in SCHEMAS])
 def test_readme_schema_matches_a_real_output(path, start, end, exempt, outdir):
-    """Every key the command writes (two levels deep) is documented in its README section, and every
-    top-level key the section lists as a bullet exists in the file."""
+    """Every key the command writes (two levels deep) is documented in its section of the documentation
+    site's file-format page (docs/files.md), and every top-level key the section lists as a bullet
+    exists in the file."""
     import json
 
     f = outdir / path
@@ -153,6 +154,7 @@ def test_readme_schema_matches_a_real_output(path, start, end, exempt, outdir):
     data = json.loads(f.read_text())
     section = _section(start, end)
     missing = sorted(_keys(data) - _documented(section) - exempt)
-    assert not missing, f"{path}: keys written but not documented in the README: {missing}"
+    assert not missing, f"{path}: keys written but not documented in docs/files.md: {missing}"
     bullets = set(re.findall(r"^- `([A-Za-z_][A-Za-z0-9_]*)`", section, re.M))
-    assert bullets - set(data) == set(), f"README lists keys {sorted(bullets - set(data))} not in {path}"
+    extra = sorted(bullets - set(data))
+    assert not extra, f"docs/files.md lists keys {extra} not in {path}"

@@ -2,7 +2,7 @@
 
 Writes DIR/glove.json (per finger: width, operating pressure, bend per unit length, every segment with
 type and length, dropped segments, maximum bending length per joint; the sampled curve omega(W, P_op(W));
-schema ``softjax.glove-result/1``, see :mod:`softjax.glove.file` and the README), DIR/<finger>.png per
+schema ``softjax.glove-result/1``, see :mod:`softjax.glove.file` and docs/files.md), DIR/<finger>.png per
 finger (and thumb.png), DIR/width_curve.png (omega(W, P_op(W)) with the requirements, the chosen width,
 the maximum and the kink) and DIR/overview.png. ``--requirements NAME`` (alias ``--targets``, as for the
 elastomer design files) selects a ``[requirement_sets.NAME]`` table of the glove file. Progress on every

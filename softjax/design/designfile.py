@@ -5,7 +5,7 @@ Every error is a :class:`softjax.core.errors.DesignFileError` whose message name
 known key written with another unit (``length_cm``, ``pressure_bar``) is reported as a wrong unit. The
 generic reading and checking (bytes, TOML syntax, unknown keys, types, shapes, finiteness, ranges) is
 :mod:`softjax.io.toml`; this module adds the design file's keys, their physical ranges and the checks
-between keys. The schema is documented in the README; designs/index_finger.toml is a complete example.
+between keys. The schema is documented in docs/files.md; designs/index_finger.toml is a complete example.
 
 Allowed ranges (user units; the upper ends are far beyond any actuator these models describe, so a value
 past them is almost always a unit mistake):

@@ -6,7 +6,7 @@ standard JSON). :func:`figures` draws the configurations (the design's line,
 :func:`softjax.design.chain.measured_line`) and the errors per named link and joint; :func:`plot` saves
 them, each PNG atomically (complete or absent).
 
-recipe.json (schema ``softjax.recipe/1``, user units mm, kPa, degrees; documented in the README):
+recipe.json (schema ``softjax.recipe/1``, user units mm, kPa, degrees; documented in docs/files.md):
 ``softjax_version``, ``design_file``, ``name``, ``target_set``, ``follow``, ``first_link``;
 ``segments``: per segment ``name``, ``type``, ``initial_length_mm``, ``fibre_angles_deg`` (one entry
 per family: [a, -a], or [a] for twisting), ``material``, ``length_is_design_variable``, ``published``

@@ -271,7 +271,7 @@ def _seg(s) -> dict:
 
 
 def result_dict(design) -> dict:
-    """The JSON-able glove.json content of a :class:`softjax.glove.GloveDesign` (schema in the README)."""
+    """The JSON-able glove.json content of a :class:`softjax.glove.GloveDesign` (schema in docs/files.md)."""
     spec = design.spec
     fingers = []
     for f in design.fingers:

@@ -1,11 +1,11 @@
 """Targets from a recording as a design file's table, and a design file that carries them.
 
-:func:`target_table` writes ``[target_sets.NAME]`` (or ``[targets]``) in the design-file schema (README,
-"Design files"): ``provenance`` (the recording, its SHA-256, the sensors, the smoothing, the selection
-and the line mapping), ``link_lengths_mm``, ``bend_angles_deg`` and, for a thumb, ``twist_angles_deg``;
-one row per configuration. :func:`with_target_set` appends it to a design file's text and checks the
-result with the design-file loader, so a table that does not fit the file's segment layout is refused
-before anything is written.
+:func:`target_table` writes ``[target_sets.NAME]`` (or ``[targets]``) in the design-file schema
+(docs/files.md, "Design files"): ``provenance`` (the recording, its SHA-256, the sensors, the smoothing,
+the selection and the line mapping), ``link_lengths_mm``, ``bend_angles_deg`` and, for a thumb,
+``twist_angles_deg``; one row per configuration. :func:`with_target_set` appends it to a design file's
+text and checks the result with the design-file loader, so a table that does not fit the file's segment
+layout is refused before anything is written.
 """
 
 from __future__ import annotations
