@@ -100,9 +100,12 @@ def test_multistart_lm_recovers_the_mock_design(pb):
     u0 = pb.u_from_x(pb.x0_source())
     U0 = np.vstack([u0, random_starts(pb.variables, 3, seed=0)])
     res = optimise(pb, U0, "lm", max_iter=80, verbose=None)
-    assert res.value[res.best] < 1e-10
+    assert res.status[res.best] == "converged", res.message[res.best]
     ev = pb.evaluate(to_bounded(pb.variables, jnp.asarray(res.u[res.best])))
-    assert np.max(np.abs(ev.residuals)) < 1e-4
+    # every target met to 1 micrometre / 0.001 degree (times its weight): the design question answered
+    tol = pb.residual_tolerances()
+    assert np.all(np.abs(np.asarray(ev.residuals)) <= tol * (1 + 1e-9))
+    assert res.value[res.best] <= np.sum(tol**2) and res.value[res.best] < 1e-4 * res.history[0][1]
     assert res.history[-1][1] <= res.history[0][1]
 
 
