@@ -100,14 +100,15 @@ def test_out_folder_with_other_files_is_refused_not_deleted(tmp_path, capsys, mo
     _fails(capsys, ["demo", "--out", "..", "--no-cache"], "--out", "current folder")
 
 
-@pytest.mark.parametrize("argv, option, got", [
-    (["design", DESIGN, "--out", "o", "--starts", "0"], "--starts", "got 0"),
-    (["design", DESIGN, "--out", "o", "--starts", "-2"], "--starts", "got -2"),
-    (["design", DESIGN, "--out", "o", "--max-iter", "-1"], "--max-iter", "got -1"),
-    (["map", "extension", "--chunk", "0"], "--chunk", "got 0"),
+@pytest.mark.parametrize("argv, option, allowed, got", [
+    (["design", DESIGN, "--out", "o", "--starts", "0"], "--starts", "an integer in [1, 1000]", "got 0"),
+    (["design", DESIGN, "--out", "o", "--starts", "-2"], "--starts", "an integer in [1, 1000]", "got -2"),
+    (["design", DESIGN, "--out", "o", "--max-iter", "-1"], "--max-iter", "an integer in [1, 1000000]",
+     "got -1"),
+    (["map", "extension", "--chunk", "0"], "--chunk", "a positive integer", "got 0"),
 ])
-def test_counts_must_be_positive(capsys, argv, option, got):
-    line = _fails(capsys, argv, f"argument {option}: {option} must be a positive integer", got)
+def test_counts_must_be_positive(capsys, argv, option, allowed, got):
+    line = _fails(capsys, argv, f"argument {option}: {option} must be {allowed}", got)
     assert line.endswith(got)
 
 

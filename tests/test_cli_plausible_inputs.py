@@ -206,3 +206,23 @@ def test_tolerance_with_few_samples_still_runs(cli_tmp, capsys):
                          "--no-plots", "--quiet"])
     assert re.search(r"; \d+ of 10 Monte Carlo samples feasible", line), line
     assert (out / "tolerance.json").is_file()
+
+
+# ------------------------------------------------------------------ 6. design --starts / --max-iter caps
+@pytest.mark.parametrize("argv,needles", [
+    (["--starts", "5000"], ["--starts", "got 5000", "[1, 1000]"]),
+    (["--starts", "0"], ["--starts", "got 0", "[1, 1000]"]),
+    (["--max-iter", "10000000"], ["--max-iter", "got 10000000", "[1, 1000000]"]),
+], ids=["starts-huge", "starts-zero", "max-iter-huge"])
+def test_design_refuses_counts_past_the_design_file_caps(cli_tmp, capsys, argv, needles):
+    out = cli_tmp / "o"
+    _refused(capsys, ["design", INDEX, "--out", str(out), *argv], out, needles)
+
+
+def test_design_caps_are_the_design_files():
+    from softjax.design.designfile import OPTIMISER
+
+    p = cli.build_parser()
+    st, it = int(OPTIMISER["starts"].hi), int(OPTIMISER["max_iter"].hi)
+    args = p.parse_args(["design", INDEX, "--out", "o", "--starts", str(st), "--max-iter", str(it)])
+    assert (args.starts, args.max_iter) == (st, it)

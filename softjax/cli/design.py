@@ -69,12 +69,17 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--method", choices=("lm", "lbfgsb"), default=None,
                         help="optimiser (overrides the file): lm (Levenberg-Marquardt) or lbfgsb")
+    from softjax.design.designfile import OPTIMISER  # the design file's ranges of the same keys
+
+    st, it = OPTIMISER["starts"], OPTIMISER["max_iter"]
     parser.add_argument(
-        "--starts", type=count("--starts"), default=None,
-        help="number of starts, a positive integer (overrides the file; the source's guess first)",
+        "--starts", type=count("--starts", int(st.lo), st.hi, st.hi_inc), default=None,
+        help=f"number of starts, {int(st.lo)} to {int(st.hi)} as in the design file (overrides the file; "
+             "the source's guess first)",
     )
-    parser.add_argument("--max-iter", type=count("--max-iter"), default=None,
-                        help="iteration limit, a positive integer (overrides the file)")
+    parser.add_argument("--max-iter", type=count("--max-iter", int(it.lo), it.hi, it.hi_inc), default=None,
+                        help=f"iteration limit, {int(it.lo)} to {int(it.hi)} as in the design file "
+                             "(overrides the file)")
     parser.add_argument(
         "--whole-fibres", action="store_true", default=None,
         help="design with whole fibre counts round(fibre_density sin|alpha|) (overrides the file's "
