@@ -507,3 +507,29 @@ def test_cli_refuses(cli_tmp, capsys, argv, needles):
         assert n.replace("{tmp}", str(cli_tmp)) in line, (n, line)
     assert not (cli_tmp / "o").exists()  # nothing was written
     assert (cli_tmp / "afile").read_text() == "not a folder" and (cli_tmp / "adir" / "notes.txt").exists()
+
+
+# --------------------------------------------------------------- held constraints no state reaches
+@pytest.mark.parametrize("mode,constraint,named,free", [
+    ("blocked_twist", 1e6, "twist held at 1e+06 deg/mm", "twist"),
+    ("blocked_extension", 1e-9, "lambda_z held at 1e-09", "lambda_z"),
+], ids=["twist-1e6", "lambda-1e-9"])
+def test_an_unreachable_constraint_is_named_with_what_the_tube_can_hold(mode, constraint, named, free):
+    from softjax.core.errors import SoftjaxError
+
+    with pytest.raises(SoftjaxError) as e:
+        tube.state(tube.make_params(alpha_deg=(30.0, -30.0)), 10.0, opts=tube.Options(mode=mode),
+                   constraint=constraint)
+    msg = str(e.value)
+    assert named in msg and "inf kPa" not in msg, msg
+    # the free tube's value at that pressure and the held values found ok on the way to the asked one
+    m = re.search(rf"held states are ok from it up to {free} (-?[0-9.e+-]+)", msg)
+    assert f"the free tube at 10 kPa has {free}" in msg and m, msg
+    reached = float(m.group(1))
+    if mode == "blocked_twist":
+        assert 0.0 < reached < 100.0  # deg/mm: between the free tube's ~0 and the 1e6 asked
+        ok = tube.state(tube.make_params(alpha_deg=(30.0, -30.0)), 10.0, opts=tube.Options(mode=mode),
+                        constraint=reached)
+        assert ok.ok and abs(ok.tau_deg_per_mm - reached) < 1e-3 * reached  # the message rounds to 4 digits
+    else:
+        assert 1e-9 < reached < 1.0

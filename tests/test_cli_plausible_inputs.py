@@ -226,3 +226,29 @@ def test_design_caps_are_the_design_files():
     st, it = int(OPTIMISER["starts"].hi), int(OPTIMISER["max_iter"].hi)
     args = p.parse_args(["design", INDEX, "--out", "o", "--starts", str(st), "--max-iter", str(it)])
     assert (args.starts, args.max_iter) == (st, it)
+
+
+# ------------------------------------------------------------------ 7. map sizes and swept-vs-fixed options
+@pytest.mark.parametrize("argv,needles", [
+    (["map", "extension", "--x", "5", "85", "1e7"], ["--x", "N = 1e+07", "[1, 10000]"]),
+    (["map", "extension", "--y", "0", "80", "20000"], ["--y", "N = 20000", "[1, 10000]"]),
+    (["map", "extension", "--x", "5", "85", "5000", "--y", "0", "80", "5000"],
+     ["25,000,000 cells", "4,000,000"]),
+    (["map", "custom", "--model", "tube", "--xparam", "Ri", "--x", "5", "7", "3", "--Ri", "5"],
+     ["--Ri 5 fixes Ri", "x axis", "sweeps"]),
+    (["map", "custom", "--model", "bending", "--xparam", "phi_bar", "--yparam", "Ro", "--x", "20", "40", "3",
+      "--y", "8", "10", "3", "--Ro", "9"], ["--Ro 9 fixes Ro", "y axis"]),
+    (["map", "textile", "--width", "20"], ["--width 20 fixes width", "textile map"]),
+    (["map", "custom", "--model", "textile", "--xparam", "length", "--x", "50", "150", "3", "--length", "80"],
+     ["--length 80 fixes length"]),
+], ids=["x-n-huge", "y-n-huge", "cells-huge", "tube-Ri-twice", "bending-Ro-twice", "textile-width-twice",
+        "textile-length-twice"])
+def test_map_refuses_huge_grids_and_a_fixed_swept_parameter(cli_tmp, capsys, argv, needles):
+    out = cli_tmp / "o"
+    _refused(capsys, [*argv, "--out", str(out)], out, needles)
+
+
+def test_map_alpha_option_still_sets_the_sign_pattern_of_a_swept_alpha():
+    # --alpha with an alpha axis is the documented sign pattern, not a clash
+    args = cli.build_parser().parse_args(["map", "extension", "--alpha", "30", "--x", "10", "20", "2"])
+    map_cli._check_options(args, "extension", "tube", ("alpha", "pressure"))

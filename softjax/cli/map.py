@@ -66,6 +66,14 @@ MAKE_PARAMS_KEY = {  # (model, swept parameter) -> its keyword of the model's ma
 }
 
 
+SWEPT_OPTION = {  # (model, swept parameter) -> the option that would fix the same parameter (refused
+    # together); not alpha: a swept alpha keeps the sign pattern of --alpha, which is that option's use
+    ("tube", "Ri"): "Ri", ("tube", "wall"): "wall", ("tube", "mu"): "mu",
+    ("bending", "Ri"): "Ri", ("bending", "Ro"): "Ro", ("bending", "mu"): "mu",
+    ("textile", "width"): "width", ("textile", "length"): "length", ("textile", "thickness"): "thickness",
+}
+
+
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.formatter_class = argparse.RawDescriptionHelpFormatter
     p.epilog = UNITS_HELP + "\n\n" + (__doc__.split("Examples::", 1)[1] if __doc__ else "")
@@ -116,9 +124,14 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def _axis(spec, default, option):
+    from softjax.core.defaults import MAX_AXIS_POINTS
+
     lo, hi, n = spec if spec is not None else default
     if not float(n).is_integer() or n < 1:
         raise ValueError(f"{option}: number of points N = {n:g} must be a positive integer")
+    if n > MAX_AXIS_POINTS:
+        raise ValueError(f"{option}: number of points N = {n:g} is outside the allowed range "
+                         f"[1, {MAX_AXIS_POINTS}]")
     import numpy as np
 
     return np.linspace(lo, hi, int(n))
@@ -164,6 +177,12 @@ def _check_options(args, name, model, axes) -> None:
             if getattr(args, opt) is not None:
                 raise ValueError(f"--{opt} {getattr(args, opt)} applies only to a custom map (softjax map "
                                  f"custom), not to the {name} map")
+    for opt, pname in zip(("--x", "--y"), axes):
+        dest = SWEPT_OPTION.get((model, pname))
+        v = None if dest is None else getattr(args, dest)
+        if v is not None:
+            raise ValueError(f"--{dest} {v:g} fixes {pname}, which the {opt[2]} axis of {what} sweeps "
+                             f"({opt} LO HI N); give one or the other")
     if args.pressure is not None and "pressure" in axes:
         raise ValueError(f"--pressure {args.pressure:g} kPa applies only when no axis is the pressure; here "
                          f"the {'x' if axes[0] == 'pressure' else 'y'} axis is the pressure")
@@ -252,6 +271,11 @@ def run(args) -> int:
         model = MODEL_OF[name]
         xp, xd, yp, yd = DEFAULT_AXES[name]
         xv, yv = _axis(args.x, xd, "--x"), _axis(args.y, yd, "--y")
+    from softjax.core.defaults import MAX_MAP_STATES
+
+    if xv.size * (1 if yv is None else yv.size) > MAX_MAP_STATES:
+        raise ValueError(f"--x N = {xv.size} times --y N = {yv.size} is {xv.size * yv.size:,} cells, more "
+                         f"than the {MAX_MAP_STATES:,} a map allows: lower N or split the map")
     _check_options(args, name, model, (xp, yp or "pressure"))
     params = _params(model, args, name)
     _check_ends(model, args, name, params, ((xp, xv), (yp, yv)))

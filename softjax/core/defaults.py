@@ -27,3 +27,16 @@ TEXTILE_THICKNESS_MM = 0.6
 MAX_LENGTH_MM = 1000.0
 """Largest radius, wall or length a make_params accepts, mm: beyond a metre the thin-tube, small-strain
 geometry of these models has no meaning, and such a value is almost always a unit mistake."""
+
+MAX_FIBRE_DENSITY = 1000.0
+"""Largest fibre_density (fibres per family per unit sin|alpha|) a make_params, a design file or a map
+accepts: 1000 fibres per family round a tube of a few mm radius is already a closed sheet of fibre, and
+the model's fibres are thin threads that do not touch."""
+
+MAX_AXIS_POINTS = 10_000
+"""Most points on one axis of a map (``--x LO HI N``): beyond this the cells are finer than any figure
+shows."""
+
+MAX_MAP_STATES = 4_000_000
+"""Most cells in one map (x points times y points): at tens of microseconds per state on a CPU, the
+largest map takes minutes; a larger one is almost always a typo in N."""

@@ -93,7 +93,7 @@ MATERIALS = {
     "Ri_mm": Key("num", False, 0.0, 100.0, "mm", lo_inc=False),
     "wall_mm": Key("num", False, 0.0, 100.0, "mm", lo_inc=False),
     "fibre_layer_mm": Key("num", False, 0.0, 10.0, "mm", lo_inc=False),
-    "fibre_density": Key("num", False, 0.0, 1000.0, "fibres per family per sin|alpha|"),
+    "fibre_density": Key("num", False, 0.0, defaults.MAX_FIBRE_DENSITY, "fibres per family per sin|alpha|"),
     "bending_mu_kpa": Key("num", False, 0.0, 1e5, "kPa", lo_inc=False),
     "phi_bar_deg": Key("num", False, 0.0, 90.0, "deg", lo_inc=False, hi_inc=False),
     "whole_fibres": Key("bool"),

@@ -12,12 +12,14 @@ Two levels:
 
 from __future__ import annotations
 
+import atexit
 import contextlib
 import os
 import shutil
 import signal
 import tempfile
 import threading
+import time
 from pathlib import Path
 
 _LIVE: set[Path] = set()  # temporary folders of unfinished output sets (removed on interrupt)
@@ -85,7 +87,12 @@ def save_npz(path, **arrays) -> Path:
     return atomic_write(path, lambda fh: np.savez_compressed(fh, **arrays), "wb")
 
 
-_STATE = {"critical": 0, "pending": False, "stop": None}
+_STATE = {"critical": 0, "pending": False, "stop": None, "stopping": False, "done": False}
+# One lock orders the stop decision against the end of a critical section and the end of the process,
+# so that a Ctrl-C is never lost between "pending" and its check, and a process that has begun to stop
+# never exits with the code of the run instead of 130. Re-entrant: the main thread's Python-level
+# SIGINT handler may run while that thread holds it.
+_LOCK = threading.RLock()
 
 
 class _DeferSigint:
@@ -97,18 +104,22 @@ class _DeferSigint:
 
     def __enter__(self):
         self.old = None
-        _STATE["critical"] += 1
+        with _LOCK:
+            _STATE["critical"] += 1
         if threading.current_thread() is threading.main_thread() and _STATE["stop"] is None:
             self.old = signal.getsignal(signal.SIGINT)
             signal.signal(signal.SIGINT, lambda signum, frame: _STATE.__setitem__("pending", True))
         return self
 
     def __exit__(self, *exc):
-        _STATE["critical"] -= 1
+        with _LOCK:
+            _STATE["critical"] -= 1
+            fire = _STATE["pending"] and _STATE["critical"] == 0
+            if fire:
+                _STATE["pending"] = False
         if self.old is not None:
             signal.signal(signal.SIGINT, self.old)
-        if _STATE["pending"] and _STATE["critical"] == 0:
-            _STATE["pending"] = False
+        if fire:
             if _STATE["stop"] is not None:
                 _STATE["stop"]()
             raise KeyboardInterrupt
@@ -129,21 +140,31 @@ def install_interrupt_handler(message: str = "softjax: interrupted (Ctrl-C)", co
     if _STATE["stop"] is not None:  # once per process: a second call would only start more threads
         return
 
-    once = threading.Lock()
-
     def stop():
-        if _STATE["critical"]:
-            _STATE["pending"] = True
-            return
-        if not once.acquire(blocking=False):  # another thread is already stopping the process
-            return
+        with _LOCK:
+            if _STATE["critical"]:  # acted on when the critical section ends (_DeferSigint.__exit__)
+                _STATE["pending"] = True
+                return
+            if _STATE["stopping"] or _STATE["done"]:  # already stopping, or the run is over (its code stands)
+                return
+            _STATE["stopping"] = True
         remove_unfinished()
         try:
             os.write(2, (message + "\n").encode())
         finally:
             os._exit(code)
 
+    def at_exit():
+        # the run has returned: either a stop has begun (wait here until it exits with ``code``), or no
+        # later Ctrl-C may print "interrupted" over a finished run and its exit code
+        with _LOCK:
+            _STATE["done"] = True
+            stopping = _STATE["stopping"]
+        while stopping:
+            time.sleep(1.0)
+
     _STATE["stop"] = stop
+    atexit.register(at_exit)
     signal.signal(signal.SIGINT, lambda signum, frame: stop())
     if hasattr(signal, "pthread_sigmask"):
         signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})

@@ -37,6 +37,7 @@ import numpy as np
 from softjax.core import defaults, units
 from softjax.core.continuation import LimitPoint, march_to_maximum, path
 from softjax.core.contract import Output, Sweepable, jit_with_options, ok_flag, raise_for
+from softjax.core.errors import LimitPointError
 from softjax.core.solver import SolverOptions
 from softjax.core.solver import solve as _root
 from softjax.core.validation import check_fibre_angles, check_number, check_range
@@ -142,7 +143,8 @@ def make_params(alpha_deg=(40.0, -40.0), Ri=defaults.RI_MM, wall=defaults.WALL_M
     E_mpa : float, optional
         Fibre Young's modulus, MPa (> 0); overrides the library value.
     fibre_density : float
-        Fibres per family per unit sin|alpha| (>= 0): fibres per family = fibre_density sin|alpha|.
+        Fibres per family per unit sin|alpha|, in [0, 1000] (:data:`softjax.core.defaults.MAX_FIBRE_DENSITY`):
+        fibres per family = fibre_density sin|alpha|.
     fibre_radius : float, optional
         Fibre radius, mm (> 0); overrides the library value.
 
@@ -162,7 +164,7 @@ def make_params(alpha_deg=(40.0, -40.0), Ri=defaults.RI_MM, wall=defaults.WALL_M
     for name, val in (("Ri", Ri), ("wall", wall), ("fibre_layer", fibre_layer)):
         check_range(name, val, 0.0, defaults.MAX_LENGTH_MM, "mm", lo_inclusive=False)
         check_number(name, val, "mm")
-    check_range("fibre_density", fibre_density, 0.0, math.inf)
+    check_range("fibre_density", fibre_density, 0.0, defaults.MAX_FIBRE_DENSITY)
     check_number("fibre_density", fibre_density)
     elast = get_material(elastomer, law="neo-hookean")
     fib = get_material(fibre, law="linear fibre")
@@ -517,6 +519,59 @@ Result = TubeResult
 _RAMP_JIT = ramp  # the eager path (jitted above): one compile per (opts, n_ramp, n_fam)
 
 
+def _held_ok(params: TubeParams, pressures, constraints, *, opts: Options = Options()):
+    """``ok`` at the last of ``pressures`` of the held state for each of ``constraints`` (shape (n,)),
+    each reached by its own warm-started :func:`ramp` (internal units; the eager API's failure path)."""
+    sts, _ = jax.vmap(lambda c: ramp(params, pressures, opts=opts, constraint=c))(constraints)
+    return sts.ok[:, -1]
+
+
+_held_ok = jit_with_options(_held_ok, Options)
+N_REACH = 33  # held states tried between the free tube's value and an unreachable constraint
+
+
+def _constraint_text(mode, c) -> str:
+    """The held constraint in user units, e.g. ``"twist held at 1e+06 deg/mm"``."""
+    if mode == "blocked_extension":
+        return f"lambda_z held at {c:.4g}"
+    return f"twist held at {float(units.rad_to_deg(c)):.4g} deg/mm"
+
+
+def _reach_note(params, pressures, opts, c) -> str:
+    """What a failed blocked state could have held: the free tube's value at the same pressure and the
+    held values that give an ``ok`` state on the way from it towards the asked ``c`` (user units).
+
+    The constraint is moved from the free value towards ``c`` in N_REACH steps, geometrically for
+    lambda_z and in asinh(tau / 0.01 rad/mm) for the twist, so that values many decades away (1e6 deg/mm,
+    1e-9) are bracketed within a step of a few per cent of the reachable range.
+    """
+    free, _ = _RAMP_JIT(params, pressures, opts=opts._replace(mode="free"))
+    t = jnp.linspace(0.0, 1.0, N_REACH)
+    if opts.mode == "blocked_extension":
+        f = float(free.lambda_z[-1])
+        if not (f > 0 and bool(free.converged[-1])):
+            return ""
+        cs = jnp.exp((1 - t) * math.log(f) + t * math.log(c))
+        show = lambda v: f"lambda_z {v:.4g}"
+    else:
+        f = float(free.tau[-1])
+        if not (math.isfinite(f) and bool(free.converged[-1])):
+            return ""
+        s = 0.01
+        cs = s * jnp.sinh((1 - t) * math.asinh(f / s) + t * math.asinh(c / s))
+        show = lambda v: f"twist {float(units.rad_to_deg(v)) if abs(v) > 1e-12 else 0.0:.4g} deg/mm"
+    ok = np.asarray(_held_ok(params, pressures, cs, opts=opts))
+    bad = np.flatnonzero(~ok)
+    last = (int(bad[0]) - 1) if bad.size else N_REACH - 1
+    P = float(units.mpa_to_kpa(pressures[-1]))
+    if last < 1:
+        held = "no held state near it is ok either"
+    else:
+        held = f"held states are ok from it up to {show(float(cs[last]))} towards the value asked"
+    return (f"; the free tube at {P:g} kPa has {show(f)}, and {held}: hold a value in that range, or "
+            "lower the pressure")
+
+
 def _eager_constraint(mode, constraint):
     if mode == "blocked_extension":
         if constraint is None:
@@ -547,9 +602,17 @@ def _inadmissible_reason(st, params, opts, lp, P) -> str:
         return (f"ri = {ri:.4g} mm lies beyond the range the limit search covered (ri <= "
                 f"{opts.ri_max_ratio:g} Ri = {ri_max:.4g} mm); raise Options.ri_max_ratio to search further")
     if not bool(lp.found) and P > float(lp.load):
-        return (f"no limit point was found, but the pressure exceeds the largest pressure on the searched "
-                f"path (ri up to {opts.ri_max_ratio:g} Ri, {float(units.mpa_to_kpa(lp.load)):.4g} kPa)")
+        return "no limit point was found, but the pressure exceeds " + _searched(opts, lp)
     return "a principal stretch is not positive somewhere in the wall"
+
+
+def _searched(opts, lp) -> str:
+    """The limit search's coverage in words (no "-inf kPa" when nothing on the path was solved)."""
+    top = float(units.mpa_to_kpa(lp.load))
+    if not math.isfinite(top):
+        return (f"every pressure the limit search reached: no state on its path (ri up to "
+                f"{opts.ri_max_ratio:g} Ri) converged")
+    return f"the largest pressure on the searched path (ri up to {opts.ri_max_ratio:g} Ri, {top:.4g} kPa)"
 
 
 def state(params: TubeParams, pressure_kpa, *, opts: Options = Options(), constraint=None,
@@ -607,13 +670,22 @@ def state(params: TubeParams, pressure_kpa, *, opts: Options = Options(), constr
     sts, lp = _RAMP_JIT(params, jnp.linspace(0.0, P, int(n_ramp) + 1)[1:], opts=opts, constraint=c)
     st = jax.tree_util.tree_map(lambda x: x[-1], sts)
     limit_kpa = float(units.mpa_to_kpa(lp.load)) if bool(lp.found) else None
+    what = f"tube (mode {mode!r})"
+    if mode != "free" and not bool(st.ok):
+        # a held state that is not ok: name the constraint and what the tube can hold at this pressure
+        what = f"tube (mode {mode!r}, {_constraint_text(mode, c)})"
+        reach = _reach_note(params, jnp.linspace(0.0, P, int(n_ramp) + 1)[1:], opts, c)
+        if limit_kpa is not None and limit_kpa <= 1e-9 * max(1.0, float(pressure_kpa)):
+            raise LimitPointError(f"{what}: no loaded branch holds this constraint (the pressure maximum "
+                                  f"of the held path lies at 0 kPa){reach}", limit=limit_kpa)
+        raise_for(st, what=what, pressure_kpa=float(pressure_kpa), limit_kpa=limit_kpa,
+                  inadmissible_reason=_inadmissible_reason(st, params, opts, lp, P).rstrip(".") + reach,
+                  range_note=reach)
     note = ""
     if opts.check_limit and limit_kpa is None and P > float(lp.load):
-        note = (f"; no limit point was found, but {float(pressure_kpa):g} kPa exceeds the largest pressure "
-                f"on the searched path (ri up to {opts.ri_max_ratio:g} Ri, "
-                f"{float(units.mpa_to_kpa(lp.load)):.4g} kPa)")
+        note = f"; no limit point was found, but {float(pressure_kpa):g} kPa exceeds " + _searched(opts, lp)
     reason = "" if bool(st.admissible) else _inadmissible_reason(st, params, opts, lp, P)
-    raise_for(st, what=f"tube (mode {mode!r})", pressure_kpa=float(pressure_kpa), limit_kpa=limit_kpa,
+    raise_for(st, what=what, pressure_kpa=float(pressure_kpa), limit_kpa=limit_kpa,
               inadmissible_reason=reason, range_note=note)
     Ro = radii(params)[2]
     f = float
@@ -669,7 +741,7 @@ SWEEPABLE = {
     "wall": Sweepable("mm", _POS, math.inf, *_field("wall")),
     "mu": Sweepable("kPa", _POS, math.inf, *_field("mu", units.kpa_to_mpa, units.mpa_to_kpa)),
     "E": Sweepable("MPa", _POS, math.inf, *_field("E")),
-    "fibre_density": Sweepable("-", 0.0, math.inf, *_field("density")),
+    "fibre_density": Sweepable("-", 0.0, defaults.MAX_FIBRE_DENSITY, *_field("density")),
 }
 """Parameters a sweep can vary, user units (contract :class:`softjax.core.contract.Sweepable`).
 
