@@ -208,6 +208,8 @@ GLOVE_CASES = [
      "requirements.width_range_mm[1]", "got inf"),
     ("width-nan", "width_range_mm = [10.0, 15.0]", "width_range_mm = [nan, 15.0]",
      "requirements.width_range_mm[0]", "got nan"),
+    ("width-microns", "width_range_mm = [10.0, 15.0]", "width_range_mm = [1e-6, 2e-6]",
+     "requirements.width_range_mm", "thinner than its own wall; allowed widths [1.88, 100] mm"),
     ("width-huge", "width_range_mm = [10.0, 15.0]", "width_range_mm = [10.0, 500.0]",
      "requirements.width_range_mm[1]", "= 500 mm is outside the allowed range (0, 100] mm"),
     ("width-scalar", "width_range_mm = [10.0, 15.0]", "width_range_mm = 12.0", "requirements.width_range_mm",

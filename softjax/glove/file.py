@@ -33,6 +33,7 @@ the fingers, and glove-wide); the file's fixed lengths are then not used.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 from softjax.core import defaults
@@ -226,6 +227,13 @@ def load(path, requirements: str = "default") -> GloveSpec:
                 get_material(tex[k], law="hgo")
             except ValueError as exc:
                 raise _err(path, f"textiles.{k}", f": {exc}") from exc
+    # the inflated chamber's radius W/pi must exceed the composite's own thickness: a narrower chamber
+    # is thinner than its wall, outside the thin-walled torus model (and almost always a unit mistake)
+    t_mm = float(tex.get("thickness_mm", defaults.TEXTILE_THICKNESS_MM))
+    if lo < math.pi * t_mm:
+        raise _err(path, where("width_range_mm"), f"= [{lo:g}, {hi:g}] mm starts below pi x the textile "
+                   f"thickness {t_mm:g} mm = {math.pi * t_mm:.3g} mm: a chamber that narrow is thinner "
+                   f"than its own wall; allowed widths [{math.pi * t_mm:.3g}, 100] mm")
     thumb = None
     if "thumb" in d:
         check_keys(path, "thumb", d["thumb"], THUMB)
