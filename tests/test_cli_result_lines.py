@@ -213,3 +213,21 @@ def test_tolerance_result_line(capsys, tmp_path):
         _close(p, big[3], 1)
         _close_sig(mc, max(r[1] for r in rows), 3)
         assert float(lin) > 0 and float(mc) > 0
+
+
+def test_glove_exit_code_is_1_when_a_requirement_is_missed():
+    # the exit code follows the RESULT line's verdict: 0 every requirement met, 1 one missed
+    from types import SimpleNamespace as NS
+
+    from softjax.cli import glove as cli_glove
+
+    spec = NS(width_range_mm=(10.0, 15.0), pressure_limit_kpa=240.0)
+    op = NS(omega_deg_per_mm=1.9, pressure_kpa=200.0, width_mm=12.0, stable=True, converged=True)
+    finger = NS(name="index", op=op, required_omega_deg_per_mm=1.8)
+    design = NS(spec=spec, fingers=[finger])
+    assert cli_glove.unmet(design) == [] and cli_glove.exit_code(design) == 0
+    finger.required_omega_deg_per_mm = 2.0
+    assert cli_glove.unmet(design) == ["index bends 1.900 < 2.000 deg/mm"]
+    assert cli_glove.exit_code(design) == 1
+    op.stable = False
+    assert len(cli_glove.unmet(design)) == 2 and cli_glove.exit_code(design) == 1

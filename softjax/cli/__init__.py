@@ -13,7 +13,8 @@ Commands (each lives in its own ``softjax/cli/<command>.py`` exposing ``add_argu
 
 Units on the command line and in every file written: mm, kPa, degrees.
 
-Exit codes: 0 success; 1 an optimisation ended without converging (its output says why); 2 bad input
+Exit codes: 0 success; 1 finished, but the answer is no: an optimisation ended without converging, a
+glove misses a requirement (the outputs are written and say why); 2 bad input
 or an expected failure (one line on stderr: what, where, what to do; ``--debug`` shows the traceback);
 130 interrupted by Ctrl-C (outputs are left as the previous complete set).
 """

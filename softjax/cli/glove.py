@@ -10,7 +10,8 @@ wait (compiling, sampling the width curve with the time left, refining its maxim
 drawing, writing) with elapsed times; ``--quiet`` silences it. The last line printed (also with
 ``--quiet``), ``RESULT: ...``, gives the width(s) (mm), the operating pressure(s) (kPa), each finger's
 bend per unit length against its requirement (deg/mm), the thumb's bend (deg) and whether every
-requirement is met (:func:`unmet`).
+requirement is met (:func:`unmet`). Exit 0 when every requirement is met, 1 when one is missed (the files
+are still written), 2 for a glove file that cannot be designed at all (a requirement no width reaches).
 
 ``--out`` and the glove file are checked before any work; DIR is written as one complete set
 (:class:`softjax.io.outputs.OutputSet`): an interrupted or failed run leaves the previous set, or
@@ -99,7 +100,13 @@ def run(args) -> int:
         names += [p.name for p in save_figures(figs, tmp, DPI)]
     note(f"wrote {', '.join(names)} to {out} ({time.perf_counter() - t0:.1f} s)")
     note(_result(design))
-    return 0
+    return exit_code(design)
+
+
+def exit_code(design) -> int:
+    """0 when every requirement is met, 1 when the glove was designed and written but misses one (the
+    ``RESULT:`` line lists which), as ``softjax design`` exits 1 for a design that did not converge."""
+    return 1 if unmet(design) else 0
 
 
 def unmet(design) -> list[str]:
