@@ -153,3 +153,73 @@ def test_clean_recordings_still_give_the_library_targets(tmp_path, capsys, digit
     # sanity against the synthetic truth (index links 89, 46, 27, 26 mm; thumb 42.5, 34, 28 mm)
     truth = [42.5, 34.0, 28.0] if thumb else [89.0, 46.0, 27.0, 26.0]
     np.testing.assert_allclose(mt.joint_links_mm, np.broadcast_to(truth, mt.joint_links_mm.shape), atol=0.5)
+
+
+# ------------------------------------------------------------------ a glitch that keeps the link's length
+def _swung(rec, k, deg=60.0):
+    """``rec`` with the tip swung about the DIP sensor by ``deg`` in sample ``k`` (the DIP-tip link keeps
+    its length, so only its turn rate shows the glitch)."""
+    p = rec.points_mm.copy()
+    d = p[k, 4] - p[k, 3]
+    n = np.cross(d, p[k, 3] - p[k, 2])
+    n /= np.linalg.norm(n)
+    th = np.radians(deg)
+    p[k, 4] = p[k, 3] + d * np.cos(th) + np.cross(n, d) * np.sin(th) + n * np.dot(n, d) * (1 - np.cos(th))
+    return rec._replace(points_mm=p)
+
+
+def _write(tmp_path, rec, name="swung.csv"):
+    path = tmp_path / name
+    rc.write_csv(rec, path)
+    return path
+
+
+@pytest.mark.parametrize("k,t", [(20, 0.2), (150, 1.5)], ids=["in-hold", "in-stroke"])
+def test_a_length_keeping_swing_is_refused_at_its_time_and_sensor(tmp_path, capsys, k, t):
+    path = _write(tmp_path, _swung(read_csv(INDEX), k))
+    out = tmp_path / "out"
+    code, err = _run(["targets", str(path), "--out", str(out), "--no-plots"], capsys)
+    assert code == 2 and len(err) == 1, err
+    line = err[0]
+    for n in ("link dip-tip turns", f"and {t:g} (", "deg/s", f"at most {rc.MAX_LINK_TURN_DEG_S:g} deg/s",
+              "sensor 'dip' or 'tip'", "--drop-outliers"):
+        assert n in line, (n, line)
+    assert not out.exists()
+
+
+def test_shipped_recordings_turn_well_below_the_limit():
+    for path, sensors in ((INDEX, rc.FINGER_SENSORS), (THUMB, rc.THUMB_SENSORS)):
+        rec = read_csv(path, sensors)
+        rate, _ = rc._turn_rates(rec.points_mm, rec.time_s)
+        assert rate.max() < rc.MAX_LINK_TURN_DEG_S / 5
+        assert rc.find_outliers(rec) == []
+
+
+def test_drop_outliers_finds_each_glitch_at_its_time_and_sensor_and_keeps_the_targets(tmp_path, capsys):
+    rec = read_csv(INDEX)
+    p = _swung(rec, 20).points_mm
+    p[60, 2, 1] += 500.0  # the PIP sensor 0.5 m off in one sample (two links off)
+    p[210, 4, 0] = 1e300  # a corrupt coordinate of the tip
+    path = _write(tmp_path, rec._replace(points_mm=p))
+    clean = read_csv(path, drop_outliers=True)
+    assert [(o.index, o.time_s, o.sensors) for o in clean.dropped] == [
+        (20, 0.2, ("dip", "tip")), (60, 0.6, ("mcp", "pip")), (210, 2.1, ("tip",))], clean.dropped
+    assert len(clean.time_s) == len(rec.time_s) - 3
+    out = tmp_path / "out"
+    code, err = _run(["targets", str(path), "--drop-outliers", "--out", str(out), "--no-plots"], capsys)
+    assert code == 0, err
+    js = json.loads((out / "targets.json").read_text())
+    assert [d["time_s"] for d in js["recording"]["dropped_samples"]] == [0.2, 0.6, 2.1]
+    assert "3 outlier samples dropped: 0.200 s (link dip-tip turns" in (out / "targets.toml").read_text()
+    # three samples of 471 dropped outside the closing stroke's configurations: the targets barely move
+    mt = targets_from_recording(rec, 4)
+    np.testing.assert_allclose(js["link_lengths_mm"], mt.links_mm, atol=0.05)
+    np.testing.assert_allclose(js["bend_angles_deg"], mt.bends_deg, atol=0.2)
+
+
+def test_drop_outliers_does_not_excuse_a_units_mistake_and_drops_nothing_from_a_clean_recording(tmp_path):
+    bad, _ = _variant(tmp_path, _times_1e6)
+    with pytest.raises(DesignFileError, match="units mistake"):
+        read_csv(bad, drop_outliers=True)
+    clean = read_csv(INDEX, drop_outliers=True)
+    assert clean.dropped == () and np.array_equal(clean.points_mm, read_csv(INDEX).points_mm)

@@ -80,6 +80,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="thumb: the base axis in the recording's frame (default 1,0,0)")
     parser.add_argument("--zero-twist-normal", type=_vector("--zero-twist-normal"), default=(0.0, 1.0, 0.0),
                         help="thumb: normal of the untwisted bending plane (default 0,1,0)")
+    parser.add_argument("--drop-outliers", action="store_true",
+                        help="drop the samples of tracker glitches (a bad coordinate, a link off its length, "
+                        "a link turning faster than a finger can) instead of refusing the recording; each "
+                        "is printed and listed in the provenance")
     parser.add_argument("--name", default="recording", help="target-set name (default 'recording')")
     parser.add_argument("--design", default=None,
                         help="design file to append the target set to (written to DIR under its own name)")
@@ -107,10 +111,14 @@ def run(args) -> int:
     t0 = time.perf_counter()
     thumb = digit_kind(args.finger) == "thumb"
     sensors = tuple(s.strip() for s in args.sensors.split(",")) if args.sensors else DIGITS[args.finger]
-    rec = read_csv(args.recording, sensors)
+    rec = read_csv(args.recording, sensors, drop_outliers=args.drop_outliers)
     ignored = f" (ignored: {', '.join(rec.ignored)})" if rec.ignored else ""
     note(f"softjax targets: {args.recording}: {len(rec.time_s)} samples {rec.time_s[0]:g}-"
          f"{rec.time_s[-1]:g} s, sensors {', '.join(rec.sensors)}{ignored}")
+    if args.drop_outliers:
+        note(f"  {len(rec.dropped)} outlier sample(s) dropped" + (":" if rec.dropped else ""))
+        for o in rec.dropped:
+            note(f"    time_s = {o.time_s:g} (sensor {' / '.join(o.sensors)}): {o.reason}")
     mt = targets_from_recording(rec, args.configurations, "first_joint" if thumb else "base", thumb,
                                 args.window, args.order, args.line_offset_mm, args.base_axis,
                                 args.zero_twist_normal)

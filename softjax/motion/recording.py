@@ -29,8 +29,14 @@ may precede the header)::
   sentinel value); every link (the distance between adjacent sensors, rigid on a hand) at least
   :data:`MIN_LINK_MM` long (coincident sensors, or positions not in mm) and at most
   :data:`softjax.core.defaults.MAX_LENGTH_MM`, the longest length a design file accepts (a units
-  mistake), as its median over the recording; and in every sample within :data:`LINK_TOLERANCE` of
-  that median (a tracker glitch).
+  mistake), as its median over the recording; in every sample within :data:`LINK_TOLERANCE` of
+  that median (a tracker glitch); and turning between samples no faster than
+  :data:`MAX_LINK_TURN_DEG_S` (a glitch that keeps the link's length, a sensor swung about its
+  neighbour).
+* with ``drop_outliers=True`` (``softjax targets --drop-outliers``) the samples of a glitch (a bad
+  coordinate, a link off its length, a turn into and out of a sample faster than a finger turns) are
+  dropped instead, each listed in :attr:`Recording.dropped` and in the targets' provenance; what
+  remains must pass every check.
 """
 
 from __future__ import annotations
@@ -48,7 +54,8 @@ from softjax.core.errors import DesignFileError
 
 __all__ = ["HEADER", "FINGER_SENSORS", "THUMB_SENSORS", "DIGITS", "MIN_SAMPLES", "MAX_COORDINATE_MM",
            "MIN_LINK_MM", "LINK_TOLERANCE", "LINK_TOLERANCE_MIN_MM", "Recording", "read_csv",
-           "write_csv", "digit_kind", "check_plausible"]
+           "MAX_LINK_TURN_DEG_S", "Outlier", "write_csv", "digit_kind", "check_plausible", "find_outliers",
+           "without_outliers"]
 
 HEADER = ("time_s", "sensor", "x_mm", "y_mm", "z_mm")
 FINGER_SENSORS = ("wrist", "mcp", "pip", "dip", "tip")
@@ -76,6 +83,32 @@ glitch gives (tens of mm to metres), which would otherwise pass into the targets
 LINK_TOLERANCE_MIN_MM = 3.0
 """Floor of the deviation :data:`LINK_TOLERANCE` allows, mm, so that a short link (below 15 mm) is not
 refused for the tracker noise and skin motion that do not shrink with its length."""
+MAX_LINK_TURN_DEG_S = 3000.0
+"""Fastest a link (the direction from one sensor to the next) may turn between two samples, deg/s.
+The fastest voluntary finger motions turn a phalanx at roughly 1000-2000 deg/s; the shipped recordings
+turn at most 330 deg/s. A sensor swung about its neighbour by a glitch keeps the link's length but turns
+it by tens of degrees in one sample (at 100 Hz, 30 deg in one sample is 3000 deg/s)."""
+
+
+class Outlier(NamedTuple):
+    """One sample found implausible (:func:`find_outliers`).
+
+    Attributes
+    ----------
+    index : int
+        Sample index in the recording it was found in.
+    time_s : float
+        Its time, s.
+    sensors : tuple of str
+        The sensor(s) involved (a link's two ends, or the sensor with a bad coordinate).
+    reason : str
+        What is wrong, with the numbers (mm, deg/s).
+    """
+
+    index: int
+    time_s: float
+    sensors: tuple
+    reason: str
 
 
 class Recording(NamedTuple):
@@ -95,6 +128,9 @@ class Recording(NamedTuple):
         SHA-256 of the file's bytes ('' when not read from a file).
     ignored : tuple of str
         Sensors present in the file but not asked for (skipped).
+    dropped : tuple of Outlier
+        Samples dropped as outliers (``read_csv(..., drop_outliers=True)``), their indices those of the
+        file's samples; empty otherwise.
     """
 
     time_s: np.ndarray
@@ -103,6 +139,7 @@ class Recording(NamedTuple):
     source: str = ""
     sha256: str = ""
     ignored: tuple = ()
+    dropped: tuple = ()
 
 
 def digit_kind(digit: str) -> str:
@@ -117,7 +154,7 @@ def _err(path, line, msg):
     return DesignFileError(f"{path}: line {line}: {msg}")
 
 
-def read_csv(path, sensors=FINGER_SENSORS) -> Recording:
+def read_csv(path, sensors=FINGER_SENSORS, *, drop_outliers: bool = False) -> Recording:
     """Read and check a recording.
 
     Parameters
@@ -126,6 +163,9 @@ def read_csv(path, sensors=FINGER_SENSORS) -> Recording:
         CSV file (see the module docstring for the format).
     sensors : sequence of str
         Sensor names to read, base to tip (at least 3).
+    drop_outliers : bool
+        False (default): an implausible sample is refused (:func:`check_plausible`). True: the samples of
+        glitches are dropped (:func:`without_outliers`, listed in :attr:`Recording.dropped`).
 
     Returns
     -------
@@ -203,8 +243,24 @@ def read_csv(path, sensors=FINGER_SENSORS) -> Recording:
         raise DesignFileError(f"{path}: {len(t0)} samples; a recording needs at least {MIN_SAMPLES}")
     pts = np.stack([np.array([v[1:] for _, v in rows[s]]) for s in sensors], axis=1)
     rec = Recording(t0, sensors, pts, str(path), hashlib.sha256(raw).hexdigest(), tuple(sorted(ignored)))
-    check_plausible(rec, np.array([[ln for ln, _ in rows[s]] for s in sensors]).T)
+    lines = np.array([[ln for ln, _ in rows[s]] for s in sensors]).T
+    if drop_outliers:
+        return without_outliers(rec, lines)
+    check_plausible(rec, lines)
     return rec
+
+
+def _links(p):
+    """Link lengths (T, S-1), mm, of positions (T, S, 3)."""
+    return np.linalg.norm(np.diff(p, axis=1), axis=-1)
+
+
+def _turn_rates(p, t):
+    """How fast each link turns between consecutive samples, deg/s, shape (T-1, S-1), and the angle, deg."""
+    d = np.diff(p, axis=1)
+    a, b = d[:-1], d[1:]
+    ang = np.degrees(np.arctan2(np.linalg.norm(np.cross(a, b), axis=-1), np.sum(a * b, axis=-1)))
+    return ang / np.diff(t)[:, None], ang
 
 
 def check_plausible(rec: Recording, lines=None) -> None:
@@ -275,7 +331,97 @@ def check_plausible(rec: Recording, lines=None) -> None:
                               f"recording (median); a rigid link may deviate by at most {tol[i]:.2f} mm "
                               f"({LINK_TOLERANCE:.0%}, at least {LINK_TOLERANCE_MIN_MM:g} mm): a tracker "
                               f"glitch of sensor '{names[i]}' or '{names[i + 1]}'? ({n} sample"
-                              f"{'s' if n != 1 else ''} with a link off, this the first)")
+                              f"{'s' if n != 1 else ''} with a link off, this the first; --drop-outliers "
+                              f"drops such samples)")
+    rate, ang = _turn_rates(p, t)
+    fast = rate > MAX_LINK_TURN_DEG_S
+    if np.any(fast):
+        k = int(np.argmax(np.any(fast, axis=1)))
+        i = int(np.argmax(fast[k]))
+        n = int(np.count_nonzero(np.any(fast, axis=1)))
+        raise DesignFileError(f"{src}: {where(k + 1, [i, i + 1])}: link {names[i]}-{names[i + 1]} turns "
+                              f"{ang[k, i]:.1f} deg between time_s = {t[k]:g} and {t[k + 1]:g} "
+                              f"({rate[k, i]:.0f} deg/s), faster than a finger turns (at most "
+                              f"{MAX_LINK_TURN_DEG_S:g} deg/s): a tracker glitch of sensor '{names[i]}' or "
+                              f"'{names[i + 1]}'? ({n} step{'s' if n != 1 else ''} too fast, this the first; "
+                              f"--drop-outliers drops such samples)")
+
+
+def find_outliers(rec: Recording) -> list:
+    """The samples of glitches in ``rec``, in time order (empty for a clean recording).
+
+    A sample is an outlier when a coordinate is not a position (not finite or beyond
+    :data:`MAX_COORDINATE_MM`), when a link is off its median length by more than the tolerance of
+    :func:`check_plausible`, or when a link turns faster than :data:`MAX_LINK_TURN_DEG_S` both into the
+    sample and out of it (a sample swung away and back). Faults of the whole recording (a units mistake,
+    coincident sensors) are not sample outliers: :func:`check_plausible` refuses them.
+
+    Parameters
+    ----------
+    rec : Recording
+
+    Returns
+    -------
+    list of Outlier
+    """
+    p = np.asarray(rec.points_mm, float)
+    t = np.asarray(rec.time_s, float)
+    names = tuple(rec.sensors)
+    found = {}
+    bad = ~np.all(np.abs(p) <= MAX_COORDINATE_MM, axis=-1)  # (T, S)
+    for k, j in zip(*np.nonzero(bad)):
+        found.setdefault(int(k), ((names[j],), f"sensor '{names[j]}' has no valid position"))
+    good = ~np.any(bad, axis=1)
+    if np.count_nonzero(good) >= 2:
+        links = _links(np.where(bad[..., None], 0.0, p))
+        med = np.median(links[good], axis=0)
+        tol = np.maximum(LINK_TOLERANCE * med, LINK_TOLERANCE_MIN_MM)
+        for k, i in zip(*np.nonzero(good[:, None] & (np.abs(links - med) > tol))):
+            found.setdefault(int(k), ((names[i], names[i + 1]), f"link {names[i]}-{names[i + 1]} "
+                                      f"{links[k, i]:.2f} mm (median {med[i]:.2f} mm)"))
+        keep = np.array(sorted(set(np.flatnonzero(good)) - set(found)), int)
+        if keep.size >= 3:
+            rate, _ = _turn_rates(p[keep], t[keep])
+            fast = rate > MAX_LINK_TURN_DEG_S
+            for m in range(1, keep.size - 1):
+                both = fast[m - 1] & fast[m]
+                if np.any(both):
+                    i = int(np.argmax(both))
+                    found.setdefault(int(keep[m]), ((names[i], names[i + 1]), f"link {names[i]}-"
+                                                    f"{names[i + 1]} turns {rate[m - 1, i]:.0f} deg/s into "
+                                                    f"and {rate[m, i]:.0f} deg/s out of it"))
+    return [Outlier(k, float(t[k]), *found[k]) for k in sorted(found)]
+
+
+def without_outliers(rec: Recording, lines=None) -> Recording:
+    """``rec`` without the samples of :func:`find_outliers`, which are listed in ``dropped``; what
+    remains must pass :func:`check_plausible` (so a recording whose every link is off, or that is in
+    the wrong units, is still refused).
+
+    Parameters
+    ----------
+    rec : Recording
+    lines : array (T, S) of int, optional
+        As in :func:`check_plausible`.
+
+    Returns
+    -------
+    Recording
+
+    Raises
+    ------
+    DesignFileError
+        What remains is implausible, or fewer than :data:`MIN_SAMPLES` samples remain.
+    """
+    out = find_outliers(rec)
+    keep = np.setdiff1d(np.arange(len(rec.time_s)), [o.index for o in out])
+    if keep.size < MIN_SAMPLES:
+        raise DesignFileError(f"{rec.source or 'recording'}: {len(out)} of {len(rec.time_s)} samples are "
+                              f"outliers; fewer than the {MIN_SAMPLES} a recording needs remain")
+    clean = rec._replace(time_s=np.asarray(rec.time_s)[keep], points_mm=np.asarray(rec.points_mm)[keep],
+                         dropped=tuple(rec.dropped) + tuple(out))
+    check_plausible(clean, None if lines is None else np.asarray(lines)[keep])
+    return clean
 
 
 def write_csv(rec: Recording, path, comments=()) -> Path:

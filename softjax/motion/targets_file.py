@@ -46,7 +46,16 @@ def provenance(mt: MotionTargets, digit: str) -> str:
         f"stroke {mt.stroke_s[0]:.3f}-{mt.stroke_s[1]:.3f} s (at {', '.join(f'{t:.3f}' for t in mt.time_s)} "
         f"s); links mapped to the following line at offset {mt.offset_mm:g} mm from the joints "
         "(link + offset x (bend_a + bend_b)/2)."
+        + _dropped(rec)
     )
+
+
+def _dropped(rec) -> str:
+    """The outlier samples dropped from the recording (``--drop-outliers``), each with its time."""
+    if not rec.dropped:
+        return ""
+    items = "; ".join(f"{o.time_s:.3f} s ({o.reason})" for o in rec.dropped)
+    return f" {len(rec.dropped)} outlier sample{'s' if len(rec.dropped) != 1 else ''} dropped: {items}."
 
 
 def target_table(mt: MotionTargets, name: str | None, digit: str, digits: int = 2) -> str:
@@ -102,7 +111,9 @@ def summary(mt: MotionTargets) -> dict:
         "schema": "softjax.motion-targets/1",
         "recording": {"file": Path(mt.recording.source).name, "sha256": mt.recording.sha256,
                       "samples": int(len(mt.recording.time_s)), "sensors": list(mt.recording.sensors),
-                      "ignored_sensors": list(mt.recording.ignored)},
+                      "ignored_sensors": list(mt.recording.ignored),
+                      "dropped_samples": [{"time_s": o.time_s, "sensors": list(o.sensors), "reason": o.reason}
+                                          for o in mt.recording.dropped]},
         "smoothing": {"method": "savitzky-golay on positions", "window_samples": mt.window,
                       "order": mt.order},
         "selection": {"measure": "arc length in joint-angle space (deg)", "stroke_s": list(mt.stroke_s),
