@@ -514,8 +514,8 @@ def test_cli_refuses(cli_tmp, capsys, argv, needles):
 # --------------------------------------------------------------- held constraints no state reaches
 @pytest.mark.parametrize("mode,constraint,named,free", [
     ("blocked_twist", 1e6, "twist held at 1e+06 deg/mm", "twist"),
-    ("blocked_extension", 1e-9, "lambda_z held at 1e-09", "lambda_z"),
-], ids=["twist-1e6", "lambda-1e-9"])
+    ("blocked_extension", 5.0, "lambda_z held at 5", "lambda_z"),
+], ids=["twist-1e6", "lambda-5"])
 def test_an_unreachable_constraint_is_named_with_what_the_tube_can_hold(mode, constraint, named, free):
     from softjax.core.errors import SoftjaxError
 
@@ -534,4 +534,12 @@ def test_an_unreachable_constraint_is_named_with_what_the_tube_can_hold(mode, co
                         constraint=reached)
         assert ok.ok and abs(ok.tau_deg_per_mm - reached) < 1e-3 * reached  # the message rounds to 4 digits
     else:
-        assert 1e-9 < reached < 1.0
+        assert 1.0 < reached < 5.0  # between the free tube's 1.03 and the 5 asked
+
+
+@pytest.mark.parametrize("constraint", [1e-9, 0.05, 11.0, 100.0])
+def test_a_held_stretch_outside_what_an_elastomer_survives_is_refused(constraint):
+    with pytest.raises(ValueError, match=r"constraint = .* \(lambda_z\) is outside the allowed range "
+                                         r"\[0\.1, 10\]"):
+        tube.state(tube.make_params(), 10.0, opts=tube.Options(mode="blocked_extension"),
+                   constraint=constraint)

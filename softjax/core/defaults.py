@@ -40,3 +40,8 @@ shows."""
 MAX_MAP_STATES = 4_000_000
 """Most cells in one map (x points times y points): at tens of microseconds per state on a CPU, the
 largest map takes minutes; a larger one is almost always a typo in N."""
+
+HELD_STRETCH_RANGE = (0.1, 10.0)
+"""Axial stretches a blocked-extension state may hold (``tube.state(..., constraint=lambda_z)``): silicone
+elastomers tear near an elongation of 900 % (lambda_z 10; Dragon Skin 10 is rated 1000 % at break), and
+a tube pressed to a tenth of its length has buckled long before."""

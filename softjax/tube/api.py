@@ -576,8 +576,8 @@ def _eager_constraint(mode, constraint):
     if mode == "blocked_extension":
         if constraint is None:
             raise ValueError("constraint (the blocked lambda_z) is required for mode 'blocked_extension'; "
-                             "allowed range (0, inf)")
-        check_range("constraint", constraint, 0.0, math.inf, "(lambda_z)", lo_inclusive=False)
+                             "allowed range [{:g}, {:g}]".format(*defaults.HELD_STRETCH_RANGE))
+        check_range("constraint", constraint, *defaults.HELD_STRETCH_RANGE, "(lambda_z)")
         check_number("constraint", constraint)
         return float(constraint)
     if mode == "blocked_twist":
