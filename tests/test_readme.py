@@ -104,57 +104,45 @@ def test_readme_command_runs(line, outdir, monkeypatch):
     assert not any(p.name.startswith(".") for p in out.iterdir()), os.listdir(out)
 
 
-# ------------------------------------------------------------------------- schemas against real outputs
-def _section(start: str, end: str) -> str:
-    text = FILES_DOC.read_text(encoding="utf-8")
-    a = text.index(start)
-    return text[a:text.index(end, a)]
-
-
-def _documented(section: str) -> set[str]:
-    """Every identifier inside the section's inline code spans (`name`, `{a, b, c}`, `x: [lo, hi]`)."""
-    prose = re.sub(r"```.*?```", "", section, flags=re.S)  # fenced examples are not the schema
-    spans = re.findall(r"`([^`]+)`", prose)
-    groups = re.findall(r"[\[{]([^\]}`]*)[\]}]", prose)  # field lists written as {a, b} or [{a, b}]
-    return {w for span in spans + groups for w in re.findall(r"[A-Za-z_][A-Za-z0-9_]*", span)}
-
-
-def _keys(obj, depth=2) -> set[str]:
-    """Keys of a JSON object and of the objects (or first elements of lists of objects) below it."""
-    out = set()
-    if isinstance(obj, dict):
-        for k, v in obj.items():
-            out.add(k)
-            if depth > 0:
-                out |= _keys(v, depth - 1)
-    elif isinstance(obj, list) and obj and isinstance(obj[0], dict):
-        out |= _keys(obj[0], depth)
-    return out
-
-
-SCHEMAS = [
-    # (output file under the command's --out, docs/files.md section start, section end, keys not named)
-    ("out/index_finger/recipe.json", "## `recipe.json`", "## `layouts.csv`", set()),
-    # tip_closure_mm is keyed by the names of the segments the glove file's fingers get
-    ("out/glove/glove.json", "## `glove.json`", "## `targets.toml`", {"s1", "s2", "s3", "s4", "s5"}),
-    ("out/targets/targets.json", "## `targets.toml`", "## Map outputs", set()),
+# ----------------------------------------------------------------------- real outputs against their schemas
+# every JSON file the commands above write, with its JSON Schema (docs/schemas/, draft 2020-12; the
+# schemas themselves and their sync with docs/files.md are tested in tests/test_schemas.py)
+OUTPUTS = [
+    ("out/index_finger/recipe.json", "recipe.json"),
+    ("out/index_grasp/recipe.json", "recipe.json"),
+    ("out/thumb/recipe.json", "recipe.json"),  # twist targets
+    ("out/index_finger_glove/recipe.json", "recipe.json"),
+    ("out/pipe_crawler/recipe.json", "pipe_crawler_recipe.json"),
+    ("out/crawl/gait.json", "gait.json"),
+    ("out/index_tolerance/tolerance.json", "tolerance.json"),
+    ("out/index_robust/recipe.json", "recipe.json"),  # with the tolerance and robust_comparison blocks
+    ("out/glove/glove.json", "glove.json"),
+    ("out/glove_source/glove.json", "glove.json"),
+    ("out/targets/targets.json", "targets.json"),
+    ("out/index_recorded/recipe.json", "recipe.json"),
 ]
 
 
-@pytest.mark.parametrize("path, start, end, exempt", SCHEMAS, ids=[s[0] for s in SCHEMAS])
-def test_readme_schema_matches_a_real_output(path, start, end, exempt, outdir):
-    """Every key the command writes (two levels deep) is documented in its section of the documentation
-    site's file-format page (docs/files.md), and every top-level key the section lists as a bullet
-    exists in the file."""
+@pytest.mark.parametrize("path, schema", OUTPUTS, ids=[p for p, _ in OUTPUTS])
+def test_real_output_is_valid_against_its_schema(path, schema, outdir):
+    """The file the README command wrote fits its schema (types, required keys, no unknown key), and
+    copies of it with a required key missing, a number turned into a string or an unknown key added do
+    not."""
     import json
+
+    from test_schemas import BY_NAME, broken, errors
 
     f = outdir / path
     if not f.exists():
         pytest.fail(f"{f} was not written by the README commands above")
-    data = json.loads(f.read_text())
-    section = _section(start, end)
-    missing = sorted(_keys(data) - _documented(section) - exempt)
-    assert not missing, f"{path}: keys written but not documented in docs/files.md: {missing}"
-    bullets = set(re.findall(r"^- `([A-Za-z_][A-Za-z0-9_]*)`", section, re.M))
-    extra = sorted(bullets - set(data))
-    assert not extra, f"docs/files.md lists keys {extra} not in {path}"
+    doc = json.loads(f.read_text())
+    assert BY_NAME[doc["schema"]] == schema
+    problems = errors(doc, schema)
+    assert not problems, f"{path} does not fit docs/schemas/{schema}:\n" + "\n".join(problems[:20])
+    for what, bad in broken(doc, schema).items():
+        assert errors(bad, schema), f"{path} with a {what} still fits docs/schemas/{schema}"
+
+
+def test_every_json_output_is_validated(outdir):
+    written = sorted(str(p.relative_to(outdir)) for p in outdir.rglob("*.json"))
+    assert written and set(written) <= {p for p, _ in OUTPUTS}, written

@@ -326,6 +326,8 @@ class CurveSample(NamedTuple):
 class TextileDesigner:
     """The width search for one textile and set of requirements (see module docstring).
 
+    Results (critical pressures, the curve, the maximum) are cached.
+
     Parameters
     ----------
     base : softjax.textile.Params
@@ -340,8 +342,6 @@ class TextileDesigner:
         "hoop" | "energy" (the pressure definition, docs/physics.md section 4).
     width_samples : int
         Equally spaced widths sampling omega_max(W) on [W_lo, W_hi] (>= 3; the kink is added).
-
-    Results (critical pressures, the curve, the maximum) are cached.
     """
 
     def __init__(self, base: tx.Params, pressure_limit_kpa, width_range_mm, balloon_margin=0.95,
