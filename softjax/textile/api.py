@@ -7,9 +7,13 @@ and the shared continuation (:mod:`softjax.core.continuation`), and implements t
 "hoop" | "energy", the volume path, solver, limit-refinement and quadrature sizes); jitted entry points take
 it as a static argument (one compile per Options).
 
-* :func:`volume_path`: stationary U on the family at fixed V = v pi Ri^2 L, warm-started from the
-  reference (0, 1, 1, 1) upward (``lax.scan``). The unknowns are (c, a, b, k, lam_hat), lam_hat P_s the
-  Lagrange multiplier = the "energy" pressure dU/dV.
+* :func:`volume_path`: stationary U on the family (the twisted torus segments of docs/physics.md
+  section 4.7) at fixed V = v pi Ri^2 L, warm-started from the reference (0, 1, 1, 1, 0) upward
+  (``lax.scan``). The unknowns are (c, a, b, k, t, lam_hat), t = tau Ri the twist, lam_hat P_s the
+  Lagrange multiplier = the "energy" pressure dU/dV. The twist is free (no end torque); it is exactly 0
+  when each knit's stiff direction lies on an axis (the default layout, wale along the axis) and not
+  otherwise (a knit laid with its wale at an angle, ``make_params(top_wale_angle=...,
+  bottom_wale_angle=...)``, or an off-axis ``top_stiff``/``bottom_stiff``).
 * :func:`limit_pressure`: the first maximum of p_hoop or p_energy along that path
   (:func:`softjax.core.continuation.first_maximum`), the ballooning pressure P_crit.
 * :func:`solve` / :func:`ramp`: pressure-controlled states on the loaded branch. The path gives the
@@ -82,8 +86,11 @@ from softjax.textile.model import (
     radii,
     scales,
     section_stretches,
+    shear,
     stability,
+    stiff_direction,
     stretches,
+    unknowns,
     volume,
     volume_ratio,
     volume_residual,
@@ -98,11 +105,11 @@ __all__ = [
     "critical_pressure_kpa", "bend_per_length", "REFERENCE", "V_PATH", "N_BISECT", "N_QUAD", "DEFINITIONS",
     # the physics (internal units, jittable)
     "energy", "volume", "volume_ratio", "hoop_pressure", "hoop_stress", "pressures", "stretches",
-    "section_stretches", "stability", "admissible", "make_state", "volume_residual", "pressure_residual",
-    "radii", "scales",
+    "section_stretches", "shear", "stiff_direction", "unknowns", "stability", "admissible", "make_state",
+    "volume_residual", "pressure_residual", "radii", "scales",
 ]
 
-REFERENCE = (0.0, 1.0, 1.0, 1.0, 0.0)  # (c, a, b, k, lam_hat)
+REFERENCE = (0.0, 1.0, 1.0, 1.0, 0.0, 0.0)  # (c, a, b, k, t, lam_hat)
 V_PATH = (1.0, 8.0, 57)  # default volume path: linspace(1, 8, 57) in V/(pi Ri^2 L)
 N_BISECT = 32
 _V_TOL = 1e-8  # tolerance of the volume comparisons (branch and traced range)
@@ -276,7 +283,7 @@ def limit_pressure(params: TextileParams, *, opts: Options = Options()) -> Limit
     Returns
     -------
     LimitPoint
-        ``found``; ``control`` = V/(pi Ri^2 L) at the maximum; ``load`` = P_crit (MPa); ``y`` (5,) the
+        ``found``; ``control`` = V/(pi Ri^2 L) at the maximum; ``load`` = P_crit (MPa); ``y`` (6,) the
         limit state. ``found`` is False when the pressure rises over the whole traced path
         (``opts.v_path``): then ``load`` is the largest pressure on it, ``control`` and ``y`` those of
         its last converged state. Jittable and vmappable in params; the derivative of ``load``
@@ -317,21 +324,22 @@ def _solve_on_branch(params, pressure, opts: Options, ctx: _PathContext) -> Text
 
 
 def _path_slope(y, params, opts: Options):
-    """d(load)/dv along the volume path at the state y (5,): J dy/dv = -dr/dv (the local branch test)."""
+    """d(load)/dv along the volume path at the state y (6,): J dy/dv = -dr/dv (the local branch test)."""
     J = jax.jacfwd(_vres(opts))(y, (params, volume_ratio(y[:4])))
-    dy = jnp.linalg.solve(jax.lax.stop_gradient(J), jnp.zeros(5).at[4].set(1.0))
+    dy = jnp.linalg.solve(jax.lax.stop_gradient(J), jnp.zeros(y.shape[-1]).at[-1].set(1.0))
     return jax.jvp(lambda y_: _load(y_, params, opts), (jax.lax.stop_gradient(y),), (dy,))[1]
 
 
 def _solve_local(params, pressure, y0, opts: Options) -> TextileState:
-    sol = _root(_pres(opts), jnp.asarray(y0, float), (params, pressure), opts.solver)
+    sol = _root(_pres(opts), y0, (params, pressure), opts.solver)
     slope = _path_slope(sol.y, params, opts)
     return make_state(sol.y, params, sol.converged, sol.residual_norm, sol.iterations, slope > 0,
                       _v_max(opts), True, opts.n_quad)
 
 
 def _as_y(y0):
-    return y0.y if isinstance(y0, TextileState) else jnp.asarray(y0, float)
+    """The unknowns (6,) of a warm start: a state's ``y``, a (6,) array, or an untwisted (5,) one."""
+    return y0.y if isinstance(y0, TextileState) else unknowns(jnp.asarray(y0, float))
 
 
 def solve(params: TextileParams, pressure, *, y0=None, opts: Options = Options()) -> TextileState:
@@ -345,7 +353,7 @@ def solve(params: TextileParams, pressure, *, y0=None, opts: Options = Options()
         Internal units (from :func:`make_params`); not validated here.
     pressure : float or array, scalar
         Inner pressure, MPa.
-    y0 : array (5,) or TextileState, optional
+    y0 : array (6,), untwisted (5,) or TextileState, optional
         Without it the volume path and P_crit are computed and the state is flagged above P_crit
         (``ok`` False, ``y`` = the limit state). With it (e.g. a neighbouring state) only one Newton
         solve is done from there and the caller vouches for the branch: ``below_limit`` then only
@@ -412,8 +420,8 @@ def _width_residual(x, args, definition, n_quad):
 def solve_width(params: TextileParams, pressure, omega, *, y0, opts: Options = Options()) -> WidthState:
     """The width W (mm) whose state at ``pressure`` bends ``omega`` per unit length (jittable).
 
-    One :func:`softjax.core.solver.solve` of the pressure equations (5) and
-    (omega(W, y) - omega)/omega = 0 in x = (W, c, a, b, k, lam_hat), omega(W, y) =
+    One :func:`softjax.core.solver.solve` of the pressure equations (6) and
+    (omega(W, y) - omega)/omega = 0 in x = (W, c, a, b, k, t, lam_hat), omega(W, y) =
     :func:`bend_per_length` (it does not depend on L). It DEFINES W*(omega, P): derivatives are
     implicit, dW*/d omega = 1/(d omega/dW), dW*/dP = -(d omega/dP)/(d omega/dW).
 
@@ -425,8 +433,8 @@ def solve_width(params: TextileParams, pressure, omega, *, y0, opts: Options = O
         Inner pressure, MPa.
     omega : float or array, scalar
         Required bend per unit length psi/L, rad/mm (> 0).
-    y0 : array (5,) or TextileState
-        Starting state (c, a, b, k, lam_hat), e.g. the state at ``params.W`` and ``pressure``. A start
+    y0 : array (6,), untwisted (5,) or TextileState
+        Starting state (c, a, b, k, t, lam_hat), e.g. the state at ``params.W`` and ``pressure``. A start
         whose residual is already below ``opts.solver.tol`` takes no Newton step, so W is then only as
         accurate as that tolerance: to get W to round-off, start a little off the root.
     opts : Options
@@ -473,6 +481,12 @@ def _stiff_angle(name, stiff, material):
     return units.deg_to_rad(stiff)
 
 
+def _wale_angle(name, angle):
+    check_range(name, angle, -90.0, 90.0, "deg")
+    check_number(name, angle, "deg")  # one wale direction per layer: not a list, not empty
+    return units.deg_to_rad(angle)
+
+
 def _textile(name, value):
     if isinstance(value, HGO):
         for field, unit in zip(HGO._fields, ("MPa", "MPa", "")):
@@ -487,7 +501,8 @@ def _textile(name, value):
 
 
 def make_params(width=20.0, length=110.0, thickness=defaults.TEXTILE_THICKNESS_MM, top="top", bottom="bottom",
-                top_stiff=None, bottom_stiff=None) -> TextileParams:
+                top_stiff=None, bottom_stiff=None, top_wale_angle=0.0,
+                bottom_wale_angle=0.0) -> TextileParams:
     """Validated :class:`TextileParams` from user units (eager).
 
     Parameters
@@ -504,7 +519,15 @@ def make_params(width=20.0, length=110.0, thickness=defaults.TEXTILE_THICKNESS_M
     top_stiff, bottom_stiff : str or float, optional
         "course" (circumferential), "wale" (axial) or one angle in degrees from the hoop direction, in
         [0, 90] (a single number: each layer has one stiff direction); None takes the library's (top:
-        course, bottom: wale; a custom HGO needs one).
+        course, bottom: wale; a custom HGO needs one). This is the stiff direction with the knit's wale
+        along the actuator axis; an angle off the axes couples stretch and shear, so the actuator twists.
+    top_wale_angle, bottom_wale_angle : float
+        Angle of each knit's wale direction from the actuator axis, degrees in [-90, 90], positive
+        towards the hoop direction (default 0: wale along the axis, as the source's actuators). The
+        knit turns rigidly: its stiff direction lies at ``stiff - wale_angle`` from the hoop direction
+        (a bottom knit stiff along its wale at 10 deg: 80 deg from the hoop direction; a top knit stiff
+        along its course: -10 deg). Any nonzero angle makes the actuator twist as it bends
+        (docs/physics.md section 4.7); mirroring both angles mirrors the twist.
 
     Returns
     -------
@@ -530,7 +553,9 @@ def make_params(width=20.0, length=110.0, thickness=defaults.TEXTILE_THICKNESS_M
         raise ValueError("bottom_stiff must be given ('course', 'wale' or degrees) for a custom bottom HGO")
     return TextileParams(jnp.asarray(width, float), jnp.asarray(length, float), jnp.asarray(thickness, float),
                          p_top, p_bot, _stiff_angle("top_stiff", top_stiff, m_top),
-                         _stiff_angle("bottom_stiff", bottom_stiff, m_bot))
+                         _stiff_angle("bottom_stiff", bottom_stiff, m_bot),
+                         _wale_angle("top_wale_angle", top_wale_angle),
+                         _wale_angle("bottom_wale_angle", bottom_wale_angle))
 
 
 def validate_params(params: TextileParams) -> TextileParams:
@@ -550,7 +575,8 @@ def validate_params(params: TextileParams) -> TextileParams:
     ------
     ValueError
         Naming ``params.<field>``, the value and the allowed range (W, L, T > 0 mm; C, k1 > 0 MPa,
-        k2 > 0; alphas one number each, in [0, pi/2] rad).
+        k2 > 0; alphas one number each, in [0, pi/2] rad; wale angles one number each, in
+        [-pi/2, pi/2] rad).
     """
     if not isinstance(params, TextileParams):
         raise ValueError(f"params must be a softjax.textile.Params (TextileParams, see make_params), got "
@@ -563,6 +589,9 @@ def validate_params(params: TextileParams) -> TextileParams:
         alpha = getattr(params, f"{layer}_alpha")
         check_range(f"params.{layer}_alpha", alpha, 0.0, math.pi / 2 + 1e-12, "rad")
         check_number(f"params.{layer}_alpha", alpha, "rad")  # one stiff direction per layer
+        wale = getattr(params, f"{layer}_wale")
+        check_range(f"params.{layer}_wale", wale, -math.pi / 2 - 1e-12, math.pi / 2 + 1e-12, "rad")
+        check_number(f"params.{layer}_wale", wale, "rad")  # one wale direction per layer
     return params
 
 
@@ -570,10 +599,12 @@ class TextileResult(NamedTuple):
     """One state in user units (Python floats / bools), from :func:`state`.
 
     rho_mm (inf when straight), ri_mm, l_t_mm (outer line), k, psi_deg (bend angle),
-    psi_per_L_deg_per_mm, ri_over_Ri, volume_mm3, p_hoop_kpa, p_energy_kpa (the two pressures of the
-    state), pressure_kpa (the pressure asked), limit_kpa (P_crit of the definition used, kPa; None when
-    the traced path shows no maximum) and the status fields (always converged, stable, admissible and
-    ok: a state that is not ok raises).
+    psi_per_L_deg_per_mm, tau_deg_per_mm (twist per unit deformed centre-line length, right-handed
+    positive, as the tube's), twist_deg (turn of the far end section about the centre line),
+    twist_per_L_deg_per_mm (twist_deg per mm of reference length), ri_over_Ri, volume_mm3, p_hoop_kpa,
+    p_energy_kpa (the two pressures of the state), pressure_kpa (the pressure asked), limit_kpa (P_crit
+    of the definition used, kPa; None when the traced path shows no maximum) and the status fields
+    (always converged, stable, admissible and ok: a state that is not ok raises).
     """
 
     rho_mm: float
@@ -582,6 +613,9 @@ class TextileResult(NamedTuple):
     k: float
     psi_deg: float
     psi_per_L_deg_per_mm: float
+    tau_deg_per_mm: float
+    twist_deg: float
+    twist_per_L_deg_per_mm: float
     ri_over_Ri: float
     volume_mm3: float
     p_hoop_kpa: float
@@ -724,7 +758,8 @@ def state(params: TextileParams, pressure_kpa, *, opts: Options = Options()) -> 
         raise_for(s, what=what, pressure_kpa=p_kpa, limit_kpa=limit_kpa, inadmissible_reason=reason)
     deg = lambda x: float(units.rad_to_deg(x))  # noqa: E731
     return TextileResult(float(s.rho), float(s.ri), float(s.l_t), float(s.k), deg(s.psi), deg(s.psi_per_L),
-                         float(s.ri_over_Ri), float(s.volume), float(units.mpa_to_kpa(s.p_hoop)),
+                         deg(s.tau), deg(s.twist), deg(s.twist_per_L), float(s.ri_over_Ri), float(s.volume),
+                         float(units.mpa_to_kpa(s.p_hoop)),
                          float(units.mpa_to_kpa(s.p_energy)), float(pressure_kpa), limit_kpa,
                          bool(s.converged), float(s.residual_norm), int(s.iterations), bool(s.stable),
                          bool(s.admissible), bool(s.ok))

@@ -1,19 +1,37 @@
 """Textile bending actuator (docs/physics.md section 4, thesis B.4): parameters, energy, volume, pressures.
 
 Reference: a cylinder of inner radius Ri = W/pi, outer Ro = Ri + T, length L; the bottom (low-stretch)
-textile on Theta in [-pi/2, pi/2), the top (high-stretch) on [pi/2, 3pi/2). Deformed: a torus segment
-described by ``q = (c, a, b, k)`` with the curvature ``c = Ri/rho``, ``a = ri/Ri``, ``b = l_t/L`` and the
-bottom's share ``k`` of the circumference; the reference state is ``q = (0, 1, 1, 1)`` and the straight
-tube (``c = 0``) is a regular point: every geometric quantity is written in terms of ``c``.
+textile on Theta in [-pi/2, pi/2), the top (high-stretch) on [pi/2, 3pi/2). Deformed: a twisted torus
+segment (docs/physics.md section 4.7) described by ``q = (c, a, b, k, t)`` with the curvature
+``c = Ri/rho``, ``a = ri/Ri``, ``b = l_t/L``, the bottom's share ``k`` of the circumference and the twist
+``t = tau Ri`` (tau: turn of the cross-section about the centre line per unit deformed centre-line
+length, rad/mm, right-handed); the reference state is ``q = (0, 1, 1, 1, 0)`` and the straight tube
+(``c = 0``) is a regular point: every geometric quantity is written in terms of ``c``. The centre line is
+a circular helix of curvature 1/rho and torsion tau, the cross-section carried by its Frenet frame (the
+bottom stays on the inside of the bend); ``t = 0`` is the torus segment of B.4.
 
     theta = k Theta (bottom),  theta = pi + (2 - k) (pi/2) x  (top, Theta = pi + (pi/2) x)     (B.23)
     lam_z = b (1 - a c cos theta) / (1 + a c),   lam_theta = k a | (2 - k) a,   lam_r = 1/(lam_theta lam_z)
-    U = L (Ro^2 - Ri^2)/2 int W dTheta   (B.18),        V = pi Ri^2 L a^2 b / (1 + a c)
+    gamma = a t b / (1 + a c)   (= ri tau x centre-line stretch: the shear F_theta_z)
+    F = [[lam_r, 0, 0], [0, lam_theta, gamma], [0, 0, lam_z]]  in (r, theta, z),  det F = 1
+    U = L (Ro^2 - Ri^2)/2 int W dTheta   (B.18),        V = pi Ri^2 L a^2 b / (1 + a c)  (no t)
 
-The stiff direction of each textile is an angle ``alpha`` from the hoop direction (the convention of
-docs/physics.md): ``I4 = cos^2 alpha lam_theta^2 + sin^2 alpha lam_z^2`` (the deformation is principal in
-(r, theta, z), so no shear enters). ``alpha = 0``: course = circumferential (the top textile),
-``alpha = pi/2``: wale = axial (the bottom). Keeping it an array leaf keeps the params differentiable.
+The stiff direction of each textile is ``alpha`` from the hoop direction with the knit's wale along the
+actuator axis (0 = course/circumferential: the top textile; pi/2 = wale/axial: the bottom), and each knit
+may be laid with its wale at an angle ``wale`` from the axis, positive towards the hoop direction: the
+knit turns rigidly, so its stiff direction lies at ``alpha - wale`` from the hoop direction,
+``M = (0, m_theta, m_z) = (0, cos(alpha - wale), sin(alpha - wale))``, and
+
+    I1 = lam_r^2 + lam_theta^2 + lam_z^2 + gamma^2,   I4 = (m_theta lam_theta + m_z gamma)^2 + (m_z lam_z)^2.
+
+``m_theta m_z`` (the shear coupling) is exactly 0 for ``alpha`` on an axis and ``wale = 0``
+(:func:`stiff_direction`): the untwisted state is then an exact solution (``t = 0`` to the last bit).
+Keeping the angles array leaves keeps the params differentiable.
+
+Unknown vectors: ``y = (c, a, b, k, t, lam_hat)`` (6,), ``lam_hat`` the energy pressure over ``P_s``.
+For backward compatibility every function also takes the untwisted layouts of before the twist: a shape
+``q = (c, a, b, k)`` (4,) and unknowns ``y = (c, a, b, k, lam_hat)`` (5,), read with ``t = 0``
+(:func:`shape_vector`, :func:`unknowns`; shapes are static, so this is decided at trace time).
 
 The integrals over Theta use the ``n_quad``-point Gauss-Legendre rule of
 :func:`softjax.core.quadrature.reference_rule` on each textile half (a static Python int, default
@@ -38,6 +56,7 @@ from softjax.materials.quantity import invariant_derivatives
 
 N_QUAD = 16  # Gauss-Legendre points per textile half (the integrand is smooth in Theta)
 DEFINITIONS = ("hoop", "energy")
+N_SHAPE = 5  # shape unknowns q = (c, a, b, k, t)
 
 
 class TextileParams(NamedTuple):
@@ -45,8 +64,10 @@ class TextileParams(NamedTuple):
 
     W: flat chamber width (mm), Ri = W/pi; L: length (mm); T: composite thickness (mm);
     top, bottom: :class:`softjax.materials.HGO` (C, k1 MPa; k2); top_alpha, bottom_alpha: stiff
-    direction of each textile, rad from the hoop direction (0 = course/circumferential,
-    pi/2 = wale/axial).
+    direction of each textile with its wale along the axis, rad from the hoop direction (0 =
+    course/circumferential, pi/2 = wale/axial); top_wale, bottom_wale: the angle of each knit's wale
+    from the actuator axis, rad, positive towards the hoop direction (default 0: wale along the axis).
+    A knit laid at ``wale`` has its stiff direction at ``alpha - wale`` from the hoop direction.
     """
 
     W: jax.Array
@@ -56,6 +77,8 @@ class TextileParams(NamedTuple):
     bottom: HGO
     top_alpha: jax.Array
     bottom_alpha: jax.Array
+    top_wale: jax.Array = 0.0
+    bottom_wale: jax.Array = 0.0
 
 
 def check_definition(definition: str) -> str:
@@ -63,6 +86,23 @@ def check_definition(definition: str) -> str:
     if definition not in DEFINITIONS:
         raise ValueError(f"definition = {definition!r} must be 'hoop' or 'energy'")
     return definition
+
+
+def shape_vector(q):
+    """The shape ``(c, a, b, k, t)`` (5,) of ``q``: a (5,) ``q`` itself, an untwisted (4,) one with t = 0."""
+    q = jnp.asarray(q)
+    if q.shape[-1] == N_SHAPE - 1:
+        return jnp.concatenate([q, jnp.zeros(q.shape[:-1] + (1,), q.dtype)], axis=-1)
+    return q
+
+
+def unknowns(y):
+    """The unknowns ``(c, a, b, k, t, lam_hat)`` (6,) of ``y``: a (6,) ``y`` itself, a (5,) one of the
+    untwisted layout ``(c, a, b, k, lam_hat)`` with ``t = 0`` inserted."""
+    y = jnp.asarray(y)
+    if y.shape[-1] == N_SHAPE:
+        return jnp.concatenate([y[..., :4], jnp.zeros(y.shape[:-1] + (1,), y.dtype), y[..., 4:]], axis=-1)
+    return y
 
 
 def radii(params: TextileParams):
@@ -80,52 +120,83 @@ def scales(params: TextileParams):
     return U_s, V_s, U_s / V_s
 
 
-def _points(params: TextileParams, n_quad: int = N_QUAD):
-    """Gauss points of both halves at once: (x (2n,), weights (2n,) in dTheta, is_top (2n,) bool,
-    per-point HGO params, per-point stiff angle). Bottom: Theta = (pi/2) x; top: Theta = pi + (pi/2) x."""
-    X, WQ = reference_rule(n_quad)
-    x = jnp.concatenate([jnp.asarray(X), jnp.asarray(X)])
-    w = (jnp.pi / 2.0) * jnp.concatenate([jnp.asarray(WQ), jnp.asarray(WQ)])
-    top = jnp.arange(2 * n_quad) >= n_quad
-    mat = HGO(*(jnp.where(top, t, b) for t, b in zip(params.top, params.bottom)))
-    alpha = jnp.where(top, params.top_alpha, params.bottom_alpha)
-    return x, w, top, mat, alpha
+def _axis_exact_cos_sin(alpha):
+    """(cos alpha, sin alpha), exactly (0, +-1) or (+-1, 0) at integer multiples of pi/2 (any shape).
+
+    The angle is reduced by the nearest multiple n pi/2 (n piecewise constant, so the derivative is
+    that of cos and sin) and the remainder's cosine and sine are turned by n quarter turns exactly;
+    ``jnp.cos(pi/2)`` would give 6e-17 and a spurious shear coupling of an axial stiff direction."""
+    n = jnp.round(alpha / (jnp.pi / 2.0))
+    r = alpha - n * (jnp.pi / 2.0)
+    c, s = jnp.cos(r), jnp.sin(r)
+    m = jnp.mod(n, 4.0)
+    cq = jnp.where(m == 0.0, 1.0, jnp.where(m == 2.0, -1.0, 0.0))
+    sq = jnp.where(m == 1.0, 1.0, jnp.where(m == 3.0, -1.0, 0.0))
+    return cq * c - sq * s, sq * c + cq * s
+
+
+def stiff_direction(alpha, wale=0.0):
+    """In-plane components (m_theta, m_z) of the stiff direction of a knit laid with its wale at ``wale``.
+
+    Parameters
+    ----------
+    alpha : array
+        Stiff direction of the knit with its wale along the axis, rad from the hoop direction.
+    wale : array
+        Angle of the wale from the actuator axis, rad, positive towards the hoop direction.
+
+    Returns
+    -------
+    (array, array)
+        ``(cos(alpha - wale), sin(alpha - wale))`` (broadcast shape): the stiff direction at
+        ``alpha - wale`` from the hoop direction, the knit turned rigidly by ``-wale`` about the outward
+        normal. Exact on the axes at ``wale = 0`` (:func:`_axis_exact_cos_sin`), so that an untwisted
+        layout has no shear coupling at all.
+    """
+    ca, sa = _axis_exact_cos_sin(alpha)
+    cw, sw = jnp.cos(wale), jnp.sin(wale)
+    return ca * cw + sa * sw, sa * cw - ca * sw
 
 
 class _Halves(NamedTuple):
     """Both textile halves at their Gauss points, stacked on a leading axis of 2 (bottom, top):
     reference points ``x`` (2, n) in [-1, 1], weights ``w`` (2, n) in dTheta (rad), ``top`` (2,)
-    0 / 1, ``sgn`` (2,) = dtheta-share / dk (+1 bottom, -1 top), the HGO law parameters and stiff
-    angles (2,). One material per half: the per-point work carries no per-point material selects."""
+    0 / 1, ``sgn`` (2,) = dtheta-share / dk (+1 bottom, -1 top), the HGO law parameters and the stiff
+    direction ``(m_theta, m_z)`` (2,) each (:func:`stiff_direction`). One material per half: the per-point
+    work carries no per-point material selects."""
 
     x: jax.Array
     w: jax.Array
     top: jax.Array
     sgn: jax.Array
     mat: HGO
-    alpha: jax.Array
+    m_theta: jax.Array
+    m_z: jax.Array
 
 
 def _halves(params: TextileParams, n_quad: int = N_QUAD) -> _Halves:
-    """The :class:`_Halves` of ``params`` (the same points and weights as :func:`_points`)."""
+    """The :class:`_Halves` of ``params``: bottom Theta = (pi/2) x, top Theta = pi + (pi/2) x."""
     X, WQ = reference_rule(n_quad)
     x, w = jnp.asarray(X), (jnp.pi / 2.0) * jnp.asarray(WQ)
     two = lambda b, t: jnp.stack([jnp.asarray(b, float), jnp.asarray(t, float)])  # noqa: E731
+    m_theta, m_z = stiff_direction(two(params.bottom_alpha, params.top_alpha),
+                                   two(params.bottom_wale, params.top_wale))
     return _Halves(jnp.stack([x, x]), jnp.stack([w, w]), jnp.array([0.0, 1.0]), jnp.array([1.0, -1.0]),
-                   HGO(*(two(b, t) for b, t in zip(params.bottom, params.top))),
-                   two(params.bottom_alpha, params.top_alpha))
+                   HGO(*(two(b, t) for b, t in zip(params.bottom, params.top))), m_theta, m_z)
 
 
-def _half_stretches(q, h: _Halves):
-    """(lam_r (n,), lam_theta (scalar: uniform on a half), lam_z (n,)) on ONE half (``h`` unstacked,
-    as under ``vmap``): the share ``s = 2 top + sgn k`` (``k`` bottom, ``2 - k`` top) and
-    ``theta = pi top + s (pi/2) x`` reproduce :func:`stretches` to the last bit."""
-    c, a, b, k = q[0], q[1], q[2], q[3]
+def _half_kinematics(q, h: _Halves):
+    """(lam_r (n,), lam_theta (scalar: uniform on a half), lam_z (n,), gamma (scalar)) on ONE half (``h``
+    unstacked, as under ``vmap``) of the shape q (5,): the share ``s = 2 top + sgn k`` (``k`` bottom,
+    ``2 - k`` top) and ``theta = pi top + s (pi/2) x`` reproduce :func:`stretches` to the last bit;
+    ``gamma = a t b/(1 + a c)`` is the shear F_theta_z, uniform over the section."""
+    c, a, b, k, t = q[0], q[1], q[2], q[3], q[4]
     share = 2.0 * h.top + h.sgn * k
     theta = jnp.pi * h.top + share * (jnp.pi / 2.0) * h.x
     lam_t = share * a
     lam_z = b * (1.0 - a * c * jnp.cos(theta)) / (1.0 + a * c)
-    return 1.0 / (lam_t * lam_z), lam_t, lam_z
+    gamma = a * t * b / (1.0 + a * c)
+    return 1.0 / (lam_t * lam_z), lam_t, lam_z, gamma
 
 
 def stretches(q, x, top):
@@ -133,8 +204,8 @@ def stretches(q, x, top):
 
     Parameters
     ----------
-    q : array, shape (4,)
-        (c, a, b, k).
+    q : array, shape (4,) or (5,)
+        (c, a, b, k) or (c, a, b, k, t); the twist does not change these entries.
     x : array, shape (n,)
         Reference points in [-1, 1] of each half (Theta = (pi/2) x bottom, pi + (pi/2) x top).
     top : array of bool, shape (n,)
@@ -143,7 +214,8 @@ def stretches(q, x, top):
     Returns
     -------
     array, shape (n, 3)
-        Principal stretches (lam_r, lam_theta, lam_z), dimensionless.
+        The diagonal of F in (r, theta, z), dimensionless: the principal stretches when untwisted;
+        the shear F_theta_z is :func:`shear`.
     """
     c, a, b, k = q[0], q[1], q[2], q[3]
     theta = jnp.where(top, jnp.pi + (2.0 - k) * (jnp.pi / 2.0) * x, k * (jnp.pi / 2.0) * x)
@@ -152,18 +224,33 @@ def stretches(q, x, top):
     return jnp.stack([1.0 / (lam_t * lam_z), lam_t, lam_z], axis=-1)
 
 
+def shear(q):
+    """The shear F_theta_z = gamma = a t b/(1 + a c) of the shape q (5,) (0 for an untwisted (4,) q).
+
+    ``gamma = ri tau lam_c``: a material line along the axis is carried round the centre line by
+    ri tau per unit centre-line length, and lam_c = b/(1 + a c) of that length per unit reference length.
+    """
+    q = shape_vector(q)
+    c, a, b, t = q[0], q[1], q[2], q[4]
+    return a * t * b / (1.0 + a * c)
+
+
 def section_stretches(q, params: TextileParams, n_quad: int = N_QUAD):
-    """Principal stretches (2 n_quad, 3) at the quadrature points of both layers (bottom, then top)."""
-    lam = jax.vmap(lambda h: jnp.stack(jnp.broadcast_arrays(*_half_stretches(q, h)), axis=-1))(
+    """Diagonal stretches (2 n_quad, 3) (lam_r, lam_theta, lam_z) at the quadrature points of both layers
+    (bottom, then top); q (4,) or (5,)."""
+    q = shape_vector(q)
+    lam = jax.vmap(lambda h: jnp.stack(jnp.broadcast_arrays(*_half_kinematics(q, h)[:3]), axis=-1))(
         _halves(params, n_quad))
     return jnp.reshape(lam, (-1, 3))
 
 
-def _invariants(lam_r, lam_t, lam_z, alpha):
-    """I1 and I4 (arrays of the stretches' shape) of the principal deformation, stiff direction at
-    ``alpha`` from the hoop direction: ``I4 = cos^2 alpha lam_theta^2 + sin^2 alpha lam_z^2``."""
-    I1 = lam_r * lam_r + lam_t * lam_t + lam_z * lam_z
-    return I1, jnp.cos(alpha) ** 2 * lam_t**2 + jnp.sin(alpha) ** 2 * lam_z**2
+def _invariants(lam_r, lam_t, lam_z, gamma, m_theta, m_z):
+    """I1 and I4 (arrays of the stretches' shape) of F = [[lam_r, 0, 0], [0, lam_t, gamma], [0, 0, lam_z]]
+    with the stiff direction M = (0, m_theta, m_z): ``I1 = tr F^T F``, ``I4 = |F M|^2``."""
+    I1 = lam_r * lam_r + lam_t * lam_t + lam_z * lam_z + gamma * gamma
+    f_theta = m_theta * lam_t + m_z * gamma
+    f_z = m_z * lam_z
+    return I1, f_theta * f_theta + f_z * f_z
 
 
 def _law(I1, I4, p: HGO):
@@ -171,43 +258,43 @@ def _law(I1, I4, p: HGO):
     return hgo(I1, I4[None], p)
 
 
-def _w_of_stretches(lam, p_alpha):
-    """HGO energy (MPa) of principal stretches lam = (lam_r, lam_theta, lam_z) (3,)."""
-    p, alpha = p_alpha
-    return _law(*_invariants(lam[0], lam[1], lam[2], alpha), p)
-
-
 def _half_energy(q, h: _Halves):
     """int W dTheta over one half (MPa rad): Gauss-Legendre sum of the law at the points' invariants."""
-    I1, I4 = _invariants(*_half_stretches(q, h), h.alpha)
+    I1, I4 = _invariants(*_half_kinematics(q, h), h.m_theta, h.m_z)
     return jnp.sum(h.w * jax.vmap(_law, in_axes=(0, 0, None))(I1, I4, h.mat))
 
 
 def energy_integral(q, params: TextileParams, n_quad: int = N_QUAD):
-    """u = int_{-pi/2}^{3pi/2} W(Theta) dTheta (MPa*rad), Gauss-Legendre per half."""
+    """u = int_{-pi/2}^{3pi/2} W(Theta) dTheta (MPa*rad) of the shape q (4,) or (5,), Gauss-Legendre
+    per half."""
+    q = shape_vector(q)
     return jnp.sum(jax.vmap(lambda h: _half_energy(q, h))(_halves(params, n_quad)))
 
 
 def energy(q, params: TextileParams, n_quad: int = N_QUAD):
-    """Stored energy U (N*mm) of the state q = (c, a, b, k) (4,): U = L (Ro^2 - Ri^2)/2 int W dTheta."""
+    """Stored energy U (N*mm) of the shape q = (c, a, b, k[, t]): U = L (Ro^2 - Ri^2)/2 int W dTheta."""
     Ri, Ro = radii(params)
     return params.L * (Ro**2 - Ri**2) / 2.0 * energy_integral(q, params, n_quad)
 
 
 def volume_ratio(q):
-    """v = V/(pi Ri^2 L) = a^2 b/(1 + a c) (dimensionless; 1 at the reference)."""
+    """v = V/(pi Ri^2 L) = a^2 b/(1 + a c) (dimensionless; 1 at the reference; independent of t)."""
     c, a, b = q[0], q[1], q[2]
     return a * a * b / (1.0 + a * c)
 
 
 def volume(q, params: TextileParams):
-    """Enclosed volume V = pi ri^2 l_t rho/(rho + ri) = pi Ri^2 L a^2 b/(1 + a c) (mm^3)."""
+    """Enclosed volume V = pi ri^2 l_t rho/(rho + ri) = pi Ri^2 L a^2 b/(1 + a c) (mm^3).
+
+    The twist does not enter: the volume of a tube about a helix is its cross-section times its
+    centre-line length (docs/physics.md section 4.7).
+    """
     Ri, _ = radii(params)
     return jnp.pi * Ri**2 * params.L * volume_ratio(q)
 
 
 def bend_per_length(W, y):
-    """omega = psi/L (rad/mm) of unknowns y = (c, a, b, k, ...) at width W (mm).
+    """omega = psi/L (rad/mm) of unknowns y = (c, a, b, ...) at width W (mm).
 
     psi/L = b c/(Ri (1 + a c)), Ri = W/pi (docs/physics.md section 4); it does not depend on L.
     """
@@ -215,108 +302,123 @@ def bend_per_length(W, y):
     return b * c * jnp.pi / (W * (1.0 + a * c))
 
 
-def _hoop_stress(lam_r, lam_t, lam_z, alpha, p: HGO):
-    """sigma_thth - sigma_rr (MPa) of principal stretches (arrays of one shape), shared law params:
-    ``2 W_1 (lam_theta^2 - lam_r^2) + 2 W_4 cos^2 alpha lam_theta^2`` with ``(W_1, W_4) = jax.grad``
-    of the law at the invariants (:func:`softjax.materials.quantity.invariant_derivatives`)."""
-    I1, I4 = _invariants(lam_r, lam_t, lam_z, alpha)
+def _hoop_stress(lam_r, lam_t, lam_z, gamma, m_theta, m_z, p: HGO):
+    """sigma_thth - sigma_rr (MPa) of F with shear (arrays of one shape), shared law params:
+    ``2 W_1 (lam_theta^2 + gamma^2 - lam_r^2) + 2 W_4 (F M)_theta^2`` (the (theta, theta) entry of
+    ``sigma' = 2 W_1 F F^T + 2 W_4 (F M)(F M)`` less its (r, r) entry), with ``(W_1, W_4) = jax.grad`` of
+    the law at the invariants (:func:`softjax.materials.quantity.invariant_derivatives`)."""
+    I1, I4 = _invariants(lam_r, lam_t, lam_z, gamma, m_theta, m_z)
     W1, W4 = jax.vmap(lambda i1, i4: invariant_derivatives(_law, i1, i4, p))(jnp.ravel(I1), jnp.ravel(I4))
     W1, W4 = jnp.reshape(W1, jnp.shape(I1)), jnp.reshape(W4, jnp.shape(I4))
-    lt2 = lam_t * lam_t
-    return 2.0 * W1 * (lt2 - lam_r * lam_r) + 2.0 * W4 * jnp.cos(alpha) ** 2 * lt2
+    f_theta = m_theta * lam_t + m_z * gamma
+    return 2.0 * W1 * (lam_t * lam_t + gamma * gamma - lam_r * lam_r) + 2.0 * W4 * f_theta * f_theta
 
 
-def hoop_stress(lam, p_alpha):
-    """sigma_thth (MPa) with sigma_rr = 0 at principal stretches lam (3,) = (lam_r, lam_theta, lam_z).
+def hoop_stress(lam, p_alpha, gamma=0.0, wale=0.0):
+    """sigma_thth (MPa) with sigma_rr = 0 at stretches lam (3,) = (lam_r, lam_theta, lam_z) and shear gamma.
 
-    ``sigma'_thth - sigma'_rr = 2 W_1 (lam_theta^2 - lam_r^2) + 2 W_4 cos^2 alpha lam_theta^2``, the
-    invariant derivatives ``W_i = dW/dI_i`` by ``jax.grad`` of the scalar law (equal to
-    ``lam_theta dW~/dlam_theta`` with ``lam_r`` eliminated). ``p_alpha = (HGO params, alpha rad)``.
+    Untwisted (``gamma = 0``, ``wale = 0``): ``sigma'_thth - sigma'_rr = 2 W_1 (lam_theta^2 - lam_r^2) +
+    2 W_4 cos^2 alpha lam_theta^2``, equal to ``lam_theta dW~/dlam_theta`` with ``lam_r`` eliminated; in
+    general :func:`_hoop_stress`. The invariant derivatives ``W_i = dW/dI_i`` come from ``jax.grad`` of the
+    scalar law. ``p_alpha = (HGO params, alpha rad)``; ``wale`` rad (:func:`stiff_direction`).
     """
     p, alpha = p_alpha
-    return _hoop_stress(lam[0], lam[1], lam[2], alpha, p)
+    m_theta, m_z = stiff_direction(alpha, wale)
+    return _hoop_stress(lam[0], lam[1], lam[2], gamma, m_theta, m_z, p)
 
 
 def hoop_pressure(q, params: TextileParams, n_quad: int = N_QUAD):
-    """"hoop" pressure (MPa), B.25/5.4 with its 1/(2 pi) on both terms:
+    """"hoop" pressure (MPa) of the shape q (4,) or (5,), B.25/5.4 with its 1/(2 pi) on both terms:
 
-    P = 1/(2 pi) sum_layers int sigma_thth ln(ro/ri) dTheta,  ro = ri + lam_r T (local current thickness).
+    P = 1/(2 pi) sum_layers int sigma_thth ln(ro/ri) dTheta,  ro = ri + lam_r T (local current thickness),
+    sigma_thth the Cauchy hoop stress of the sheared F (:func:`_hoop_stress`).
     """
+    q = shape_vector(q)
     Ri, _ = radii(params)
 
     def half(h):
-        lam_r, lam_t, lam_z = _half_stretches(q, h)
-        sig = _hoop_stress(lam_r, lam_t, lam_z, h.alpha, h.mat)
+        lam_r, lam_t, lam_z, gamma = _half_kinematics(q, h)
+        sig = _hoop_stress(lam_r, lam_t, lam_z, gamma, h.m_theta, h.m_z, h.mat)
         return jnp.sum(h.w * sig * jnp.log1p(lam_r * params.T / (q[1] * Ri)))
 
     return jnp.sum(jax.vmap(half)(_halves(params, n_quad))) / (2.0 * jnp.pi)
 
 
 # ------------------------------------------------------------------------------------------------
-# Residuals (y = (c, a, b, k, lam_hat); lam_hat = energy pressure / P_s)
+# Residuals (y = (c, a, b, k, t, lam_hat); lam_hat = energy pressure / P_s)
 # ------------------------------------------------------------------------------------------------
 
 
 def stationarity(y, params: TextileParams, n_quad: int = N_QUAD):
-    """grad U/U_s - lam_hat grad V/V_s (4,): stationarity of U - P V on the family, P = lam_hat P_s."""
+    """grad U/U_s - lam_hat grad V/V_s (5,): stationarity of U - P V on the family, P = lam_hat P_s.
+
+    Its t entry is the end torque (over U_s): zero, the ends free to turn (the pressure does no work
+    on the twist, V does not depend on t)."""
+    y = unknowns(y)
     U_s, V_s, _ = scales(params)
-    q = y[:4]
+    q = y[:N_SHAPE]
     gU = jax.grad(lambda q_: energy(q_, params, n_quad))(q) / U_s
     gV = jax.grad(volume)(q, params) / V_s
-    return gU - y[4] * gV
+    return gU - y[N_SHAPE] * gV
 
 
 def volume_residual(y, args, n_quad: int = N_QUAD):
-    """Volume control, args = (params, v0): stationarity and V/(pi Ri^2 L) = v0. (5,)"""
+    """Volume control, args = (params, v0): stationarity and V/(pi Ri^2 L) = v0. (6,)"""
     params, v0 = args
+    y = unknowns(y)
     _, V_s, _ = scales(params)
-    return jnp.concatenate([stationarity(y, params, n_quad), (volume(y[:4], params) / V_s - v0)[None]])
+    return jnp.concatenate([stationarity(y, params, n_quad), (volume(y[:N_SHAPE], params) / V_s - v0)[None]])
 
 
 def pressure_residual(y, args, definition: str = "hoop", n_quad: int = N_QUAD):
-    """Pressure control, args = (params, P MPa); ``definition`` static. (5,)
+    """Pressure control, args = (params, P MPa); ``definition`` static. (6,)
 
     "hoop": stationarity (the volume-path equations) and P_hoop(q) = P, the volume free;
     "energy": stationarity and lam = P, i.e. grad (U - P V) = 0.
     """
     params, P = args
+    y = unknowns(y)
     _, _, P_s = scales(params)
     if check_definition(definition) == "hoop":
-        last = (hoop_pressure(y[:4], params, n_quad) - P) / P_s
+        last = (hoop_pressure(y[:N_SHAPE], params, n_quad) - P) / P_s
     else:
-        last = y[4] - P / P_s
+        last = y[N_SHAPE] - P / P_s
     return jnp.concatenate([stationarity(y, params, n_quad), last[None]])
 
 
 def pressures(y, params: TextileParams, n_quad: int = N_QUAD):
-    """(p_hoop, p_energy) in MPa of a state y (5,)."""
+    """(p_hoop, p_energy) in MPa of a state y (6,) (or the untwisted (5,))."""
+    y = unknowns(y)
     _, _, P_s = scales(params)
-    return hoop_pressure(y[:4], params, n_quad), y[4] * P_s
+    return hoop_pressure(y[:N_SHAPE], params, n_quad), y[N_SHAPE] * P_s
 
 
 def load(y, params: TextileParams, definition: str = "hoop", n_quad: int = N_QUAD):
-    """The pressure (MPa) of state y (5,) under ``definition`` (static)."""
+    """The pressure (MPa) of state y (6,) (or the untwisted (5,)) under ``definition`` (static)."""
+    y = unknowns(y)
     if check_definition(definition) == "hoop":
-        return hoop_pressure(y[:4], params, n_quad)
+        return hoop_pressure(y[:N_SHAPE], params, n_quad)
     _, _, P_s = scales(params)
-    return y[4] * P_s
+    return y[N_SHAPE] * P_s
 
 
 def stability(y, params: TextileParams, n_quad: int = N_QUAD):
-    """(constrained_min, stable_pc, min_eig_projected, min_eig_full).
+    """(constrained_min, stable_pc, min_eig_projected, min_eig_full) of a state y (6,) (or (5,)).
 
-    H = Hessian of (U - lam V)/U_s on q (the Jacobian of :func:`stationarity`, symmetrised).
-    constrained_min: H projected on the tangent space of V (grad V)^perp is positive definite (a
-    minimum of U at fixed V, i.e. stable under volume control); stable_pc: H itself is positive
-    definite (a minimum of U - lam V: stable under pressure control at the state's work-conjugate
-    pressure lam; on a path it is constrained_min plus dlam/dV > 0).
+    H = Hessian of (U - lam V)/U_s on q = (c, a, b, k, t) (the Jacobian of :func:`stationarity`,
+    symmetrised). constrained_min: H projected on the tangent space of V (grad V)^perp is positive
+    definite (a minimum of U at fixed V, i.e. stable under volume control); stable_pc: H itself is
+    positive definite (a minimum of U - lam V: stable under pressure control at the state's
+    work-conjugate pressure lam; on a path it is constrained_min plus dlam/dV > 0).
     """
-    H = jax.jacfwd(lambda q: stationarity(jnp.concatenate([q, y[4:5]]), params, n_quad))(y[:4])
+    y = unknowns(y)
+    lam = y[N_SHAPE:]
+    H = jax.jacfwd(lambda q: stationarity(jnp.concatenate([q, lam]), params, n_quad))(y[:N_SHAPE])
     H = 0.5 * (H + H.T)
     _, V_s, _ = scales(params)
-    g = jax.grad(volume)(y[:4], params) / V_s
+    g = jax.grad(volume)(y[:N_SHAPE], params) / V_s
     g = g / jnp.linalg.norm(g)
-    Pm = jnp.eye(4) - jnp.outer(g, g)
+    Pm = jnp.eye(N_SHAPE) - jnp.outer(g, g)
     shift = 1.0 + jnp.linalg.norm(H)
     e_proj = jnp.linalg.eigvalsh(Pm @ H @ Pm + shift * jnp.outer(g, g))
     e_full = jnp.linalg.eigvalsh(H)
@@ -325,13 +427,14 @@ def stability(y, params: TextileParams, n_quad: int = N_QUAD):
 
 
 def admissible(y, params: TextileParams, v_max=jnp.inf, n_quad: int = N_QUAD):
-    """Whether the state y (5,) is physically possible and inside the traced volume range.
+    """Whether the state y (6,) (or the untwisted (5,)) is physically possible and inside the traced range.
 
-    True when y is finite, a > 0, b > 0, 0 < k < 2, every principal stretch (lam_r, lam_theta,
-    lam_z) is positive at every quadrature point of both layers, and V/(pi Ri^2 L) <= ``v_max``.
-    Jittable; a bool array.
+    True when y is finite, a > 0, b > 0, 0 < k < 2, every diagonal stretch (lam_r, lam_theta, lam_z)
+    is positive at every quadrature point of both layers (then det F = 1 with the shear too), and
+    V/(pi Ri^2 L) <= ``v_max``. Jittable; a bool array.
     """
-    q = y[:4]
+    y = unknowns(y)
+    q = y[:N_SHAPE]
     lam = section_stretches(q, params, n_quad)
     a, b, k = q[1], q[2], q[3]
     return (jnp.all(jnp.isfinite(y)) & jnp.all(lam > 0.0) & (a > 0.0) & (b > 0.0) & (k > 0.0) & (k < 2.0)
@@ -341,10 +444,15 @@ def admissible(y, params: TextileParams, v_max=jnp.inf, n_quad: int = N_QUAD):
 class TextileState(NamedTuple):
     """One textile actuator state, internal units (batched: leading axes on every field).
 
-    c, a, b, k: the unknowns (c = Ri/rho, a = ri/Ri, b = l_t/L, k); rho (mm, +inf when straight);
-    ri (mm); l_t (mm, outer line theta = pi); psi (rad) = l_t/(rho + ri) = b L c/(Ri (1 + a c));
-    psi_per_L (rad/mm); ri_over_Ri; volume (mm^3); v_ratio = V/(pi Ri^2 L); p_hoop, p_energy (MPa);
-    constrained_min (minimum of U at fixed V); y: (5,) the raw unknowns (c, a, b, k, lam_hat) for
+    c, a, b, k, t: the unknowns (c = Ri/rho, a = ri/Ri, b = l_t/L, k, t = tau Ri); rho (mm, +inf when
+    straight); ri (mm); l_t (mm, outer line theta = pi); psi (rad) = l_t/(rho + ri) =
+    b L c/(Ri (1 + a c)), the bend (curvature times centre-line length); psi_per_L (rad/mm);
+    tau (rad/mm): twist per unit deformed centre-line length (the torsion of the helical centre line,
+    positive right-handed about the axis, as the tube's tau); twist (rad) = tau times the centre-line
+    length = t b L/(Ri (1 + a c)), the turn of the far end section about the centre line; twist_per_L
+    (rad/mm) = twist/L, per unit reference length (a segment of reference length l turns by
+    twist_per_L l); ri_over_Ri; volume (mm^3); v_ratio = V/(pi Ri^2 L); p_hoop, p_energy (MPa);
+    constrained_min (minimum of U at fixed V); y: (6,) the raw unknowns (c, a, b, k, t, lam_hat) for
     warm starts; and the status fields of :data:`softjax.core.contract.STATUS_FIELDS`: converged,
     residual_norm, iterations (of the root solve), stable (stable under pressure control, see
     :func:`stability`), admissible (:func:`admissible`, and inside the range the limit search
@@ -355,11 +463,15 @@ class TextileState(NamedTuple):
     a: jax.Array
     b: jax.Array
     k: jax.Array
+    t: jax.Array
     rho: jax.Array
     ri: jax.Array
     l_t: jax.Array
     psi: jax.Array
     psi_per_L: jax.Array
+    tau: jax.Array
+    twist: jax.Array
+    twist_per_L: jax.Array
     ri_over_Ri: jax.Array
     volume: jax.Array
     v_ratio: jax.Array
@@ -377,12 +489,12 @@ class TextileState(NamedTuple):
 
 def make_state(y, params: TextileParams, converged, residual_norm, iterations, below_limit, v_max=jnp.inf,
                covered=True, n_quad: int = N_QUAD) -> TextileState:
-    """Assemble a :class:`TextileState` from unknowns y (5,) (single state; vmap for batches).
+    """Assemble a :class:`TextileState` from unknowns y (6,) (single state; vmap for batches).
 
     Parameters
     ----------
-    y : array, shape (5,)
-        (c, a, b, k, lam_hat).
+    y : array, shape (6,) or (5,)
+        (c, a, b, k, t, lam_hat), or the untwisted (c, a, b, k, lam_hat) (read with t = 0).
     params : TextileParams
     converged, residual_norm, iterations
         Of the root solve that produced ``y``.
@@ -401,12 +513,14 @@ def make_state(y, params: TextileParams, converged, residual_norm, iterations, b
         With ``stable`` and ``admissible`` evaluated at ``y`` and
         ``ok = ok_flag(converged, stable, admissible, below_limit)``.
     """
+    y = unknowns(y)
     Ri, _ = radii(params)
-    c, a, b, k = y[0], y[1], y[2], y[3]
+    c, a, b, k, t = y[0], y[1], y[2], y[3], y[4]
     straight = c == 0.0
     c_safe = jnp.where(straight, 1.0, c)
     rho = jnp.where(straight, jnp.inf, Ri / c_safe)
-    psi = b * params.L * c / (Ri * (1.0 + a * c))
+    psi = b * params.L * c / (Ri * (1.0 + a * c))  # curvature c/Ri times the centre-line length
+    twist = b * params.L * t / (Ri * (1.0 + a * c))  # torsion t/Ri times the centre-line length
     p_h, p_e = pressures(y, params, n_quad)
     cmin, stable_pc, _, _ = stability(y, params, n_quad)
     stable = stable_pc & cmin
@@ -414,7 +528,7 @@ def make_state(y, params: TextileParams, converged, residual_norm, iterations, b
     adm = admissible(y, params, v_max, n_quad) & jnp.asarray(covered, bool)
     ok = ok_flag(converged, stable, adm, below_limit)
     return TextileState(
-        c, a, b, k, rho, a * Ri, b * params.L, psi, psi / params.L, a, volume(y[:4], params),
-        volume_ratio(y[:4]), p_h, p_e, cmin, y, converged, jnp.asarray(residual_norm, float),
-        jnp.asarray(iterations, jnp.int32), stable, adm, ok,
+        c, a, b, k, t, rho, a * Ri, b * params.L, psi, psi / params.L, t / Ri, twist, twist / params.L, a,
+        volume(y[:N_SHAPE], params), volume_ratio(y), p_h, p_e, cmin, y, converged,
+        jnp.asarray(residual_norm, float), jnp.asarray(iterations, jnp.int32), stable, adm, ok,
     )
