@@ -169,8 +169,10 @@ def test_a_run_that_cannot_meet_its_targets_says_so_and_exits_1(runs):
     assert opt["iterations"] == 3 and opt["method"] == "lm"
     assert opt["objective"] == rec["objective"]["value"] > 1.0  # far from the targets (rounding: 1e-4)
     assert opt["grad_norm"] > 1.0 and rec["solver"]["converged"] is False
-    assert lines[-1].startswith("RESULT: NOT CONVERGED (iteration limit 3 reached; |grad| ")
-    assert lines[-1] == f"RESULT: {opt['message']}"
+    assert rec["verdict"]["targets_met"] is False
+    assert lines[-1].startswith("RESULT: targets NOT met (link ")
+    assert lines[-1].endswith(f"; optimiser: {opt['message']}")
+    assert opt["message"].startswith("NOT CONVERGED (iteration limit 3 reached; |grad| ")
 
 
 def test_a_converging_run_says_converged_and_exits_0(runs):
@@ -182,7 +184,8 @@ def test_a_converging_run_says_converged_and_exits_0(runs):
     assert opt["iterations"] < 100 and rec["solver"]["converged"] is True
     if opt["criterion"] == "relative_change":
         assert opt["relative_change"] <= 1e-10
-    assert lines[-1].startswith("RESULT: converged (") and lines[-1] == f"RESULT: {opt['message']}"
+    assert lines[-1].startswith("RESULT: targets met (every error within 0.5 mm / 1 deg; largest: ")
+    assert lines[-1].endswith(f"; optimiser: {opt['message']}") and opt["message"].startswith("converged (")
     assert f"after {opt['iterations']} iterations" in lines[-1]
 
 

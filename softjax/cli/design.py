@@ -22,11 +22,16 @@ DIR/layouts.csv and DIR/layouts.json (the ranked table, softjax/design/layout_re
 DIR/pareto.png; recipe.json and the figures are those of the chosen layout, designed again by the file's
 optimiser. A chosen layout whose search-stage optimisation did not converge is reported.
 
-The last line states the optimiser's outcome (``RESULT: converged (relative change 3e-13 < 1e-10) after
-23 iterations, objective 1.406e-04`` or ``RESULT: NOT CONVERGED (iteration limit 5 reached; ...)``;
-recipe.json's ``optimiser`` block, per segment for a crawler). Exit status: 0 converged (and, for a
-crawler, every requirement met); 1 any other outcome (iteration limit, stalled, infeasible, not finite)
--- the outputs are still written; 2 bad input (e.g. objective weights that are all zero).
+The last line answers the designer's question: are the targets met to the precision that matters
+(``[objective] tolerance_link_mm`` / ``tolerance_bend_deg``, default the fabrication rounding;
+recipe.json's ``verdict``, :mod:`softjax.design.verdict`), with the optimiser's own outcome beside it
+(``RESULT: targets met (every error within 0.5 mm / 1 deg; largest: link 0.004 mm, bend 0.004 deg;
+rounded recipe: ...); optimiser: converged (relative change 6e-11 < 1e-10) after 70 iterations, objective
+1.406e-04``, or ``RESULT: targets NOT met (link 3.845 mm > 0.5 mm; ...); optimiser: NOT CONVERGED
+(iteration limit 100 reached; ...)``; per segment for a crawler). Exit status: 0 targets met (even when
+the optimiser stopped at its iteration limit; for a crawler, every segment converged and every
+requirement met); 1 targets not met -- the outputs are still written; 2 bad input (e.g. objective
+weights that are all zero).
 
 The options and paths are checked before any work (``--out`` an existing file or an unwritable place,
 the design file missing, a folder or not UTF-8, a count that is not a positive integer: exit 2). DIR is
@@ -287,6 +292,7 @@ def _actuator_job(args, df, t0, extra=None) -> int:
     from softjax.design import drawing, recipe
     from softjax.design.run import design, evaluate_rounded
     from softjax.design.segments import ElastomerModels
+    from softjax.design.verdict import result_line
     from softjax.io.jsonio import write_json
     from softjax.io.outputs import OutputSet
 
@@ -383,9 +389,11 @@ def _actuator_job(args, df, t0, extra=None) -> int:
     print(
         f"wrote {path}" + "".join(f", {p.name}" for p in pngs) + f" ({time.perf_counter() - t0:.1f} s in all)"
     )
-    # the outcome, last and prominent: exit 0 only for a converged optimisation (recipe.json "optimiser")
-    print(f"RESULT: {rec['optimiser']['message']}", flush=True)
-    return 0 if rec["optimiser"]["status"] == "converged" else 1
+    # the answer, last and prominent: are the targets met to the precision that matters (recipe.json
+    # "verdict"), with the optimiser's own outcome beside it; exit 0 exactly when they are
+    v = recipe.design_verdict(df, rec["max_abs_error"], rec["rounded_recipe"])
+    print(result_line(v, rec["optimiser"]["message"]), flush=True)
+    return 0 if v.targets_met else 1
 
 
 def main(argv=None) -> int:

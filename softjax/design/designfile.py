@@ -28,7 +28,10 @@ past them is almost always a unit mistake):
 * ``[targets]`` and ``[target_sets.NAME]``: ``link_lengths_mm`` in (0, 1000] mm, ``bend_angles_deg`` and
   ``twist_angles_deg`` in [-360, 360] deg, one row per configuration, one column per link / joint;
   ``pressures_kpa`` in [0, 1e4] kPa, one per configuration;
-* ``[objective]``: weights in [0, 1e6] per mm / per deg, not all zero;
+* ``[objective]``: weights in [0, 1e6] per mm / per deg, not all zero; the precision that matters,
+  ``tolerance_link_mm`` in (0, 100] mm and ``tolerance_bend_deg`` in (0, 90] deg (bends and twists;
+  default: the ``[fabrication]`` rounding), below which a design's errors meet its targets
+  (:mod:`softjax.design.verdict`);
 * ``[optimiser]``: ``starts`` in [1, 1000], ``max_iter`` in [1, 1e6], ``seed`` in [0, 2**63);
 * ``[tolerances]`` (softjax.design.tolerance, docs/physics.md section 5.8; every key optional, the
   defaults of :class:`softjax.design.tolerance.Tolerances`): per quantity either a standard deviation
@@ -152,6 +155,9 @@ OBJECTIVE = {
     "link_weight_per_mm": Key("num", False, 0.0, 1e6, "per mm"),
     "bend_weight_per_deg": Key("num", False, 0.0, 1e6, "per deg"),
     "twist_weight_per_deg": Key("num", False, 0.0, 1e6, "per deg"),
+    # the precision that matters (softjax.design.verdict): default the [fabrication] rounding
+    "tolerance_link_mm": Key("num", False, 0.0, 100.0, "mm", lo_inc=False),
+    "tolerance_bend_deg": Key("num", False, 0.0, 90.0, "deg", lo_inc=False),
 }
 OPTIMISER = {
     "method": Key("str"),
@@ -181,6 +187,8 @@ class DesignFile:
     fabrication: Fabrication = field(default_factory=Fabrication)
     tolerances: object = None
     robust_mode: str = "linearised"
+    tolerance_link_mm: float | None = None
+    tolerance_angle_deg: float | None = None
 
     def with_whole_fibres(self, whole: bool = True) -> DesignFile:
         """This file with ``[materials] whole_fibres = whole`` (design with whole fibre counts)."""
@@ -393,6 +401,8 @@ def load(path) -> DesignFile:
         d,
         fab,
         *_tolerances(path, d.get("tolerances"), act),
+        float(o_t.get("tolerance_link_mm", fab.length_step_mm)),
+        float(o_t.get("tolerance_bend_deg", fab.angle_step_deg)),
     )
 
 

@@ -30,7 +30,10 @@ fibres to whole fibres ``round(fibre_density sin|alpha|)`` of the rounded angle;
 the sums of the rounded lengths, so they add up); ``mandrel`` (allowances and total lengths);
 ``bounds`` (the bounds used, with the source's bending-length rule when chosen); ``rounded_recipe``:
 the rounded design re-evaluated by the forward model at the same pressures with whole fibre counts
-(:func:`rounded_block`): its errors next to the exact recipe's and whether every state is ``ok``.
+(:func:`rounded_block`): its errors next to the exact recipe's and whether every state is ``ok``;
+``verdict`` (:func:`verdict_block`): whether every error is within the precision that matters
+(``[objective] tolerance_link_mm`` / ``tolerance_bend_deg``, by default the fabrication rounding), the
+answer ``softjax design`` gives in its ``RESULT:`` line and exit code (:mod:`softjax.design.verdict`).
 
 With a tolerance analysis (``softjax design --tolerance`` / ``--robust``; docs/physics.md section 5.8):
 ``tolerance`` (:func:`softjax.design.tolerance.report`: the tolerances used, per configuration the 1
@@ -50,6 +53,7 @@ import numpy as np
 from softjax.core import units
 from softjax.design.chain import BASE_FRAME, measured_line, polyline
 from softjax.design.segments import segment_elastomer, segment_modulus_kpa
+from softjax.design.verdict import Verdict, verdict
 from softjax.plots import style
 
 
@@ -517,12 +521,36 @@ def build(problem, design_file, ev, sim, opt, target_set: str, version: str, tot
             "history": [[int(i), float(f), float(g)] for i, f, g in opt.history],
         },
     }
-    out["rounded_recipe"] = rounded_block(problem, sim, rounded, fab)
+    out["rounded_recipe"] = rr = rounded_block(problem, sim, rounded, fab)
+    out["verdict"] = verdict_block(design_verdict(design_file, mx, rr))
     if tolerance is not None:
         out["tolerance"] = tolerance
     if robust_comparison is not None:
         out["robust_comparison"] = robust_comparison
     return out
+
+
+def design_verdict(design_file, max_abs_error: dict, rounded: dict) -> Verdict:
+    """The design's :class:`~softjax.design.verdict.Verdict`: its largest errors against the design file's
+    precision (``[objective] tolerance_link_mm`` / ``tolerance_bend_deg``, by default the fabrication
+    rounding), with the rounded recipe's errors (``rounded_recipe`` block) beside."""
+    fab = getattr(design_file, "fabrication", None) or Fabrication()
+    tl = getattr(design_file, "tolerance_link_mm", None)
+    ta = getattr(design_file, "tolerance_angle_deg", None)
+    tl = fab.length_step_mm if tl is None else tl
+    ta = fab.angle_step_deg if ta is None else ta
+    ro = rounded["max_abs_error"]["rounded"] if rounded.get("evaluated") else None
+    return verdict(max_abs_error, tl, ta, ro)
+
+
+def verdict_block(v: Verdict) -> dict:
+    """recipe.json's ``verdict``: ``targets_met`` (every error of the exact design within its precision),
+    ``tolerance_link_mm``, ``tolerance_angle_deg``, ``max_abs_error`` (exact design),
+    ``rounded_targets_met`` (null: the rounded recipe was not evaluated) and ``failing`` (one phrase per
+    quantity outside its precision)."""
+    return {"targets_met": bool(v.targets_met), "tolerance_link_mm": v.tolerance_link_mm,
+            "tolerance_angle_deg": v.tolerance_angle_deg, "max_abs_error": v.max_abs_error,
+            "rounded_targets_met": v.rounded_targets_met, "failing": list(v.failing)}
 
 
 #: dots per inch of the saved PNGs
