@@ -43,7 +43,8 @@ COMMANDS = _block("## Command line")
 SMALL = {"extension": ["--x", "0", "90", "4", "--y", "0", "40", "4"],
          "twist": ["--x", "0", "90", "4", "--y", "0", "40", "4"],
          "bending": ["--x", "2", "20", "4", "--y", "0", "60", "4"],
-         "textile": ["--x", "10", "15", "4", "--y", "0", "100", "4"]}
+         "textile": ["--x", "10", "15", "4", "--y", "0", "100", "4"],
+         "textile_twist": ["--x", "-10", "10", "3", "--y", "0", "100", "4"]}
 
 
 def _shorten(argv: list[str]) -> tuple[list[str], set[int]]:
@@ -77,7 +78,9 @@ def test_the_block_is_complete_and_pasteable():
         words = shlex.split(line, comments=True)
         assert words[0] == ".venv/bin/softjax", f"not a pasteable command: {line}"
     kinds = {shlex.split(c, comments=True)[2] for c in COMMANDS if shlex.split(c, comments=True)[1] == "map"}
-    assert kinds == {"extension", "twist", "bending", "textile", "custom"}  # one line per map kind
+    from softjax.cli.map import DEFAULT_AXES
+
+    assert kinds == {*DEFAULT_AXES, "custom"}  # one line per map kind the command offers
 
 
 @pytest.fixture(scope="module")

@@ -129,7 +129,13 @@ def test_outputs_and_sweepable(ramp20):
     assert float(tx.OUTPUTS["p_hoop"].fn(s)) == pytest.approx(80.0, rel=1e-10)
     for out in tx.OUTPUTS.values():
         assert np.shape(out.fn(states)) == (PRESSURES.shape[0],)
-    assert set(tx.SWEEPABLE) == {"width", "length", "thickness"}
+    # the twist outputs (P20 has its wale along the axis: no twist, exactly)
+    assert tx.OUTPUTS["twist_per_L"].unit == tx.OUTPUTS["psi_per_L"].unit == "deg/mm"
+    assert "reference length" in tx.OUTPUTS["twist_per_L"].label  # the measure of psi/L, per mm of L
+    for name, field in (("twist_per_L", "twist_per_L_deg_per_mm"), ("tau", "tau_deg_per_mm"),
+                        ("twist", "twist_deg")):
+        assert float(tx.OUTPUTS[name].fn(s)) == getattr(r, field) == 0.0
+    assert set(tx.SWEEPABLE) == {"width", "length", "thickness", "wale", "top_wale", "bottom_wale"}
     for name, field in (("width", "W"), ("length", "L"), ("thickness", "T")):
         sw = tx.SWEEPABLE[name]
         p = sw.set(P20, 12.5)
@@ -137,6 +143,20 @@ def test_outputs_and_sweepable(ramp20):
         assert sw.lo > 0 and sw.hi == math.inf
     traced = jax.jit(lambda w: tx.SWEEPABLE["width"].set(P20, w).W)(3.0)
     assert float(traced) == 3.0
+    # the wale angles, degrees at the boundary: set as make_params sets them; "wale" turns both knits
+    made = {"wale": tx.make_params(width=20.0, top_wale_angle=12.5, bottom_wale_angle=12.5),
+            "top_wale": tx.make_params(width=20.0, top_wale_angle=12.5),
+            "bottom_wale": tx.make_params(width=20.0, bottom_wale_angle=12.5)}
+    for name, want in made.items():
+        sw = tx.SWEEPABLE[name]
+        p = sw.set(P20, 12.5)
+        assert sw.unit == "deg" and (sw.lo, sw.hi) == (-90.0, 90.0) and sw.label
+        for field in ("top_wale", "bottom_wale"):
+            assert float(getattr(p, field)) == pytest.approx(float(getattr(want, field)), rel=1e-15, abs=0)
+        assert sw.get(p) == pytest.approx(12.5, rel=1e-14)
+        assert sw.get(P20) == 0.0
+    traced = jax.jit(lambda v: tx.SWEEPABLE["wale"].set(P20, v).bottom_wale)(-30.0)
+    assert float(traced) == pytest.approx(math.radians(-30.0), rel=1e-15)
 
 
 def test_bad_options():

@@ -12,6 +12,8 @@ Examples::
     softjax map twist --x 5 85 61 --y 0 60 61 --out twist    # -> twist/map_twist.png, .npz
     softjax map bending --mu 78 --highlight 5 40             # alpha 2..32 deg x 0..80 kPa by default
     softjax map textile --x 10 30 41 --y 0 300 61 --data csv
+    softjax map textile_twist                               # twist/L over wale angle x P, W 11.019 mm
+    softjax map custom --model textile --xparam wale --x -30 30 13 --y 0 240 25 --output twist_per_L
     softjax map custom --model tube --xparam Ri --x 4 10 31 --yparam pressure --y 0 60 41 \\
         --alpha 30 -30 --output ro
 """
@@ -26,19 +28,24 @@ from softjax.cli._common import check_out, count, note, written
 
 UNITS_HELP = """units: lengths mm, pressures and moduli kPa (fibre modulus E in MPa), angles degrees;
 fibre angle alpha is measured from the hoop (circumferential) direction: 0 = hoop, 90 = axial.
+Textile wale angles (--wale, --top-wale, --bottom-wale; swept as wale, top_wale, bottom_wale) are
+degrees from the actuator axis, in [-90, 90]; wale turns both knits together.
 Outputs: lambda_z [-] axial stretch, tau [deg/mm] twist per unit deformed length, kappa [deg/mm]
-bend per unit length, psi_per_L [deg/mm] textile bend per unit length, ri/ro [mm] radii,
-ri_over_Ri [-]. Only cells whose state is ok are coloured; the others are drawn as their own hatched
-grey category, named in the legend with their count, never in the colour scale: white, hatched ///:
-no equilibrium past the limit point (dashed line: the limit pressure); light grey dotted: no
-converged stable state; dark grey cross-hatched: not physically admissible or outside the range the
-limit search covered. The caption box lists the parameters (material, geometry, fibres, grid).
+bend per unit length, psi_per_L [deg/mm] textile bend per unit (reference) length, twist_per_L
+[deg/mm] textile twist per unit reference length (as psi_per_L), twist [deg] textile end-section
+turn, ri/ro [mm] radii, ri_over_Ri [-]. Only cells whose state is ok are coloured; the others are
+drawn as their own hatched grey category, named in the legend with their count, never in the colour
+scale: white, hatched ///: no equilibrium past the limit point (dashed line: the limit pressure);
+light grey dotted: no converged stable state; dark grey cross-hatched: not physically admissible or
+outside the range the limit search covered. The caption box lists the parameters (material,
+geometry, fibres, grid).
 
 Default ranges: extension and twist alpha 5..85 deg x 0..80 kPa (81 x 81); bending alpha 2..32 deg
 x 0..80 kPa (61 x 81): a +-alpha bending tube bends where its fibres are near the hoop direction (at
 80 kPa kappa is 3.4 deg/mm at 2-5 deg, 1.1 at 20 deg, 0.43 at 30 deg, 0.19 at 40 deg and 0.1 at
 50 deg), so the older 5..85 deg range spent two thirds of the map on near-zero values; textile width
-10..30 mm x 0..300 kPa (41 x 61).
+10..30 mm x 0..300 kPa (41 x 61); textile_twist wale angle -30..30 deg x 0..300 kPa (31 x 61) at
+the glove's width W = 11.019 mm (designs/glove.toml, the source's requirement set).
 
 Progress (stderr, unless --quiet): a line when the chunk function compiles, one per chunk ("solving
 chunk k/n (cells a-b of N), elapsed, about s left") and, during a long compile or chunk, a line at
@@ -49,13 +56,15 @@ DEFAULT_AXES = {  # standard map -> (x param, x range, y param, y range)
     "twist": ("alpha", (5.0, 85.0, 81), "pressure", (0.0, 80.0, 81)),
     "bending": ("alpha", (2.0, 32.0, 61), "pressure", (0.0, 80.0, 81)),  # where the tube bends
     "textile": ("width", (10.0, 30.0, 41), "pressure", (0.0, 300.0, 61)),
+    "textile_twist": ("wale", (-30.0, 30.0, 31), "pressure", (0.0, 300.0, 61)),  # the knit cut at an angle
 }
-MODEL_OF = {"extension": "tube", "twist": "tube", "bending": "bending", "textile": "textile"}
+MODEL_OF = {"extension": "tube", "twist": "tube", "bending": "bending", "textile": "textile",
+            "textile_twist": "textile"}
 MODEL_OPTIONS = {  # option (argparse dest) -> the models that take it (any other model refuses it)
     "alpha": ("tube", "bending"), "elastomer": ("tube",), "mu": ("tube", "bending"),
     "Ri": ("tube", "bending"), "wall": ("tube",), "Ro": ("bending",), "width": ("textile",),
     "length": ("textile",), "thickness": ("textile",), "top": ("textile",), "bottom": ("textile",),
-    "definition": ("textile",),
+    "definition": ("textile",), "wale": ("textile",), "top_wale": ("textile",), "bottom_wale": ("textile",),
 }
 MAKE_PARAMS_KEY = {  # (model, swept parameter) -> its keyword of the model's make_params (same units)
     ("tube", "alpha"): "alpha_deg", ("tube", "Ri"): "Ri", ("tube", "wall"): "wall", ("tube", "mu"): "mu_kpa",
@@ -63,6 +72,9 @@ MAKE_PARAMS_KEY = {  # (model, swept parameter) -> its keyword of the model's ma
     ("bending", "alpha"): "alpha_deg", ("bending", "Ri"): "Ri", ("bending", "Ro"): "Ro",
     ("bending", "mu"): "mu_kpa", ("bending", "phi_bar"): "phi_bar_deg", ("bending", "E"): "E_mpa",
     ("textile", "width"): "width", ("textile", "length"): "length", ("textile", "thickness"): "thickness",
+    # wale: both knits turned together, so both make_params keywords take the swept value
+    ("textile", "wale"): ("top_wale_angle", "bottom_wale_angle"), ("textile", "top_wale"): "top_wale_angle",
+    ("textile", "bottom_wale"): "bottom_wale_angle",
 }
 
 
@@ -71,23 +83,38 @@ SWEPT_OPTION = {  # (model, swept parameter) -> the option that would fix the sa
     ("tube", "Ri"): "Ri", ("tube", "wall"): "wall", ("tube", "mu"): "mu",
     ("bending", "Ri"): "Ri", ("bending", "Ro"): "Ro", ("bending", "mu"): "mu",
     ("textile", "width"): "width", ("textile", "length"): "length", ("textile", "thickness"): "thickness",
+    # a tuple: every option that fixes (part of) the swept parameter
+    ("textile", "wale"): ("wale", "top_wale", "bottom_wale"), ("textile", "top_wale"): ("wale", "top_wale"),
+    ("textile", "bottom_wale"): ("wale", "bottom_wale"),
 }
+
+
+def _flag(dest) -> str:
+    """The option string of an argparse dest (``top_wale`` -> ``--top-wale``)."""
+    return "--" + dest.replace("_", "-")
+
+
+def _make_kw(key, v) -> dict:
+    """make_params keywords of one swept value: ``key`` is one keyword or a tuple of them (all take v)."""
+    return {k: v for k in ((key,) if isinstance(key, str) else key)}
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.formatter_class = argparse.RawDescriptionHelpFormatter
     p.epilog = UNITS_HELP + "\n\n" + (__doc__.split("Examples::", 1)[1] if __doc__ else "")
-    p.add_argument("map", choices=["extension", "twist", "bending", "textile", "custom"],
+    p.add_argument("map", choices=["extension", "twist", "bending", "textile", "textile_twist", "custom"],
                    help="extension: lambda_z, symmetric +-alpha tube; twist: tau, single-family tube; "
-                   "bending: kappa, bending tube; textile: psi/L over width; custom: any --xparam/--yparam")
+                   "bending: kappa, bending tube; textile: psi/L over width; textile_twist: twist/L over "
+                   "the knits' wale angle; custom: any --xparam/--yparam")
     p.add_argument("--x", nargs=3, type=float, metavar=("LO", "HI", "N"),
-                   help="x axis: LO HI number of points (alpha deg / width mm / the custom xparam's unit)")
+                   help="x axis: LO HI number of points (alpha deg / width mm / wale deg / the custom "
+                   "xparam's unit)")
     p.add_argument("--y", nargs=3, type=float, metavar=("LO", "HI", "N"),
                    help="y axis: LO HI N (pressure in kPa for the standard maps)")
     p.add_argument("--model", choices=["tube", "bending", "textile"], help="model of a custom map")
     p.add_argument("--xparam", help="custom map x parameter (tube: alpha Ri wall mu E fibre_density "
                    "pressure; bending: alpha Ri Ro mu phi_bar E pressure; textile: width length thickness "
-                   "pressure)")
+                   "wale top_wale bottom_wale pressure)")
     p.add_argument("--yparam", default="pressure", help="custom map y parameter (default pressure)")
     p.add_argument("--output", help="output to plot (default: the map's own; see units below)")
     p.add_argument("--pressure", type=float, help="fixed pressure, kPa, when no axis is the pressure")
@@ -102,11 +129,18 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     g.add_argument("--Ri", type=float, help="inner radius, mm (default 6.35)")
     g.add_argument("--wall", type=float, help="tube wall thickness, mm (default 2)")
     g.add_argument("--Ro", type=float, help="bending tube outer radius, mm (default 8.35)")
-    g.add_argument("--width", type=float, help="textile width, mm (default 20)")
+    g.add_argument("--width", type=float, help="textile width, mm (default 20; textile_twist 11.019, the "
+                   "glove's)")
     g.add_argument("--length", type=float, help="textile length, mm (default 110)")
     g.add_argument("--thickness", type=float, help="textile thickness, mm (default 0.6)")
     g.add_argument("--top", help="textile top (high-stretch) material name (default top)")
     g.add_argument("--bottom", help="textile bottom (low-stretch) material name (default bottom)")
+    g.add_argument("--wale", type=float, help="textile: both knits' wale angle, deg from the axis in "
+                   "[-90, 90] (default 0: wale along the axis)")
+    g.add_argument("--top-wale", dest="top_wale", type=float,
+                   help="textile: the top knit's wale angle, deg from the axis (default 0)")
+    g.add_argument("--bottom-wale", dest="bottom_wale", type=float,
+                   help="textile: the bottom knit's wale angle, deg from the axis (default 0)")
     g.add_argument("--definition", choices=["hoop", "energy"],
                    help="textile pressure definition (default hoop, as the source)")
     o = p.add_argument_group("output files and execution")
@@ -152,7 +186,15 @@ def _param_kw(model, args, map_name):
             kw["mu_kpa"] = args.mu
         kw.update({k: getattr(args, k) for k in ("Ri", "Ro") if getattr(args, k) is not None})
         return bending.make_params, kw
+    from softjax.maps import GLOVE_WIDTH_MM
+
     kw = {k: getattr(args, k) for k in ("width", "length", "thickness") if getattr(args, k) is not None}
+    if map_name == "textile_twist":
+        kw.setdefault("width", GLOVE_WIDTH_MM)  # the glove's width (designs/glove.toml, source set)
+    for side in ("top", "bottom"):  # --wale turns both knits; --top-wale / --bottom-wale one each
+        angle = getattr(args, f"{side}_wale") if getattr(args, f"{side}_wale") is not None else args.wale
+        if angle is not None:
+            kw[f"{side}_wale_angle"] = angle
     return textile.make_params, dict(kw, top=args.top or "top", bottom=args.bottom or "bottom")
 
 
@@ -170,19 +212,26 @@ def _check_options(args, name, model, axes) -> None:
         if v is not None and model not in models:
             shown = " ".join(f"{x:g}" for x in v) if isinstance(v, list) else \
                 (f"{v:g}" if isinstance(v, float) else str(v))
-            raise ValueError(f"--{dest} {shown} does not apply to {what}; it is an option of the "
+            raise ValueError(f"{_flag(dest)} {shown} does not apply to {what}; it is an option of the "
                              f"{' and '.join(models)} model{'s' if len(models) > 1 else ''} only")
     if name != "custom":
         for opt in ("model", "xparam"):
             if getattr(args, opt) is not None:
                 raise ValueError(f"--{opt} {getattr(args, opt)} applies only to a custom map (softjax map "
                                  f"custom), not to the {name} map")
+    if args.wale is not None:
+        for dest in ("top_wale", "bottom_wale"):
+            if getattr(args, dest) is not None:
+                raise ValueError(f"--wale {args.wale:g} turns both knits and {_flag(dest)} "
+                                 f"{getattr(args, dest):g} one of them; give --wale, or --top-wale and "
+                                 f"--bottom-wale")
     for opt, pname in zip(("--x", "--y"), axes):
-        dest = SWEPT_OPTION.get((model, pname))
-        v = None if dest is None else getattr(args, dest)
-        if v is not None:
-            raise ValueError(f"--{dest} {v:g} fixes {pname}, which the {opt[2]} axis of {what} sweeps "
-                             f"({opt} LO HI N); give one or the other")
+        dests = SWEPT_OPTION.get((model, pname), ())
+        for dest in (dests,) if isinstance(dests, str) else dests:
+            v = getattr(args, dest)
+            if v is not None:
+                raise ValueError(f"{_flag(dest)} {v:g} fixes {pname}, which the {opt[2]} axis of {what} "
+                                 f"sweeps ({opt} LO HI N); give one or the other")
     if args.pressure is not None and "pressure" in axes:
         raise ValueError(f"--pressure {args.pressure:g} kPa applies only when no axis is the pressure; here "
                          f"the {'x' if axes[0] == 'pressure' else 'y'} axis is the pressure")
@@ -233,7 +282,10 @@ def _check_ends(model, args, name, params, axes) -> None:
         combos += [tuple(zip(ends, c)) for c in itertools.product(ends[0][4], ends[1][4])]
     for combo in combos:
         try:
-            make(**dict(base, **{e[2]: value(e[2], v) for e, v in combo}))
+            kw = {}
+            for e, v in combo:
+                kw.update(_make_kw(e[2], value(e[2], v)))
+            make(**dict(base, **kw))
         except ValueError as exc:
             opts = " and ".join(e[0] for e, _ in combo)
             at = " with ".join(text(e[1], e[3], v) for e, v in combo)

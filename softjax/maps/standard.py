@@ -6,6 +6,7 @@ Standard maps (user units: mm, kPa, degrees; fibre angle from the hoop direction
     twist_map(alpha_deg, pressure_kpa)      # tau [deg/mm],  single-family tube (§2)
     bending_map(alpha_deg, pressure_kpa)    # kappa [deg/mm], +-alpha bending tube (§3)
     textile_map(width_mm, pressure_kpa)     # psi/L [deg/mm], textile actuator (§4)
+    textile_twist_map(wale_deg, pressure_kpa)  # twist/L [deg/mm], textile, knits' wale at an angle (§4.7)
 
 and :func:`sweep_map` for any pair of a model's ``SWEEPABLE`` parameters (or one of them and the
 pressure), showing any of its ``OUTPUTS``. Nothing here knows a model's internals: a map asks
@@ -41,7 +42,8 @@ from softjax.core.validation import check_nonnegative, check_range
 from softjax.maps import sweeps
 
 __all__ = ["MODELS", "STANDARD_MAPS", "STANDARD_OUTPUT", "sweep_map", "extension_map", "twist_map",
-           "bending_map", "textile_map", "standard_map", "model_of", "describe"]
+           "bending_map", "textile_map", "textile_twist_map", "standard_map", "model_of", "describe",
+           "GLOVE_WIDTH_MM"]
 
 MODELS = {"tube": tube, "bending": bending, "textile": textile}
 PRESSURE_LABEL, PRESSURE_UNIT = "pressure P", "kPa"
@@ -228,6 +230,12 @@ def describe(model, params, opts=None, swept=()) -> list:
         lines.append("geometry: " + ", ".join([val("width", f"W = {_g(params.W)} mm"),
                                                val("length", f"L = {_g(params.L)} mm"),
                                                val("thickness", f"T = {_g(params.T)} mm")]))
+        top_w, bot_w = (float(np.degrees(float(v))) for v in (params.top_wale, params.bottom_wale))
+        if "wale" in sw:
+            lines.append("knits: both wale angles θ swept together (θ from the axis)")
+        elif top_w or bot_w or sw & {"top_wale", "bottom_wale"}:
+            lines.append("knits' wale from the axis: " + ", ".join([
+                val("top_wale", f"top = {_g(top_w)}°"), val("bottom_wale", f"bottom = {_g(bot_w)}°")]))
         if opts is not None:
             d = getattr(opts, "definition", "hoop")
             lines.append("pressure definition: " + ("hoop (as the source)" if d == "hoop"
@@ -397,13 +405,44 @@ def textile_map(width_mm=None, pressure_kpa=None, params=None, definition="hoop"
     return _tag(sweep_map("textile", ("width", w), ("pressure", p), params=params, **kw), "textile")
 
 
+GLOVE_WIDTH_MM = 11.019
+"""The shipped glove's width, mm: ``softjax glove designs/glove.toml --requirements source`` (the source's
+requirement, 2.07 deg/mm at 240 kPa, Connolly 2018 B.5) gives W = 11.019 mm for every finger
+(docs/files.md, the glove file; docs/physics.md section 4.7 computes the source's 10 deg twist case there)."""
+
+
+def textile_twist_map(wale_deg=None, pressure_kpa=None, params=None, definition="hoop",
+                      **kw) -> sweeps.SweepResult:
+    """twist/L [deg/mm] over the wale angle of both knits (deg from the axis) x pressure (kPa) (§4.7).
+
+    The knits turned together by theta (``make_params(top_wale_angle=theta, bottom_wale_angle=theta)``,
+    the sweepable ``wale``): the actuator twists as it bends, twist/L (per mm of reference length, as
+    psi/L) odd in theta, psi/L even; at theta = 0 the twist is exactly 0. Cells past the ballooning
+    limit, or above the largest pressure on the traced volume path where the path shows no maximum
+    (larger angles stiffen the section), are masked.
+
+    Defaults: theta -30..30 deg (31), P 0..300 kPa (61, as :func:`textile_map`); params
+    ``textile.make_params(width=GLOVE_WIDTH_MM)`` (the glove's 11.019 mm, top/bottom textiles, L 110 mm:
+    the per-length outputs do not depend on L; T 0.6 mm); definition "hoop" or "energy" (or ``opts``).
+    Other keywords go to :func:`sweep_map` (default outputs twist_per_L, psi_per_L, tau, twist, psi,
+    ri_over_Ri).
+    """
+    a = _grid(-30, 30, 31) if wale_deg is None else wale_deg
+    p = _grid(0, 300, 61) if pressure_kpa is None else pressure_kpa
+    params = textile.make_params(width=GLOVE_WIDTH_MM) if params is None else params
+    kw.setdefault("opts", textile.Options(definition=definition))
+    kw.setdefault("outputs", ["twist_per_L", "psi_per_L", "tau", "twist", "psi", "ri_over_Ri"])
+    return _tag(sweep_map("textile", ("wale", a), ("pressure", p), params=params, **kw), "textile_twist")
+
+
 STANDARD_MAPS = {"extension": extension_map, "twist": twist_map, "bending": bending_map,
-                 "textile": textile_map}
-STANDARD_OUTPUT = {"extension": "lambda_z", "twist": "tau", "bending": "kappa", "textile": "psi_per_L"}
+                 "textile": textile_map, "textile_twist": textile_twist_map}
+STANDARD_OUTPUT = {"extension": "lambda_z", "twist": "tau", "bending": "kappa", "textile": "psi_per_L",
+                   "textile_twist": "twist_per_L"}
 
 
 def standard_map(name: str, *args, **kw) -> sweeps.SweepResult:
-    """One of ``STANDARD_MAPS`` by name ("extension", "twist", "bending", "textile")."""
+    """One of ``STANDARD_MAPS`` by name ("extension", "twist", "bending", "textile", "textile_twist")."""
     if name not in STANDARD_MAPS:
         raise ValueError(f"map = {name!r} must be one of {tuple(STANDARD_MAPS)}")
     res = STANDARD_MAPS[name](*args, **kw)

@@ -5,9 +5,9 @@ pressure for the standard maps), in the shared style of :mod:`softjax.plots.styl
 
 * a title naming the map and the output, axes labelled ``name (unit)``, a colour bar labelled with the
   output's name and unit whose range comes from the cells that hold an answer only (state ``ok``);
-  a sequential map (``cividis``) or, for an output with a natural centre (λz = 1, τ = 0) that the data
-  straddle, a diverging one (``PuOr_r``) with the centre at the neutral colour and a colour bar drawn
-  linear in the value (so the two sides are not stretched to equal length);
+  a sequential map (``cividis``) or, for an output with a natural centre (λz = 1, τ = 0, a twist = 0)
+  that the data straddle, a diverging one (``PuOr_r``) with the centre at the neutral colour and a
+  colour bar drawn linear in the value (so the two sides are not stretched to equal length);
 * every masked cell outside the colour scale: the colour-mapped mesh is masked there and each cause
   (past the limit point, not converged, inadmissible: :data:`softjax.plots.style.MASKS`) is its own
   hatched grey artist with a legend entry (only the causes present, with their cell counts);
@@ -46,11 +46,12 @@ TITLES = {
     "twist": "Twist map: single-family (+α) fibre-reinforced tube",
     "bending": "Bending map: fibre-reinforced bending tube (±α)",
     "textile": "Textile map: textile bending actuator",
+    "textile_twist": "Textile twist map: knits' wale at an angle θ (both knits)",
 }
 """Title (first line) of each standard map; the second line names the output shown."""
 MASK_GID = "mask:"
 """``gid`` prefix of the artists that draw masked cells (``"mask:beyond_limit"``, ...)."""
-_DIVERGING = {"lambda_z": 1.0, "tau": 0.0}
+_DIVERGING = {"lambda_z": 1.0, "tau": 0.0, "twist_per_L": 0.0, "twist": 0.0}
 _ORDER = ("beyond_limit", "not_converged", "inadmissible")
 _LEGEND_TEXT = {"not_converged": "no converged stable state (the solve failed or the state is unstable)"}
 _UNIT_TEXT = {"deg": "°", "deg/mm": "°/mm", "mm^3": "mm³", "": "-", "-": "-"}

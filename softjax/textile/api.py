@@ -780,8 +780,16 @@ OUTPUTS = {
     "p_hoop": Output("hoop pressure", "kPa", lambda s: units.mpa_to_kpa(s.p_hoop)),
     "p_energy": Output("energy pressure dU/dV", "kPa", lambda s: units.mpa_to_kpa(s.p_energy)),
     "stable": Output("stable under pressure control (1 = yes)", "", lambda s: jnp.asarray(s.stable, float)),
+    "twist_per_L": Output("twist per reference length twist/L", "deg/mm",
+                          lambda s: units.rad_to_deg(s.twist_per_L)),
+    "tau": Output("twist per unit centre-line length τ", "deg/mm", lambda s: units.rad_to_deg(s.tau)),
+    "twist": Output("twist of the end section", "deg", lambda s: units.rad_to_deg(s.twist)),
 }
-"""User-unit outputs of a :class:`TextileState` (contract :class:`softjax.core.contract.Output`)."""
+"""User-unit outputs of a :class:`TextileState` (contract :class:`softjax.core.contract.Output`).
+
+``psi_per_L`` and ``twist_per_L`` are both per mm of REFERENCE length L (psi/L, twist/L: a segment of
+reference length l bends by psi_per_L l and turns by twist_per_L l); ``tau`` is the twist per mm of
+deformed centre line (the torsion, as the tube's tau); ``twist`` the turn of the far end section."""
 
 
 def _field(name):
@@ -790,10 +798,38 @@ def _field(name):
 
 
 _POS = math.ulp(0.0)  # smallest positive float: an inclusive lower bound meaning "> 0"
+
+
+def _wale_field(name):
+    """(set, get) of one knit's wale angle, degrees at the boundary (``params.<name>`` in rad)."""
+    return (lambda p, v: p._replace(**{name: units.deg_to_rad(jnp.asarray(v, float))}),
+            lambda p: float(units.rad_to_deg(np.asarray(getattr(p, name), float))))
+
+
+def _set_wale(p, v):
+    """Both knits turned together: each knit's wale at ``v`` deg from the axis."""
+    w = units.deg_to_rad(jnp.asarray(v, float))
+    return p._replace(top_wale=w, bottom_wale=w)
+
+
+def _get_wale(p):
+    """The common wale angle, deg (the mean of the two knits' when they differ)."""
+    both = np.asarray(p.top_wale, float) + np.asarray(p.bottom_wale, float)
+    return float(units.rad_to_deg(0.5 * both))
+
+
 SWEEPABLE = {
     "width": Sweepable("mm", _POS, math.inf, *_field("W")),
     "length": Sweepable("mm", _POS, math.inf, *_field("L")),
     "thickness": Sweepable("mm", _POS, math.inf, *_field("T")),
+    "wale": Sweepable("deg", -90.0, 90.0, _set_wale, _get_wale, "wale angle θ of both knits from the axis"),
+    "top_wale": Sweepable("deg", -90.0, 90.0, *_wale_field("top_wale"),
+                          "top knit's wale angle from the axis"),
+    "bottom_wale": Sweepable("deg", -90.0, 90.0, *_wale_field("bottom_wale"),
+                             "bottom knit's wale angle from the axis"),
 }
 """Parameters a sweep can vary, user units (contract :class:`softjax.core.contract.Sweepable`):
-the flat width W, the length L and the composite thickness T, all in mm."""
+the flat width W, the length L and the composite thickness T, all in mm; the wale angles, degrees
+from the actuator axis in [-90, 90] (``make_params(top_wale_angle=..., bottom_wale_angle=...)``):
+``wale`` turns both knits together (each knit's wale at the value: the knit cut at an angle),
+``top_wale`` / ``bottom_wale`` one knit each."""
