@@ -138,7 +138,7 @@ def test_glove_result_line(capsys, tmp_path):
     fingers = g["fingers"]
     bends = ", ".join(rf"(\w+) ({NUM})/({NUM})" for _ in fingers)
     m = _match(rf"RESULT: shared width ({NUM}) mm at ({NUM}) kPa; bend/needed {bends} deg/mm; "
-               rf"thumb ({NUM}) deg; (.*)", line)
+               rf"thumb err twist/bend ({NUM})/({NUM}) deg \(plain ({NUM})/({NUM})\); (.*)", line)
     gr = m.groups()
     assert g["shared_width_mm"] is not None  # designs/glove.toml: one sheet
     _close(gr[0], g["shared_width_mm"], 3)
@@ -150,7 +150,11 @@ def test_glove_result_line(capsys, tmp_path):
         assert name == f["name"]
         _close(got, f["bend_per_length_deg_per_mm"], 3)
         _close(need, f["required_bend_per_length_deg_per_mm"], 3)
-    _close(gr[-2], g["thumb"]["segments"][0]["bend_deg"], 1)
+    cmp = g["thumb_twist"]["comparison"]  # the twisting thumb's max errors, then the plain thumb's
+    for k, key in enumerate(("max_twist_error_deg", "max_bend_error_deg")):
+        _close(gr[-5 + k], cmp[key]["twisting"], 1)
+        _close(gr[-3 + k], cmp[key]["plain"], 1)
+    assert max(cmp["max_link_error_mm"].values()) < 0.05  # so the line leaves the links out
     # the verdict, from glove.json alone
     req = g["requirements"]
     lo, hi = req["width_range_mm"]

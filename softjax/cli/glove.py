@@ -2,6 +2,7 @@
 
 Writes DIR/glove.json (per finger: width, operating pressure, bend per unit length, every segment with
 type and length, dropped segments, maximum bending length per joint; the sampled curve omega(W, P_op(W));
+with thumb twist targets the twisting thumb's wale angles, lengths and its errors beside the plain thumb's;
 schema ``softjax.glove-result/1``, see :mod:`softjax.glove.file` and docs/files.md), DIR/<finger>.png per
 finger (and thumb.png), DIR/width_curve.png (omega(W, P_op(W)) with the requirements, the chosen width,
 the maximum and the kink) and DIR/overview.png. ``--requirements NAME`` (alias ``--targets``, as for the
@@ -9,9 +10,10 @@ elastomer design files) selects a ``[requirement_sets.NAME]`` table of the glove
 wait (compiling, sampling the width curve with the time left, refining its maximum, each finger,
 drawing, writing) with elapsed times; ``--quiet`` silences it. The last line printed (also with
 ``--quiet``), ``RESULT: ...``, gives the width(s) (mm), the operating pressure(s) (kPa), each finger's
-bend per unit length against its requirement (deg/mm), the thumb's bend (deg) and whether every
-requirement is met (:func:`unmet`). Exit 0 when every requirement is met, 1 when one is missed (the files
-are still written), 2 for a glove file that cannot be designed at all (a requirement no width reaches).
+bend per unit length against its requirement (deg/mm), the thumb's bend (deg) or the twisting thumb's max
+twist and bend errors (deg, the plain thumb's beside them) and whether every requirement is met
+(:func:`unmet`). Exit 0 when every requirement is met, 1 when one is missed (the files are still written),
+2 for a glove file that cannot be designed at all (a requirement no width reaches).
 
 ``--out`` and the glove file are checked before any work; DIR is written as one complete set
 (:class:`softjax.io.outputs.OutputSet`): an interrupted or failed run leaves the previous set, or
@@ -81,6 +83,14 @@ def run(args) -> int:
     if design.thumb is not None:
         t = design.thumb
         note(f"  thumb    {t.length_mm:g} mm bending, {t.bend_deg:.1f} deg at {t.op.pressure_kpa:.1f} kPa")
+    if design.twist_thumb is not None:
+        tt = design.twist_thumb
+        segs = ", ".join(f"{n} {L:.2f} mm wale {w:+.1f} deg" for n, L, w in
+                         zip(tt.targets.joint_names, tt.twisting.lengths_mm, tt.twisting.wale_deg))
+        note(f"  thumb (twisting, {tt.status}): {segs}")
+        for what, e in (("twisting", tt.twisting.errors), ("plain", tt.plain.errors)):
+            note(f"    {what:8s} max errors: link {e.link_mm:.2f} mm, bend {e.bend_deg:.2f} deg, "
+                 f"twist {e.twist_deg:.2f} deg")
     result = glove_file.result_dict(design)
     figs = []
     if not args.no_plots:
@@ -131,8 +141,9 @@ def unmet(design) -> list[str]:
 
 def _result(design) -> str:
     """The one ``RESULT:`` line: the width(s) (mm) and operating pressure(s) (kPa), each finger's bend per
-    unit length against its requirement (deg/mm), the thumb's bend (deg) and whether every requirement is
-    met."""
+    unit length against its requirement (deg/mm), the thumb's bend (deg) or, with a twisting thumb, its max
+    twist and bend errors (deg) beside the plain thumb's (and the link errors, mm, where either is >= 0.05
+    mm), and whether every requirement is met."""
     fs = design.fingers
     if design.shared_width_mm is not None:
         width = f"shared width {design.shared_width_mm:.3f} mm"
@@ -143,6 +154,11 @@ def _result(design) -> str:
         f"{f.name} {p}" for f, p in zip(fs, ps)) + " kPa"
     bends = ", ".join(f"{f.name} {f.op.omega_deg_per_mm:.3f}/{f.required_omega_deg_per_mm:.3f}" for f in fs)
     thumb = "" if design.thumb is None else f"; thumb {design.thumb.bend_deg:.1f} deg"
+    if design.twist_thumb is not None:  # the twisting thumb replaces the plain thumb's bend in the line
+        a, b = design.twist_thumb.twisting.errors, design.twist_thumb.plain.errors
+        link = f", link {a.link_mm:.1f}/{b.link_mm:.1f} mm" if max(a.link_mm, b.link_mm) >= 0.05 else ""
+        thumb = (f"; thumb err twist/bend {a.twist_deg:.1f}/{a.bend_deg:.1f} deg (plain {b.twist_deg:.1f}/"
+                 f"{b.bend_deg:.1f}){link}")
     bad = unmet(design)
     verdict = "every requirement met" if not bad else "REQUIREMENTS NOT MET: " + "; ".join(bad)
     return f"RESULT: {width} {at}; bend/needed {bends} deg/mm{thumb}; {verdict}"

@@ -45,7 +45,9 @@ the ``ok`` flag) and :func:`softjax.core.roots.bracketed_root`.
   bending segment is exactly L_max); at W = W_lo with slack the pressure stays P_op(W_lo) and the bending
   segments come out shorter than L_max. Lengths then follow (:mod:`softjax.glove.layout`).
 * ``shared_width``: every finger on one sheet gets W = max of the per-finger widths (one omega for all).
-* The thumb: a plain bending actuator of the file's length at the glove's (or the narrowest) width.
+* The thumb: a plain bending actuator of the file's length at the glove's (or the narrowest) width; with
+  thumb twist targets also the twisting thumb (:mod:`softjax.glove.thumb`: per-segment wale angles and
+  lengths by least squares, at the same width and operating pressure).
 """
 
 from __future__ import annotations
@@ -597,7 +599,8 @@ class GloveDesign(NamedTuple):
     range; curve: the sampled omega_max(W) (:class:`CurveSample`, ...); kink_mm: where m P_crit = P_limit;
     bending_length_rule ("fixed" | "source"); max_bending_length_mm: the glove-wide largest bending segment
     (the file's for "fixed", ceil(largest angle / omega) for "source"); joint_max_lengths_mm: {joint name:
-    mm} the source rule's per-joint maxima ({} for "fixed")."""
+    mm} the source rule's per-joint maxima ({} for "fixed"); twist_thumb: the twisting thumb
+    (:class:`softjax.glove.thumb.TwistThumbDesign`) when the file gives thumb twist targets, else None."""
 
     spec: object
     fingers: tuple
@@ -609,6 +612,7 @@ class GloveDesign(NamedTuple):
     bending_length_rule: str = "fixed"
     max_bending_length_mm: float | None = None
     joint_max_lengths_mm: dict = {}
+    twist_thumb: object = None
 
 
 def designer_for(spec) -> TextileDesigner:
@@ -736,5 +740,15 @@ def _design_glove(spec, shared_width, d, progress, t_start) -> GloveDesign:
     if spec.thumb_length_mm is not None:
         op = op_shared if shared else d.point(d.w_lo)
         thumb = ThumbDesign(spec.thumb_length_mm, op.omega_deg_per_mm * spec.thumb_length_mm, op)
+    twist = None
+    targets = getattr(spec, "thumb_targets", None)
+    if targets is not None:
+        from softjax.glove.thumb import design_twist_thumb
+
+        op = op_shared if shared else d.point(d.w_lo)
+        with Heartbeat(progress, "thumb: wale angles and lengths by least squares (implicit derivatives "
+                       "through the textile solves; compiles on the first run)",
+                       "thumb designed in {s:.1f} s", short="thumb"):
+            twist = design_twist_thumb(targets, d.base, op, d.opts)
     return GloveDesign(spec, tuple(fingers), thumb, W_shared, d.max_bend(), d.curve(), d.kink(), rule,
-                       L_glove, per_joint)
+                       L_glove, per_joint, twist)

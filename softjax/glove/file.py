@@ -18,7 +18,14 @@ file, the key and the value. designs/glove.toml is the example (allowed ranges i
                    of [requirements], the others are kept
     [textiles]     top, bottom (library names, HGO law), thickness_mm (0, 10] (a textile composite),
                    length_mm (0, 1000] (any: omega = psi/L does not depend on L, docs/physics.md section 4)
-    [thumb]        bending_length_mm (0, 1000]
+    [thumb]        bending_length_mm (0, 1000] (the plain bending thumb; required without twist targets);
+                   twist targets (the twisting thumb, docs/physics.md section 6.5): targets = FILE (a design
+                   file, path relative to this one; its [targets], or [target_sets.NAME] with target_set =
+                   NAME; the LAST configuration is matched) or inline link_lengths_mm (n or n + 1, each in
+                   (0, 1000]), bend_angles_deg (n, each in (0, 180)), twist_angles_deg (n, each in [-360,
+                   360]); joint_names (n distinct strings), wale_angle_range_deg [lo, hi] within [-60, 60]
+                   (default [-30, 30]), bending_length_range_mm [lo, hi] within (0, 1000] (default [10,
+                   30]), link_weight_per_mm, bend_weight_per_deg, twist_weight_per_deg [0, 1e6] (default 1)
     [fingers.NAME] joint_angles_deg (n, each in (0, 180) deg), link_lengths_mm (n + 1, each in (0, 1000]),
                    joint_names (n distinct strings, default MCP, PIP, DIP), max_bending_length_mm (0, 1000]
                    (optional per-finger override) or max_bending_lengths_mm (n, each in (0, 1000]: one per
@@ -63,7 +70,21 @@ RULES = ("fixed", "source")
 TEXTILES = {"top": Key("str"), "bottom": Key("str"),
             "thickness_mm": Key("num", False, 0.0, 10.0, "mm", lo_inc=False),
             "length_mm": Key("num", False, 0.0, LMAX, "mm", lo_inc=False)}
-THUMB = {"bending_length_mm": Key("num", True, 0.0, LMAX, "mm", lo_inc=False)}
+THUMB = {"bending_length_mm": Key("num", False, 0.0, LMAX, "mm", lo_inc=False),
+         "targets": Key("str"), "target_set": Key("str"),
+         "link_lengths_mm": Key("list", False, 0.0, LMAX, "mm", lo_inc=False),
+         "bend_angles_deg": Key("list", False, 0.0, 180.0, "deg", lo_inc=False, hi_inc=False),
+         "twist_angles_deg": Key("list", False, -360.0, 360.0, "deg"),
+         "joint_names": Key("strlist"),
+         "wale_angle_range_deg": Key("pair", False, -60.0, 60.0, "deg"),
+         "bending_length_range_mm": Key("pair", False, 0.0, LMAX, "mm", lo_inc=False),
+         "link_weight_per_mm": Key("num", False, 0.0, 1e6, "1/mm"),
+         "bend_weight_per_deg": Key("num", False, 0.0, 1e6, "1/deg"),
+         "twist_weight_per_deg": Key("num", False, 0.0, 1e6, "1/deg")}
+# the [targets] / [target_sets.NAME] matrices of a design file (softjax.design/1) read for the thumb
+TARGET_MATRICES = {"link_lengths_mm": Key("matrix", True, 0.0, LMAX, "mm", lo_inc=False),
+                   "bend_angles_deg": Key("matrix", True, 0.0, 180.0, "deg", lo_inc=False, hi_inc=False),
+                   "twist_angles_deg": Key("matrix", True, -360.0, 360.0, "deg")}
 FINGER = {"joint_angles_deg": Key("list", True, 0.0, 180.0, "deg", lo_inc=False, hi_inc=False),
           "link_lengths_mm": Key("list", True, 0.0, LMAX, "mm", lo_inc=False),
           "joint_names": Key("strlist"),
@@ -88,6 +109,29 @@ class FingerSpec:
     def max_bending_length_mm(self):
         """The largest of :attr:`max_bending_lengths_mm` (mm), None when there are none."""
         return max(self.max_bending_lengths_mm) if self.max_bending_lengths_mm else None
+
+
+@dataclass(frozen=True)
+class ThumbTargets:
+    """The twisting thumb's targets, one configuration (the closed one: the last of a target file), user
+    units: links_mm (n or n + 1: from the first joint, or from the base), bends_deg (n,), twists_deg (n,)
+    (the twist accumulated before each joint, docs/physics.md section 5.2), joint_names (n,), source (where
+    they come from), wale_range_deg and length_range_mm (the design variables' bounds), weights (per mm,
+    per deg, per deg: link, bend, twist)."""
+
+    links_mm: tuple
+    bends_deg: tuple
+    twists_deg: tuple
+    joint_names: tuple
+    source: str
+    wale_range_deg: tuple = (-30.0, 30.0)
+    length_range_mm: tuple = (10.0, 30.0)
+    weights: tuple = (1.0, 1.0, 1.0)
+
+    @property
+    def first_link(self):
+        """"first_joint" (n links) or "base" (n + 1 links)."""
+        return "first_joint" if len(self.links_mm) == len(self.bends_deg) else "base"
 
 
 @dataclass(frozen=True)
@@ -116,6 +160,7 @@ class GloveSpec:
     width_samples: int = 41
     requirement_set: str = "default"
     requirement_provenance: str = ""
+    thumb_targets: ThumbTargets | None = None
 
 
 def _err(path, key, msg):
@@ -234,10 +279,16 @@ def load(path, requirements: str = "default") -> GloveSpec:
         raise _err(path, where("width_range_mm"), f"= [{lo:g}, {hi:g}] mm starts below pi x the textile "
                    f"thickness {t_mm:g} mm = {math.pi * t_mm:.3g} mm: a chamber that narrow is thinner "
                    f"than its own wall; allowed widths [{math.pi * t_mm:.3g}, 100] mm")
-    thumb = None
+    thumb, thumb_targets = None, None
     if "thumb" in d:
         check_keys(path, "thumb", d["thumb"], THUMB)
-        thumb = float(d["thumb"]["bending_length_mm"])
+        thumb_targets = _thumb_targets(path, d["thumb"])
+        if "bending_length_mm" in d["thumb"]:
+            thumb = float(d["thumb"]["bending_length_mm"])
+        elif thumb_targets is None:
+            raise _err(path, "thumb.bending_length_mm", "is missing: a [thumb] needs a bending length (the "
+                       "plain bending thumb) or twist targets (targets = FILE, or link_lengths_mm, "
+                       "bend_angles_deg and twist_angles_deg)")
     fingers_t = d["fingers"]
     if not fingers_t:
         raise _err(path, "fingers", "must hold at least one finger table ([fingers.index])")
@@ -256,7 +307,107 @@ def load(path, requirements: str = "default") -> GloveSpec:
                      float(tex.get("thickness_mm", defaults.TEXTILE_THICKNESS_MM)),
                      float(tex.get("length_mm", 30.0)), d, rule,
                      None if omega is None else float(omega), int(r.get("width_samples", 41)),
-                     requirements or "default", set_provenance)
+                     requirements or "default", set_provenance, thumb_targets)
+
+
+_INLINE = ("link_lengths_mm", "bend_angles_deg", "twist_angles_deg")
+
+
+def _thumb_targets(path, t) -> ThumbTargets | None:
+    """The twisting thumb's targets of a validated [thumb] table (None: no twist targets, the plain thumb).
+
+    ``targets = FILE`` (a design file, softjax.design/1, path relative to the glove file): its [targets]
+    table, or [target_sets.NAME] with ``target_set = NAME``; the LAST configuration (the closed thumb) is
+    matched. Or inline: ``link_lengths_mm``, ``bend_angles_deg``, ``twist_angles_deg`` (one configuration).
+    """
+    inline = [k for k in _INLINE if k in t]
+    if "targets" in t and inline:
+        raise _err(path, f"thumb.{inline[0]}", "and thumb.targets both given; give the targets one way "
+                   "(a target file, or the three inline lists)")
+    if "target_set" in t and "targets" not in t:
+        raise _err(path, "thumb.target_set", f"= {t['target_set']!r} needs thumb.targets (the target file)")
+    if "targets" in t:
+        links, bends, twists, names, source = _target_file(path, t)
+    elif inline:
+        missing = [k for k in _INLINE if k not in t]
+        if missing:
+            raise _err(path, f"thumb.{missing[0]}", "is missing: inline thumb targets need "
+                       + ", ".join(_INLINE))
+        links, bends, twists = (tuple(float(x) for x in t[k]) for k in _INLINE)
+        names, source = None, f"{path} [thumb]"
+    else:
+        for k in ("joint_names", "wale_angle_range_deg", "bending_length_range_mm", "link_weight_per_mm",
+                  "bend_weight_per_deg", "twist_weight_per_deg"):
+            if k in t:
+                raise _err(path, f"thumb.{k}", "is only used with twist targets (thumb.targets or the "
+                           "inline link_lengths_mm, bend_angles_deg, twist_angles_deg)")
+        return None
+    n = len(bends)
+    where = "thumb.targets" if "targets" in t else "thumb"
+    if n == 0:
+        raise _err(path, f"{where}.bend_angles_deg", "must name at least one joint, got []")
+    if len(twists) != n:
+        raise _err(path, f"{where}.twist_angles_deg", f"has {len(twists)} twists; {n} joints need {n}")
+    if len(links) not in (n, n + 1):
+        raise _err(path, f"{where}.link_lengths_mm", f"has {len(links)} links; {n} joints need {n} (from "
+                   f"the first joint) or {n + 1} (from the base)")
+    if "joint_names" in t:
+        names = tuple(t["joint_names"])
+    if names is None:
+        names = tuple(f"j{i + 1}" for i in range(n))
+    if not (len(names) == n and len(set(names)) == n):
+        raise _err(path, "thumb.joint_names", f"must be {n} distinct strings, got {list(names)!r}")
+    wr = tuple(float(x) for x in t.get("wale_angle_range_deg", (-30.0, 30.0)))
+    lr = tuple(float(x) for x in t.get("bending_length_range_mm", (10.0, 30.0)))
+    w = tuple(float(t.get(k, 1.0)) for k in ("link_weight_per_mm", "bend_weight_per_deg",
+                                               "twist_weight_per_deg"))
+    if not any(w):
+        raise _err(path, "thumb.link_weight_per_mm", "bend_weight_per_deg and twist_weight_per_deg are all "
+                   "0; "
+                   "at least one weight must be > 0")
+    return ThumbTargets(links, bends, twists, names, source, wr, lr, w)
+
+
+def _target_file(path, t):
+    """(links, bends, twists, joint names or None, source) of the last configuration of a target file."""
+    from pathlib import Path
+
+    tp = Path(t["targets"])
+    if not tp.is_absolute():
+        tp = Path(path).parent / tp
+    try:
+        d = read_toml(tp, "thumb target file")
+    except FileNotFoundError as exc:
+        raise _err(path, "thumb.targets", f"= {t['targets']!r}: no such file ({tp})") from exc
+    tp = str(tp)
+    name = t.get("target_set")
+    if name is None:
+        if "targets" not in d:
+            raise _err(path, "thumb.targets", f"= {t['targets']!r} has no [targets] table")
+        table, key = d["targets"], "targets"
+    else:
+        sets = d.get("target_sets", {})
+        if name not in sets:
+            avail = ", ".join(sets) if sets else "none (the file has no [target_sets])"
+            raise _err(path, "thumb.target_set",
+                       f"= {name!r} is not a target set of {tp}; available: {avail}")
+        table, key = sets[name], f"target_sets.{name}"
+    if not isinstance(table, dict):
+        raise DesignFileError(f"{tp}: '{key}' must be a table")
+    from softjax.io.toml import check_type
+
+    for k, spec in TARGET_MATRICES.items():
+        if k not in table:
+            raise DesignFileError(f"{tp}: missing key '{key}.{k}' (the twisting thumb of {path} needs it)")
+        check_type(tp, f"{key}.{k}", table[k], spec)
+    links, bends, twists = (tuple(float(x) for x in table[k][-1]) for k in TARGET_MATRICES)
+    names = None
+    segs = d.get("segments")
+    if isinstance(segs, list):
+        bn = [s.get("name") for s in segs if isinstance(s, dict) and s.get("type") == "bending"]
+        if len(bn) == len(bends) and all(isinstance(x, str) for x in bn):
+            names = tuple(bn)
+    return links, bends, twists, names, f"{tp} [{key}], configuration {len(table['link_lengths_mm'])} (last)"
 
 
 # ------------------------------------------------------------------------------------------------
@@ -312,6 +463,7 @@ def result_dict(design) -> dict:
                                             "bend_deg": t.bend_deg, "joints": []}]}
     om, W, P = design.max_bend
     c = design.curve
+    tw = getattr(design, "twist_thumb", None)
     return {
         "schema": RESULT_SCHEMA, "design_file": spec.path, "name": spec.name, "definition": spec.definition,
         "units": {"length": "mm", "pressure": "kPa", "angle": "deg"},
@@ -336,4 +488,50 @@ def result_dict(design) -> dict:
                         "critical_pressure_kpa": [s.critical_pressure_kpa for s in c],
                         "ok": [s.ok for s in c], "governed_by": [s.governed_by for s in c]},
         "fingers": fingers, "thumb": thumb,
+        "thumb_twist": None if tw is None else twist_thumb_dict(tw),
     }
+
+
+def _thumb_eval(e, names) -> dict:
+    err = e.errors
+    segs = []
+    gaps = [float(g) for g in e.gaps_mm]
+    if len(gaps) > len(names):
+        segs.append({"type": "straight", "name": "s0", "length_mm": gaps[0], "bend_deg": 0.0,
+                     "twist_deg": 0.0, "wale_angle_deg": 0.0, "joints": []})
+    for j, name in enumerate(names):
+        segs.append({"type": "bending", "name": name, "length_mm": float(e.lengths_mm[j]),
+                     "bend_deg": float(e.omega_deg_per_mm[j] * e.lengths_mm[j]),
+                     "twist_deg": float(e.twist_per_length_deg_per_mm[j] * e.lengths_mm[j]),
+                     "wale_angle_deg": float(e.wale_deg[j]), "joints": [name]})
+        segs.append({"type": "straight", "name": f"s{j + 1}", "length_mm": gaps[j - len(names)],
+                     "bend_deg": 0.0, "twist_deg": 0.0, "wale_angle_deg": 0.0, "joints": []})
+    return {"wale_angles_deg": [float(x) for x in e.wale_deg],
+            "bending_lengths_mm": [float(x) for x in e.lengths_mm],
+            "segments": segs,
+            "link_lengths_mm": [float(x) for x in e.links_mm],
+            "bend_angles_deg": [float(x) for x in e.bends_deg],
+            "twist_angles_deg": [float(x) for x in e.twists_deg],
+            "joints_mm": [[float(v) for v in p] for p in e.joints_mm], "tip_mm": [float(v) for v in e.tip_mm],
+            "max_link_error_mm": err.link_mm, "max_bend_error_deg": err.bend_deg,
+            "max_twist_error_deg": err.twist_deg, "ok": e.ok}
+
+
+def twist_thumb_dict(t) -> dict:
+    """glove.json's ``thumb_twist`` of a :class:`softjax.glove.thumb.TwistThumbDesign` (docs/files.md)."""
+    tg = t.targets
+    names = list(tg.joint_names)
+    return {"targets": {"source": tg.source, "configuration": "last (closed)", "joint_names": names,
+                        "first_link": tg.first_link, "link_lengths_mm": list(tg.links_mm),
+                        "bend_angles_deg": list(tg.bends_deg), "twist_angles_deg": list(tg.twists_deg),
+                        "weights": {"link_per_mm": tg.weights[0], "bend_per_deg": tg.weights[1],
+                                    "twist_per_deg": tg.weights[2]}},
+            "bounds": {"wale_angle_deg": list(tg.wale_range_deg),
+                       "bending_length_mm": list(tg.length_range_mm)},
+            "width_mm": t.op.width_mm, "operating_pressure_kpa": t.op.pressure_kpa, "wale_knit": "top",
+            "optimiser": {"method": "lm", "status": t.status, "converged": t.converged,
+                          "objective": t.objective, "iterations": t.iterations, "wall_s": t.wall_s},
+            "twisting": _thumb_eval(t.twisting, names), "plain": _thumb_eval(t.plain, names),
+            "comparison": {k: {"twisting": getattr(t.twisting.errors, f), "plain": getattr(t.plain.errors, f)}
+                           for k, f in (("max_link_error_mm", "link_mm"), ("max_bend_error_deg", "bend_deg"),
+                                        ("max_twist_error_deg", "twist_deg"))}}

@@ -4,8 +4,9 @@
   bending segments as arcs, labelled with their lengths) over the target skeleton (Table B.1 links with
   point joints), tips marked;
 * :func:`plot_thumb`: the thumb's plain bending actuator at its operating pressure;
-* :func:`plot_overview`: the flat cutting pattern of every actuator (width x segment lengths) and the
-  side views of all of them at pressure;
+* :func:`plot_overview`: the flat cutting pattern of every actuator (width x segment lengths; the twisting
+  thumb's segments hatched at their top knit's wale angle and labelled "wale +10°") and the side views of
+  all of them at pressure (the twisting thumb's 3-D chain projected on its base bending plane);
 * :func:`plot_width_curve`: the sampled omega(W, P_op(W)) (deg/mm over mm) with the requirements, the chosen
   width, the true maximum and the kink, and the pressures P_op, P_crit (kPa); widths whose state is not ok
   are shaded, never drawn as data.
@@ -119,34 +120,97 @@ def _plot_thumb(thumb):
     return fig
 
 
+def _twist_segments(tt):
+    """The twisting thumb's pieces for the sheet: (layout Segments, wale angle deg per segment)."""
+    from softjax.glove.layout import Segment
+
+    e, names = tt.twisting, tt.targets.joint_names
+    n = len(names)
+    segs, wales = [], []
+    if len(e.gaps_mm) > n:
+        segs.append(Segment("straight", "s0", float(e.gaps_mm[0]), 0.0, ()))
+        wales.append(None)
+    for j, name in enumerate(names):
+        segs.append(Segment("bending", name, float(e.lengths_mm[j]), float(e.bends_deg[j]), (name,)))
+        wales.append(float(e.wale_deg[j]))
+        segs.append(Segment("straight", f"s{j + 1}", float(e.gaps_mm[j - n]), 0.0, ()))
+        wales.append(None)
+    return tuple(segs), wales
+
+
+def _twist_curve(tt, n_sub=12):
+    """Points (k, 3) mm along the twisting thumb at pressure (the 3-D chain, pieces subdivided)."""
+    from softjax.glove.chain import compose
+
+    e, n = tt.twisting, len(tt.targets.joint_names)
+    ell, psi, tau = [], [], []
+    if len(e.gaps_mm) > n:
+        ell, psi, tau = [float(e.gaps_mm[0])], [0.0], [0.0]
+    r = units.deg_to_rad(1.0)
+    for j in range(n):
+        L = float(e.lengths_mm[j])
+        ell += [L / n_sub] * n_sub
+        psi += [float(e.omega_deg_per_mm[j]) * r * L / n_sub] * n_sub
+        tau += [float(e.twist_per_length_deg_per_mm[j]) * r * L / n_sub] * n_sub
+        ell, psi, tau = ell + [float(e.gaps_mm[j - n])], psi + [0.0], tau + [0.0]
+    return np.asarray(compose(np.array(ell), np.array(psi), np.array(tau)).points)
+
+
+def _hatch(ax, x, y0, length, width, wale_deg, patch):
+    """Hatch lines at the wale angle (deg from the actuator axis, towards +y on the sheet, the top knit
+    seen from above) over one segment of the sheet, clipped to its rectangle, and the label."""
+    a = np.deg2rad(wale_deg)
+    d = np.array([np.cos(a), np.sin(a)])
+    nrm = np.array([-d[1], d[0]])
+    c = np.array([x + length / 2, y0 + width / 2])
+    half = 0.5 * np.hypot(length, width)
+    for off in np.arange(-half, half + 1e-9, 2.0):
+        p0, p1 = c + off * nrm - half * d, c + off * nrm + half * d
+        ln, = ax.plot([p0[0], p1[0]], [p0[1], p1[1]], color="k", lw=0.5, alpha=0.7)
+        ln.set_clip_path(patch)
+    ax.text(x + length / 2, y0 + width + 1.5, f"wale {wale_deg:+.0f}°", ha="center", va="bottom",
+            fontsize=6.5)
+
+
 def _plot_overview(design):
     """Flat cutting pattern (left) and side views at the operating pressure (right) of the whole glove."""
     import matplotlib.pyplot as plt
     from matplotlib.patches import Rectangle
 
-    items = [(f.name, f.layout.segments, f.op) for f in design.fingers]
-    if design.thumb is not None:
+    items = [(f.name, f.layout.segments, f.op, None) for f in design.fingers]
+    tt = getattr(design, "twist_thumb", None)
+    if tt is not None:  # the thumb that is cut: the twisting one, each segment's top wale hatched
+        segs, wales = _twist_segments(tt)
+        items.append(("thumb", segs, tt.op, wales))
+    elif design.thumb is not None:
         from softjax.glove.layout import Segment
 
         t = design.thumb
-        items.append(("thumb", (Segment("bending", "thumb", t.length_mm, t.bend_deg, ()),), t.op))
+        items.append(("thumb", (Segment("bending", "thumb", t.length_mm, t.bend_deg, ()),), t.op, None))
     fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(13.0, 5.0), gridspec_kw={"width_ratios": [1.15, 1.0]})
     gap = 14.0
-    for k, (name, segs, op) in enumerate(items):
+    for k, (name, segs, op, wales) in enumerate(items):
         y0 = -k * (op.width_mm + gap)
         x = 0.0
-        for s in segs:
+        for i, s in enumerate(segs):
             fc = C_BEND if s.kind == "bending" else C_STRAIGHT
-            ax1.add_patch(Rectangle((x, y0), s.length_mm, op.width_mm, fc=fc, ec="k", lw=0.6,
-                                    alpha=0.85 if s.kind == "bending" else 0.6))
+            rect = Rectangle((x, y0), s.length_mm, op.width_mm, fc=fc, ec="k", lw=0.6,
+                             alpha=0.85 if s.kind == "bending" else 0.6)
+            ax1.add_patch(rect)
+            if wales is not None and wales[i] is not None:
+                _hatch(ax1, x, y0, s.length_mm, op.width_mm, wales[i], rect)
             ax1.text(x + s.length_mm / 2, y0 + op.width_mm / 2, f"{s.length_mm:.1f}", ha="center",
-                     va="center", fontsize=7, color="white" if s.kind == "straight" else "k")
+                     va="center", fontsize=7, color="white" if s.kind == "straight" else "k",
+                     bbox=None if wales is None or s.kind != "bending" else
+                     {"fc": C_BEND, "ec": "none", "pad": 0.5, "alpha": 0.9})
             x += s.length_mm
         ax1.text(-4, y0 + op.width_mm / 2, name, ha="right", va="center", fontsize=9)
         ax1.text(x + 4, y0 + op.width_mm / 2, f"{x:.1f} mm long,\nwidth W = {op.width_mm:.2f} mm",
                  va="center", fontsize=7)
     ax1.add_patch(Rectangle((0, 0), 0, 0, fc=C_STRAIGHT, alpha=0.6, label="straight (stiffened)"))
     ax1.add_patch(Rectangle((0, 0), 0, 0, fc=C_BEND, alpha=0.85, label="bending"))
+    if tt is not None:
+        ax1.plot([], [], color="k", lw=0.5, label="top knit's wale direction (thumb)")
     n = len(items)
     ax1.set_xlim(-45, 285)
     ax1.set_ylim(-(n - 1) * (items[0][2].width_mm + gap) - 12, 38)
@@ -154,10 +218,15 @@ def _plot_overview(design):
     ax1.set_ylabel(style.label("across the sheet", "mm"))
     ax1.legend(loc="upper left", fontsize=8, ncol=2)
     colors = style.CYCLE
-    for k, (name, segs, _) in enumerate(items):
-        pts, _ = actuator_curve(segs)
-        ax2.plot(pts[:, 0], pts[:, 1], lw=2.5, color=colors[k % len(colors)], label=name)
-        ax2.plot(*pts[-1], "o", color=colors[k % len(colors)], ms=4)
+    for k, (name, segs, _, wales) in enumerate(items):
+        c = colors[k % len(colors)]
+        if wales is not None:  # the twisting thumb: its 3-D chain seen from the side (the x-z plane)
+            pts = _twist_curve(tt)[:, [0, 2]]
+            name = "thumb (twisting; side projection)"
+        else:
+            pts, _ = actuator_curve(segs)
+        ax2.plot(pts[:, 0], pts[:, 1], lw=2.5, color=c, label=name)
+        ax2.plot(*pts[-1], "o", color=c, ms=4)
     for f, c in zip(design.fingers, colors):
         sk = skeleton_points(f.spec.link_lengths_mm, f.spec.joint_angles_deg)
         ax2.plot(sk[:, 0], sk[:, 1], color=c, lw=6, alpha=0.18)
@@ -165,9 +234,13 @@ def _plot_overview(design):
     ax2.plot([], [], "o", color="0.3", ms=4, label="actuator tips")
     op0 = items[0][2]
     shared = "shared" if design.shared_width_mm is not None else "per finger"
-    _style(ax2, "at the operating pressure (lines: actuators, pale bands: target skeletons)\n"
-                f"width {shared}, "
-                f"pressure P = {op0.pressure_kpa:.0f} kPa")
+    title = ("at the operating pressure (lines: actuators, pale bands: target skeletons)\n"
+             f"width {shared}, pressure P = {op0.pressure_kpa:.0f} kPa")
+    if tt is not None:
+        a, b = tt.twisting.errors, tt.plain.errors
+        title += (f"\nthumb max twist error {a.twist_deg:.1f}° (plain {b.twist_deg:.1f}°), "
+                  f"bend {a.bend_deg:.1f}° ({b.bend_deg:.1f}°)")
+    _style(ax2, title)
     ax2.legend(loc="lower left", fontsize=8)
     fig.suptitle(f"{design.spec.name}", fontsize=11)
     fig.tight_layout()
