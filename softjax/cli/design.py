@@ -99,7 +99,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--robust", action="store_true",
         help="after the nominal design, minimise the expected squared error over the tolerances "
-             "([tolerances] robust_mode); the recipe is the robust design's, with 'tolerance' and "
+             "([tolerances] robust_mode: linearised, samples, or stochastic = Adam on fresh samples, "
+             "robust_steps steps); the recipe is the robust design's, with 'tolerance' and "
              "'robust_comparison' (nominal against robust under the same samples); implies --tolerance",
     )
     parser.add_argument(
@@ -321,8 +322,19 @@ def _actuator_job(args, df, t0, extra=None) -> int:
         tol = df.tolerances or tolerance.Tolerances()
         if getattr(args, "robust", False):
             ev_nom, res_nom = ev, res
-            rp, ev, sim, res = robust(pb, res, tol, df.robust_mode, args.max_iter, verbose=say)
-            comparison = tolerance.compare(pb, ev_nom, ev, tol, robust=rp)
+            details = None
+            if df.robust_mode == "stochastic":  # Adam on fresh samples: robust_steps, not --max-iter
+                from softjax.design import stochastic
+                from softjax.design.run import simulation_of
+
+                if say is not None:
+                    say("robust design (stochastic) from the nominal optimum")
+                st = stochastic.robust_design(pb, res.u[res.best], tol, verbose=say)
+                rp, ev, res = st.problem, st.evaluation, st.opt
+                sim, details = simulation_of(pb, ev), stochastic.report(st)
+            else:
+                rp, ev, sim, res = robust(pb, res, tol, df.robust_mode, args.max_iter, verbose=say)
+            comparison = tolerance.compare(pb, ev_nom, ev, tol, robust=rp, details=details)
             comparison["cost_s"] = {"nominal_optimisation": float(res_nom.wall_s),
                                     "robust_optimisation": float(res.wall_s)}
             a, b = comparison["nominal"], comparison["robust"]

@@ -40,8 +40,11 @@ past them is almost always a unit mistake):
   for every segment or a list of one per segment; ``winding_sd_mm`` / ``winding_bound_mm`` in [0, 20] mm,
   a number or one per boundary between consecutive segments; ``winding_mean_mm`` in [-20, 20] mm;
   ``elastomer_mu_sd_rel`` / ``elastomer_mu_bound_rel`` and ``bending_mu_sd_rel`` / ``bending_mu_bound_rel``
-  in [0, 0.5] (fractions); ``samples`` in [10, 1e6], ``seed``; ``robust_mode`` ``"linearised"`` or
-  ``"samples"``, ``robust_samples`` in [1, 1e4], ``robust_seed``.
+  in [0, 0.5] (fractions); ``samples`` in [10, 1e6], ``seed``; ``robust_mode`` ``"linearised"``,
+  ``"samples"`` or ``"stochastic"``, ``robust_samples`` in [1, 1e4], ``robust_seed``; the
+  ``"stochastic"`` mode's ``robust_batch`` in [1, 1e4] samples per step, ``robust_steps`` in [1, 1e5],
+  ``robust_learning_rate`` in (0, 1] (unconstrained units) and ``robust_schedule`` ``"cosine"``,
+  ``"exponential"`` or ``"constant"`` (softjax.design.stochastic).
 """
 
 from __future__ import annotations
@@ -142,6 +145,10 @@ TOLERANCES = {
     "robust_mode": Key("str"),
     "robust_samples": Key("int", False, 1, 10_000),
     "robust_seed": Key("int", False, 0, 2**63, hi_inc=False),
+    "robust_batch": Key("int", False, 1, 10_000),
+    "robust_steps": Key("int", False, 1, 100_000),
+    "robust_learning_rate": Key("num", False, 0.0, 1.0, lo_inc=False),
+    "robust_schedule": Key("str"),
 }
 TARGETS = {
     "provenance": Key("str", True),
@@ -408,7 +415,7 @@ def load(path) -> DesignFile:
 
 def _tolerances(path, t, act: Actuator):
     """(Tolerances or None, robust mode) of the ``[tolerances]`` table (None: no table)."""
-    from softjax.design.tolerance import ROBUST_MODES, Tolerances
+    from softjax.design.tolerance import ROBUST_MODES, ROBUST_SCHEDULES, Tolerances
 
     if t is None:
         return None, "linearised"
@@ -445,9 +452,16 @@ def _tolerances(path, t, act: Actuator):
     if mode not in ROBUST_MODES:
         raise DesignFileError(f"{path}: key 'tolerances.robust_mode' = {mode!r}; allowed: "
                               f"{', '.join(ROBUST_MODES)}")
-    for k in ("samples", "seed", "robust_samples", "robust_seed"):
+    sched = t.get("robust_schedule", Tolerances.robust_schedule)
+    if sched not in ROBUST_SCHEDULES:
+        raise DesignFileError(f"{path}: key 'tolerances.robust_schedule' = {sched!r}; allowed: "
+                              f"{', '.join(ROBUST_SCHEDULES)}")
+    kw["robust_schedule"] = sched
+    for k in ("samples", "seed", "robust_samples", "robust_seed", "robust_batch", "robust_steps"):
         if k in t:
             kw[k] = int(t[k])
+    if "robust_learning_rate" in t:
+        kw["robust_learning_rate"] = float(t["robust_learning_rate"])
     if "winding_mean_mm" in t:
         kw["winding_mean_mm"] = float(t["winding_mean_mm"])
     return Tolerances(distributions=tuple(dist), **kw), mode

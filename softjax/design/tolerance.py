@@ -31,7 +31,8 @@ same forward chain as the design (responses with traced modulus factors,
 * the sensitivity table (:func:`sensitivity`): for every output, the contribution |J_ij| sd_j of each
   tolerance in user units, ranked;
 * robust design (:class:`RobustProblem`): the residuals of K common-random-number samples divided by
-  sqrt(K), so the unchanged least-squares optimiser minimises the sample-average squared error.
+  sqrt(K), so the unchanged least-squares optimiser minimises the sample-average squared error; or
+  (``robust_mode = "stochastic"``) Adam on fresh samples every step (:mod:`softjax.design.stochastic`).
 """
 
 from __future__ import annotations
@@ -88,7 +89,18 @@ class Tolerances:
     robust_samples : int
         Common-random-number samples K of the robust objective (default 8).
     robust_seed : int
-        Seed of the robust samples (default 1: different from the analysis samples).
+        Seed of the robust samples (default 1: different from the analysis samples); of the
+        ``"stochastic"`` mode's random key.
+    robust_batch : int
+        ``"stochastic"``: fresh samples per step (default 32).
+    robust_steps : int
+        ``"stochastic"``: optimiser steps (default 300).
+    robust_learning_rate : float
+        ``"stochastic"``: Adam's initial step size in the unconstrained design variables (default
+        0.02; the bound transforms of :mod:`softjax.core.transforms`, radians of their sine).
+    robust_schedule : str
+        ``"stochastic"``: the step-size schedule over the steps, ``"cosine"`` (default),
+        ``"exponential"`` or ``"constant"`` (:data:`ROBUST_SCHEDULES`).
     """
 
     alpha_deg: float | tuple = 1.0
@@ -102,6 +114,10 @@ class Tolerances:
     seed: int = 0
     robust_samples: int = 8
     robust_seed: int = 1
+    robust_batch: int = 32
+    robust_steps: int = 300
+    robust_learning_rate: float = 0.02
+    robust_schedule: str = "cosine"
 
     def distribution(self, quantity: str) -> str:
         """``"normal"`` or ``"uniform"`` for a quantity of :data:`QUANTITIES`."""
@@ -130,7 +146,9 @@ class Tolerances:
             "distributions": dict(self.distributions),
             "spread_is": "standard deviation (normal) or half width (uniform); sd = half width / sqrt(3)",
             "samples": int(self.samples), "seed": int(self.seed), "robust_samples": int(self.robust_samples),
-            "robust_seed": int(self.robust_seed),
+            "robust_seed": int(self.robust_seed), "robust_batch": int(self.robust_batch),
+            "robust_steps": int(self.robust_steps), "robust_learning_rate": float(self.robust_learning_rate),
+            "robust_schedule": str(self.robust_schedule),
         }
 
 
@@ -723,9 +741,14 @@ def sample_chains(an: Analysis, n_points: int = 400, n_lines: int = 30) -> list[
 
 ROBUST_FTOL = 1e-8
 """Relative-change tolerance of the Levenberg-Marquardt robust design."""
-ROBUST_MODES = ("linearised", "samples")
-"""Robust objectives: ``"linearised"`` (mean plus variance of the linearisation) and ``"samples"``
-(sample average over K common random numbers)."""
+ROBUST_MODES = ("linearised", "samples", "stochastic")
+"""Robust objectives: ``"linearised"`` (mean plus variance of the linearisation), ``"samples"``
+(sample average over K common random numbers; both minimised by Levenberg-Marquardt) and
+``"stochastic"`` (the expected squared error over fresh samples every step, minimised by Adam:
+:mod:`softjax.design.stochastic`)."""
+ROBUST_SCHEDULES = ("cosine", "exponential", "constant")
+"""Step-size schedules of the ``"stochastic"`` mode (``robust_schedule``;
+:func:`softjax.design.stochastic.schedule`)."""
 
 
 @dataclass(frozen=True)
@@ -742,6 +765,10 @@ class RobustProblem(LeastSquaresObjective):
       divided by sqrt(K): the sum of squares is the sample mean of the objective. With few samples
       it over-fits them (the design variables, pressures included, absorb those particular
       errors); use K well above the number of design variables.
+    * ``mode = "stochastic"``: the same residuals for a batch of ``batch`` samples that the caller
+      draws afresh and passes as ``values["deltas"]`` (:mod:`softjax.design.stochastic`, which
+      minimises the expectation with Adam instead of a fixed sample average); :meth:`values` holds
+      no samples.
 
     Extending lengths are projected at delta = 0 as in the nominal problem (the recipe's lengths).
 
@@ -755,6 +782,8 @@ class RobustProblem(LeastSquaresObjective):
         Mean and standard deviation of every component, user units (``"linearised"``).
     deltas : tuple of tuple
         The K samples (K, d), user units (``"samples"``; hashable so compiled programs are reused).
+    batch : int
+        Samples per residual vector of the ``"stochastic"`` mode (0 for the others).
     """
 
     problem: object
@@ -762,23 +791,27 @@ class RobustProblem(LeastSquaresObjective):
     mean: tuple = ()
     sd: tuple = ()
     deltas: tuple = ()
+    batch: int = 0
 
     @classmethod
     def of(cls, problem, tol: Tolerances, mode: str = "linearised", K: int | None = None,
            seed: int | None = None) -> RobustProblem:
         """The robust problem of ``problem`` under ``tol`` (``"samples"``: K samples, default
-        ``tol.robust_samples``, seed ``tol.robust_seed``)."""
+        ``tol.robust_samples``, seed ``tol.robust_seed``; ``"stochastic"``: batches of K samples,
+        default ``tol.robust_batch``, drawn by the caller)."""
         if problem.objective != "links":
             raise ValueError("robust design needs objective = 'links' (the source's objective has no "
                              "measures to perturb)")
         if mode not in ROBUST_MODES:
             raise ValueError(f"robust mode = {mode!r}; allowed: {', '.join(ROBUST_MODES)}")
         comps = components(tol, problem.actuator)
-        D = ()
+        D, batch = (), 0
         if mode == "samples":
             D = tuple(map(tuple, sample(comps, int(tol.robust_samples if K is None else K),
                                         int(tol.robust_seed if seed is None else seed)).tolist()))
-        return cls(problem, mode, tuple(comps.mean.tolist()), tuple(comps.sd.tolist()), D)
+        elif mode == "stochastic":
+            batch = int(tol.robust_batch if K is None else K)
+        return cls(problem, mode, tuple(comps.mean.tolist()), tuple(comps.sd.tolist()), D, batch)
 
     @property
     def variables(self):
@@ -786,11 +819,15 @@ class RobustProblem(LeastSquaresObjective):
 
     @property
     def K(self) -> int:
-        return len(self.deltas)
+        """Samples per residual vector: K of ``"samples"``, the batch of ``"stochastic"``."""
+        return self.batch if self.mode == "stochastic" else len(self.deltas)
 
     def residuals_of_x(self, x):
         """Residual vector at the bounded design x (n,): (m (1 + d),) linearised, (K m,) samples.
-        Pure JAX."""
+        Pure JAX. (``"stochastic"``: at the mean perturbation only, one sample; its batches are
+        drawn by :mod:`softjax.design.stochastic`.)"""
+        if self.mode == "stochastic":
+            return self.residuals_given({**self.values(), "deltas": np.asarray(self.mean, float)[None]}, x)
         return self.residuals_given(self.values(), x)
 
     # ---- compiled programs: structure (static) and values (traced), as Problem --------------------
@@ -804,44 +841,53 @@ class RobustProblem(LeastSquaresObjective):
     def values(self) -> dict:
         """The numbers the compiled program takes as arguments (NumPy pytree): the nominal problem's
         :meth:`~softjax.design.problem.Problem.values`, the components' mean and standard deviation
-        (d,) and the samples (K, d), user units."""
+        (d,) and the samples (K, d), user units (``"stochastic"``: none, (0, d))."""
         d = len(self.mean)
         return {"nominal": self.problem.values(), "mean": np.asarray(self.mean, float),
                 "sd": np.asarray(self.sd, float),
-                "deltas": np.asarray(self.deltas, float).reshape(self.K, d)}
+                "deltas": np.asarray(self.deltas, float).reshape(len(self.deltas), d)}
 
     def residuals_given(self, values: dict, x):
         """:meth:`residuals_of_x` with the numbers ``values`` (:meth:`values`, traced inside a compiled
-        program). Pure JAX."""
+        program; ``"stochastic"``: with the batch of samples ``values["deltas"]`` (B, d) to use). Pure
+        JAX. The sample modes' sum of squares is the mean over the samples of the links objective."""
         pb = self.problem.with_values(values["nominal"])
         ev = pb.evaluate(x)
 
         def r(d):
             return measures_of(d, pb, ev.alpha, ev.l0, ev.pressures).residuals
 
-        if self.mode == "samples":
-            return jax.vmap(r)(values["deltas"]).ravel() / math.sqrt(self.K)
+        if self.mode in ("samples", "stochastic"):
+            D = values["deltas"]
+            return jax.vmap(r)(D).ravel() / math.sqrt(D.shape[0])
         mean = values["mean"]
         J = jax.jacfwd(r)(mean)  # (m, d)
         return jnp.concatenate([r(mean), (J * values["sd"]).ravel()])
 
     def infeasible_configurations(self, r) -> np.ndarray:
         """Penalised configurations per residual vector (S, M): of the mean perturbation
-        (``"linearised"``) or of every (sample, configuration) pair (``"samples"``)."""
+        (``"linearised"``) or of every (sample, configuration) pair (``"samples"``, ``"stochastic"``:
+        its vectors of K = ``batch`` samples)."""
         n = self.problem.targets.n
         R = np.atleast_2d(np.asarray(r, float))
         if self.mode == "linearised":
             m = R.shape[-1] // (1 + len(self.sd))
             return self.problem.infeasible_configurations(R[:, :m])
-        R = R * math.sqrt(self.K)
-        R = R.reshape(-1, self.K * n, R.shape[-1] // (self.K * n))
+        K = R.shape[-1] // self.problem.residual_tolerances().size  # samples per vector (links objective)
+        R = R * math.sqrt(K)
+        R = R.reshape(-1, K * n, R.shape[-1] // (K * n))
         pen = (R[..., 0] >= PENALTY * (1 - 1e-12)) & np.all(np.isclose(R, R[..., :1], rtol=1e-12), axis=-1)
         return np.sum(pen, axis=-1)
 
 
 def robust_design(problem, U0, tol: Tolerances, max_iter: int = 60, method: str = "lm", verbose=None,
                   mode: str = "linearised", K: int | None = None, seed: int | None = None):
-    """Minimise the sample-average squared error over K common-random-number samples. Eager.
+    """Minimise the robust objective of ``mode`` from the starts ``U0``. Eager.
+
+    ``"linearised"`` and ``"samples"``: the least-squares optimiser ``method`` on the residuals of
+    :class:`RobustProblem`; ``"stochastic"``: Adam on fresh samples every step
+    (:func:`softjax.design.stochastic.robust_design`, from the first start; ``max_iter`` and ``method``
+    do not apply: ``tol.robust_steps`` steps).
 
     Parameters
     ----------
@@ -852,7 +898,7 @@ def robust_design(problem, U0, tol: Tolerances, max_iter: int = 60, method: str 
     tol : Tolerances
         The tolerances (K = ``robust_samples``, seed ``robust_seed`` unless given).
     max_iter : int
-        Iteration limit.
+        Iteration limit (not ``"stochastic"``).
     method : str
         ``"lm"`` or ``"lbfgsb"`` (:func:`softjax.design.optimise.optimise`).
     verbose : callable, optional
@@ -860,17 +906,24 @@ def robust_design(problem, U0, tol: Tolerances, max_iter: int = 60, method: str 
     mode : str
         :data:`ROBUST_MODES` (see :class:`RobustProblem`).
     K, seed : int, optional
-        ``"samples"``: override the samples and their seed.
+        ``"samples"``: override the samples and their seed (``"stochastic"``: the batch and the key's
+        seed).
 
     Returns
     -------
     (RobustProblem, OptResult, Evaluation)
-        The robust problem, the optimiser's result (objective: the sample mean of sum r^2) and the
-        nominal-problem evaluation (NumPy, delta = 0) of the robust design.
+        The robust problem, the optimiser's result (objective: the sample mean of sum r^2;
+        ``"stochastic"``: its estimate on independent samples) and the nominal-problem evaluation
+        (NumPy, delta = 0) of the robust design.
     """
     from softjax.core.transforms import to_bounded
     from softjax.design.optimise import evaluate_designs, optimise
 
+    if mode == "stochastic":
+        from softjax.design import stochastic
+
+        out = stochastic.robust_design(problem, U0, tol, verbose, K, seed)
+        return out.problem, out.opt, out.evaluation
     rp = RobustProblem.of(problem, tol, mode, K, seed)
     # the robust objective's floor is the irreducible scatter (O(100), not ~0): a relative change of
     # 1e-8 is converged there (the nominal problem's 1e-10 sits below its rounding noise)
@@ -902,7 +955,8 @@ def _summary(problem, ev, mc: MonteCarlo) -> dict:
 
 
 def compare(problem, nominal_ev, robust_ev, tol: Tolerances, samples: int | None = None,
-            seed: int | None = None, robust: RobustProblem | None = None) -> dict:
+            seed: int | None = None, robust: RobustProblem | None = None,
+            details: dict | None = None) -> dict:
     """The nominal and the robust design under the same fresh Monte Carlo samples. Eager.
 
     Parameters
@@ -917,6 +971,10 @@ def compare(problem, nominal_ev, robust_ev, tol: Tolerances, samples: int | None
         Override them.
     robust : RobustProblem, optional
         The robust problem (its K and seed are reported).
+    details : dict, optional
+        More about the robust optimisation, merged into ``robust_objective`` (the ``"stochastic"``
+        mode's :func:`softjax.design.stochastic.report`: its settings, loss per step and the
+        independent-sample estimate).
 
     Returns
     -------
@@ -926,7 +984,8 @@ def compare(problem, nominal_ev, robust_ev, tol: Tolerances, samples: int | None
         sum r^2 over the feasible samples), ``rms_error``, ``sq_error_p50`` / ``p90``, ``mean_sd``
         (mean 1 sigma of the links mm, bends and twists deg), ``feasible_fraction``;
         ``price_nominal_sq_error`` (robust - nominal at delta = 0), ``expected_sq_error_ratio`` (robust /
-        nominal), ``robust_objective`` {samples K, seed}.
+        nominal), ``robust_objective`` {mode, samples K (``"stochastic"``: per step), seed, what, and
+        the ``details``}.
     """
     comps = components(tol, problem.actuator)
     S = int(tol.samples if samples is None else samples)
@@ -943,11 +1002,15 @@ def compare(problem, nominal_ev, robust_ev, tol: Tolerances, samples: int | None
         "nominal": a, "robust": b,
         "price_nominal_sq_error": b["nominal_sq_error"] - a["nominal_sq_error"],
         "expected_sq_error_ratio": _num(ratio) if ratio is not None else None,
-        "robust_objective": None if robust is None else _robust_what(robust, tol),
+        "robust_objective": None if robust is None else {**_robust_what(robust, tol), **(details or {})},
     }
 
 
 def _robust_what(rp: RobustProblem, tol: Tolerances) -> dict:
+    if rp.mode == "stochastic":
+        return {"mode": "stochastic", "samples": rp.K, "seed": int(tol.robust_seed),
+                "what": "expected links objective over the tolerance distribution, minimised by Adam "
+                        "(optax) on K fresh samples per step (samples: K per step; seed: of the random key)"}
     if rp.mode == "samples":
         return {"mode": "samples", "samples": rp.K, "seed": int(tol.robust_seed),
                 "what": "mean over K common-random-number samples of the links objective (residuals / "

@@ -1,0 +1,382 @@
+"""Stochastic robust design: Adam (optax) on the expected squared error over fresh fabrication samples.
+
+docs/physics.md section 5.8; ``[tolerances] robust_mode = "stochastic"`` with ``softjax design --robust``.
+The other robust modes minimise a deterministic surrogate of the expected squared error
+E_delta sum r(x, delta)^2 of the ``"links"`` objective with Levenberg-Marquardt: the linearisation
+(``"linearised"``) or the average over K fixed common-random-number samples (``"samples"``, which
+over-fits those K samples when K is not well above the number of design variables). This mode
+minimises the expectation itself by stochastic gradients: every step draws B *fresh* samples delta_b
+of the tolerance distribution (:func:`draw`, ``jax.random``), and the step is
+
+    g_t = d/du [ (1/B) sum_b sum_i r_i(x(u_t), delta_b)^2 ] / f_ref,
+    u_{t+1} = u_t + Adam(clip(zero_nans(g_t)))  with the step size of the schedule at t,
+
+in the unconstrained design variables u of the Levenberg-Marquardt path (x = ``to_bounded(u)``,
+:mod:`softjax.core.transforms`: the bounds hold at every step). The gradient is exact for the batch
+(reverse mode through the implicit equilibrium derivatives of :mod:`softjax.core.solver`) and unbiased
+for the expectation. ``f_ref`` is the loss of the start on a reference batch of its own, so the
+gradient clipped to :data:`CLIP_NORM` is relative (Adam itself is scale invariant); a gradient with a
+NaN (a sample whose solve failed) is zeroed (``optax.zero_nans``): that step only updates the moments.
+
+The design returned is the Polyak-Ruppert tail average of the iterates over the last
+:data:`AVERAGE_TAIL` of the steps (it averages out the step-to-step noise of the last iterates). The
+whole loop is ONE compiled ``lax.scan`` of the steps (:class:`softjax.core.cache.Program`: traced once
+per problem structure, batch, steps and schedule, kept on disk; the numbers, the start, the key, the
+learning rate are arguments), its random key split once per step from ``robust_seed``, so a seed gives
+the same design to the last bit. It records the batch loss (an unbiased estimate of the expected error
+at that step's iterate), the gradient and the step size of every step.
+
+The final design's expected squared error is then estimated on ``tol.samples`` *independent* samples
+(another key) by the Monte Carlo program of :func:`softjax.design.tolerance.monte_carlo` (mean over the
+feasible samples, with its standard error), and its outcome is judged on the loss record
+(:func:`plateau`): ``"converged"`` when the batch loss over the last :data:`PLATEAU_TAIL` of the steps
+shows no significant downward trend, ``"iteration_limit"`` when it still falls.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from typing import NamedTuple
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import optax
+
+from softjax.core.optim import Heartbeat, OptResult
+from softjax.core.transforms import to_bounded
+from softjax.design.tolerance import ROBUST_SCHEDULES, RobustProblem, Tolerances, components, monte_carlo
+
+SCHEDULES = ROBUST_SCHEDULES
+"""Step-size schedules over the steps: ``"cosine"`` (optax.cosine_decay_schedule) and
+``"exponential"`` (optax.exponential_decay) from the learning rate down to :data:`FINAL_RATE` of it at
+the last step, or ``"constant"``."""
+FINAL_RATE = 0.05
+"""The decaying schedules' step size at the last step, a fraction of the initial one."""
+CLIP_NORM = 1.0
+"""Global-norm clip of the gradient of the loss relative to the start's (``loss / f_ref``)."""
+AVERAGE_TAIL = 0.25
+"""The design is the average of the iterates over this last fraction of the steps (at least one)."""
+PLATEAU_TAIL = 0.25
+"""The convergence test looks at the batch losses of this last fraction of the steps."""
+PLATEAU_SE = 2.0
+"""Converged when the fitted trend of those losses is above -PLATEAU_SE standard errors."""
+OPTIMISER = "adam"
+"""``OptResult.method`` of this mode."""
+
+
+class StochasticResult(NamedTuple):
+    """The stochastic robust design (:func:`robust_design`); NumPy, user units.
+
+    Attributes
+    ----------
+    problem : RobustProblem
+        ``mode = "stochastic"``, K = the batch.
+    opt : OptResult
+        The outcome, as every design optimiser reports it (one start): ``u`` (1, n) the averaged
+        design (unconstrained), ``value`` the independent-sample estimate of the expected squared
+        error, ``grad_norm`` the norm of the mean batch gradient over the last :data:`PLATEAU_TAIL`
+        of the steps, ``method = "adam"``, ``status`` / ``criterion`` / ``message`` (:func:`plateau`),
+        ``history`` [(step, batch loss, batch gradient norm)]; ``stopped_by = "max_iter"`` (the loop
+        always runs its steps; convergence is judged on its record afterwards).
+    evaluation : Evaluation
+        The nominal problem's evaluation of the design (delta = 0, internal units).
+    u_last : ndarray (n,)
+        The last iterate (unconstrained).
+    loss : ndarray (steps,)
+        Batch loss of every step: the mean over its B fresh samples of sum r^2 (the links objective:
+        weighted mm^2 and deg^2), at the iterate before the step.
+    grad : ndarray (steps, n)
+        The batch gradient of every step (d loss / du, unclipped).
+    learning_rate : ndarray (steps,)
+        The step size of every step (unconstrained units).
+    reference_loss : float
+        f_ref: the start's loss on its reference batch.
+    expected_sq_error, standard_error : float
+        The final design's expected squared error on ``eval_samples`` independent samples (mean over
+        the feasible ones) and its standard error (sd / sqrt(feasible samples)).
+    eval_samples, eval_feasible : int
+        Independent samples drawn, and feasible among them.
+    settings : dict
+        ``batch``, ``steps``, ``learning_rate``, ``schedule``, ``final_rate``, ``clip_norm``,
+        ``average_from_step``, ``seed``.
+    compile_s, run_s, eval_s : float
+        Seconds spent compiling the loop here (0 when reused), running it, and estimating the final
+        error.
+    """
+
+    problem: RobustProblem
+    opt: OptResult
+    evaluation: object
+    u_last: np.ndarray
+    loss: np.ndarray
+    grad: np.ndarray
+    learning_rate: np.ndarray
+    reference_loss: float
+    expected_sq_error: float
+    standard_error: float
+    eval_samples: int
+    eval_feasible: int
+    settings: dict
+    compile_s: float
+    run_s: float
+    eval_s: float
+
+
+def schedule(kind: str, learning_rate, steps: int):
+    """The optax step-size schedule of :data:`SCHEDULES` ``kind`` from ``learning_rate`` (may be traced)
+    over ``steps`` steps."""
+    if kind == "cosine":
+        return optax.cosine_decay_schedule(learning_rate, max(int(steps) - 1, 1), alpha=FINAL_RATE)
+    if kind == "exponential":
+        return optax.exponential_decay(learning_rate, max(int(steps) - 1, 1), FINAL_RATE)
+    if kind == "constant":
+        return optax.constant_schedule(learning_rate)
+    raise ValueError(f"robust_schedule = {kind!r}; allowed: {', '.join(SCHEDULES)}")
+
+
+def draw(key, mean, spread, uniform, n: int):
+    """``n`` perturbation vectors (n, d), user units, from the random ``key``: mean + spread z with z
+    standard normal, or mean + spread w with w uniform in [-1, 1] where ``uniform`` (the distributions
+    of :func:`softjax.design.tolerance.sample`, drawn by ``jax.random``). Pure JAX."""
+    kz, kw = jax.random.split(key)
+    d = jnp.shape(mean)[0]
+    z = jax.random.normal(kz, (n, d), dtype=jnp.float64)
+    w = jax.random.uniform(kw, (n, d), dtype=jnp.float64, minval=-1.0, maxval=1.0)
+    return mean + jnp.where(uniform, spread * w, spread * z)
+
+
+def keys(seed: int):
+    """The mode's three keys from ``seed`` (``jax.random.split(PRNGKey(seed), 3)``, uint32 (3, 2)):
+    the reference batch, the steps (split once per step), the independent estimate."""
+    return np.asarray(jax.random.split(jax.random.PRNGKey(int(seed)), 3))
+
+
+def _average_from(steps: int) -> int:
+    return steps - max(1, int(round(AVERAGE_TAIL * steps)))
+
+
+def loop(rp: RobustProblem, steps: int, kind: str):
+    """The stochastic design loop of ``rp`` (``mode = "stochastic"``, K = the batch) as a function of
+    its numbers ``values`` (:func:`values_of`), for :class:`softjax.core.cache.Program`: the reference
+    loss, then ONE ``lax.scan`` of ``steps`` Adam steps on fresh batches, the tail average alongside.
+    Returns a dict: ``u`` (n,) the averaged design, ``u_last``, ``loss`` (steps,), ``grad`` (steps, n),
+    ``learning_rate`` (steps,), ``reference_loss``. Pure JAX."""
+    V, B = rp.variables, rp.K
+    t0 = _average_from(steps)
+
+    def run(values):
+        mean, spread, uni = values["mean"], values["spread"], values["uniform"] > 0.5
+
+        def loss(u, D):
+            r = rp.residuals_given({**values["robust"], "deltas": D}, to_bounded(V, u))
+            return jnp.sum(r * r)  # residuals / sqrt(B): the batch mean of the links objective
+
+        u0 = jnp.asarray(values["u0"], float)
+        f_ref = loss(u0, draw(values["key_reference"], mean, spread, uni, B))
+        scale = jnp.where(jnp.isfinite(f_ref) & (f_ref > 0.0), f_ref, 1.0)
+        rate = schedule(kind, values["learning_rate"], steps)
+        tx = optax.chain(optax.zero_nans(), optax.clip_by_global_norm(CLIP_NORM), optax.adam(rate))
+        value_and_grad = jax.value_and_grad(loss)
+
+        def step(carry, t):
+            u, state, key, avg = carry
+            key, sub = jax.random.split(key)
+            f, g = value_and_grad(u, draw(sub, mean, spread, uni, B))
+            upd, state = tx.update(g / scale, state, u)
+            u_new = optax.apply_updates(u, upd)
+            w = jnp.where(t >= t0, 1.0 / (t - t0 + 1.0), 0.0)  # running mean of the tail's iterates
+            return (u_new, state, key, avg + w * (u_new - avg)), (f, g, rate(t))
+
+        init = (u0, tx.init(u0), values["key_steps"], u0)
+        (u, _, _, avg), (F, G, LR) = jax.lax.scan(step, init, jnp.arange(steps))
+        return {"u": avg, "u_last": u, "loss": F, "grad": G, "learning_rate": LR, "reference_loss": f_ref}
+
+    return run
+
+
+def values_of(rp: RobustProblem, tol: Tolerances, u0, seed: int, learning_rate: float) -> dict:
+    """The numbers :func:`loop` takes (NumPy pytree): the robust problem's :meth:`RobustProblem.values`,
+    the components' mean, spread and uniform flags (d,), the start ``u0`` (n,), the reference and step
+    keys of :func:`keys` (``seed``) and the learning rate."""
+    comps = components(tol, rp.problem.actuator)
+    k = keys(seed)
+    return {"robust": rp.values(), "mean": np.asarray(comps.mean, float),
+            "spread": np.asarray(comps.spread, float), "uniform": np.asarray(comps.uniform, float),
+            "u0": np.asarray(u0, float), "key_reference": k[0], "key_steps": k[1],
+            "learning_rate": np.asarray(float(learning_rate))}
+
+
+def _compiled(rp: RobustProblem, steps: int, kind: str, values: dict):
+    """The loop compiled ahead of time for ``values`` (their shapes): a
+    :class:`softjax.core.cache.Program` keyed by the robust problem's structure, the steps and the
+    schedule (kept on disk), compiled once per process; returns (callable of values, compile seconds
+    spent here)."""
+    from softjax.core.cache import Program, memo, memoised
+    from softjax.design.optimise import compiled
+
+    key = ("robust_stochastic", rp.structure(), int(steps), kind, AVERAGE_TAIL, CLIP_NORM, FINAL_RATE)
+    name = ("robust_stochastic", int(steps), kind)
+    done = memoised((rp, name))
+    prog = memo(key, lambda: Program(loop(rp, steps, kind), key, "robust_stochastic"))
+    t0 = time.perf_counter()
+    exe = compiled(rp, name, lambda: prog.compiled(values))
+    return exe, 0.0 if done else time.perf_counter() - t0
+
+
+def plateau(loss) -> tuple[bool, float, float, int]:
+    """Whether the batch losses ``loss`` (steps,) have stopped falling: the least-squares trend line
+    through the last :data:`PLATEAU_TAIL` of them (at least 4) changes over that window by ``change``
+    with standard error ``se``; converged when ``change >= -PLATEAU_SE * se`` (no significant
+    decrease). Returns (converged, change, se, window); (False, nan, nan, window) with fewer than 4
+    steps in the window or a non-finite loss there."""
+    y = np.asarray(loss, float)
+    W = max(4, int(round(PLATEAU_TAIL * y.size)))
+    if y.size < 8 or not np.all(np.isfinite(y[-W:])):
+        return False, float("nan"), float("nan"), min(W, y.size)
+    y = y[-W:]
+    t = np.arange(W, dtype=float) - 0.5 * (W - 1)
+    b = float(t @ (y - y.mean()) / (t @ t))
+    res = y - y.mean() - b * t
+    se_b = math.sqrt(float(res @ res) / (W - 2) / float(t @ t))
+    change, se = b * (W - 1), se_b * (W - 1)
+    return bool(change >= -PLATEAU_SE * se), change, se, W
+
+
+def robust_design(problem, U0, tol: Tolerances, verbose=None, batch: int | None = None,
+                  seed: int | None = None) -> StochasticResult:
+    """Minimise the expected squared error of ``problem`` over the tolerances by Adam on fresh samples
+    (see the module docstring). Eager.
+
+    Parameters
+    ----------
+    problem : Problem
+        The nominal problem (``objective = "links"``).
+    U0 : array (n,) or (S, n)
+        The start, unconstrained (the nominal optimum; of several starts the first).
+    tol : Tolerances
+        The tolerances, with the mode's ``robust_batch``, ``robust_steps``, ``robust_learning_rate``,
+        ``robust_schedule``, ``robust_seed`` (the key) and ``samples`` (of the independent estimate).
+    verbose : callable, optional
+        Progress printer.
+    batch, seed : int, optional
+        Override ``tol.robust_batch`` and ``tol.robust_seed``.
+
+    Returns
+    -------
+    StochasticResult
+    """
+    from softjax.design.optimise import evaluate_designs
+
+    rp = RobustProblem.of(problem, tol, "stochastic", batch, seed)
+    steps, kind = int(tol.robust_steps), str(tol.robust_schedule)
+    sd = int(tol.robust_seed if seed is None else seed)
+    lr = float(tol.robust_learning_rate)
+    if steps < 1 or rp.K < 1 or not lr > 0.0:
+        raise ValueError(f"robust_steps = {steps}, robust_batch = {rp.K}, robust_learning_rate = {lr}: "
+                         "each must be positive")
+    schedule(kind, lr, steps)  # refuses an unknown schedule before anything is compiled
+    u0 = np.atleast_2d(np.asarray(U0, float))[0]
+    values = values_of(rp, tol, u0, sd, lr)
+    if verbose is not None:
+        verbose(f"  Adam (optax), {steps} steps of {rp.K} fresh samples each, learning rate {lr:g} "
+                f"({kind}), seed {sd}")
+    t_all = time.perf_counter()
+    with Heartbeat(verbose, "compiling the stochastic design loop (first run; cached afterwards)",
+                   "compiled in {s:.1f} s", short="compiling"):
+        exe, compile_s = _compiled(rp, steps, kind, values)
+    t0 = time.perf_counter()
+    with Heartbeat(verbose, f"running {steps} steps (one compiled scan)", "done in {s:.1f} s",
+                   short="iterating"):
+        out = jax.tree_util.tree_map(np.asarray, jax.block_until_ready(exe(values)))
+    run_s = time.perf_counter() - t0
+
+    # the final design on independent samples (another key), by the tolerance analysis' own program
+    t0 = time.perf_counter()
+    x = np.asarray(to_bounded(problem.variables, jnp.asarray(out["u"])))
+    ev = jax.tree_util.tree_map(lambda a: a[0], evaluate_designs(problem, x[None]))
+    comps = components(tol, problem.actuator)
+    E = int(tol.samples)
+    D = np.asarray(draw(jnp.asarray(keys(sd)[2]), jnp.asarray(comps.mean), jnp.asarray(comps.spread),
+                        jnp.asarray(comps.uniform), E))
+    mc = monte_carlo(problem, ev, D)
+    e = np.sum(mc.residuals[mc.feasible] ** 2, axis=1)
+    est = float(e.mean()) if e.size else float("nan")
+    se = float(e.std(ddof=1) / math.sqrt(e.size)) if e.size > 1 else float("nan")
+    eval_s = time.perf_counter() - t0
+
+    F, G = out["loss"], out["grad"]
+    ok, change, se_change, W = plateau(F)
+    g_tail = float(np.linalg.norm(np.mean(G[-W:], axis=0)))
+    n_inf = int(problem.infeasible_configurations(np.asarray(ev.residuals)[None])[0])
+    rel = float(-change / np.mean(F[-W:])) if np.isfinite(change) else float("nan")
+    finite = bool(np.all(np.isfinite(out["u"]))) and math.isfinite(est)
+    tail = f"expected squared error {est:.4g} ± {se:.2g} on {int(e.size)} independent samples"
+    if not finite:
+        status, crit = "nonfinite", "nonfinite"
+        msg = f"FAILED (a non-finite design or estimate) after {steps} steps"
+    elif n_inf > 0:
+        status, crit = "infeasible", "plateau" if ok else "iteration_limit"
+        msg = f"INFEASIBLE ({n_inf} configuration(s) penalised at the design) after {steps} steps, {tail}"
+    elif ok:
+        status, crit = "converged", "plateau"
+        msg = (f"converged (loss plateau: trend over the last {W} steps {change:+.2g}, within "
+               f"{PLATEAU_SE:g} standard errors {PLATEAU_SE * se_change:.2g}) after {steps} steps, {tail}")
+    else:
+        status, crit = "iteration_limit", "iteration_limit"
+        why = ("too few steps to judge" if not np.isfinite(change) else
+               f"the loss still falls: trend over the last {W} steps {change:+.2g}, beyond "
+               f"{PLATEAU_SE:g} standard errors {PLATEAU_SE * se_change:.2g}")
+        msg = f"NOT CONVERGED (step limit {steps} reached; {why}), {tail}"
+    gn = np.linalg.norm(G, axis=1)
+    wall = time.perf_counter() - t_all
+    opt = OptResult(
+        out["u"][None], np.array([est]), np.array([g_tail]), steps, steps * rp.K + rp.K,
+        [(int(t), float(F[t]), float(gn[t])) for t in range(steps)], wall, OPTIMISER, 0,
+        np.array([status == "converged"]), ("max_iter",), (status,), (crit,), np.array([rel]),
+        np.array([steps]), (msg,), None,
+    )
+    settings = {"batch": rp.K, "steps": steps, "learning_rate": lr, "schedule": kind,
+                "final_rate": FINAL_RATE if kind != "constant" else 1.0, "clip_norm": CLIP_NORM,
+                "average_from_step": _average_from(steps), "seed": sd}
+    if verbose is not None:
+        verbose(f"  Adam: {msg} ({wall:.1f} s: compiling {compile_s:.1f} s, {steps} steps {run_s:.1f} s, "
+                f"estimate {eval_s:.1f} s)")
+    return StochasticResult(rp, opt, ev, out["u_last"], F, G, out["learning_rate"],
+                            float(out["reference_loss"]), est, se, E, int(e.size), settings, compile_s,
+                            run_s, eval_s)
+
+
+def report(res: StochasticResult) -> dict:
+    """JSON-ready details of a stochastic design for recipe.json's ``robust_comparison.robust_objective``
+    (:func:`softjax.design.tolerance.compare`'s ``details``).
+
+    Returns
+    -------
+    dict
+        ``optimiser`` (what ran), ``batch``, ``steps``, ``learning_rate``, ``schedule``, ``final_rate``
+        (of the initial step size at the last step), ``clip_norm``, ``average_from_step`` (the design is
+        the mean of the iterates from this step on), ``loss_per_step`` (batch mean of sum r^2, weighted
+        mm^2 / deg^2), ``reference_loss``, ``independent_estimate`` {samples, feasible_samples,
+        expected_sq_error, standard_error, key}, ``timing_s`` {compile, steps, estimate}.
+    """
+    def num(v):
+        v = float(v)
+        return v if math.isfinite(v) else None
+
+    return {
+        "optimiser": "optax: zero_nans, clip_by_global_norm (gradient / reference loss), adam with the "
+                     "schedule; Polyak-Ruppert tail average of the iterates",
+        **{k: res.settings[k] for k in ("batch", "steps", "learning_rate", "schedule", "final_rate",
+                                         "clip_norm", "average_from_step")},
+        "loss_per_step": [num(v) for v in res.loss],
+        "reference_loss": num(res.reference_loss),
+        "independent_estimate": {
+            "samples": int(res.eval_samples), "feasible_samples": int(res.eval_feasible),
+            "expected_sq_error": num(res.expected_sq_error), "standard_error": num(res.standard_error),
+            "key": "jax.random.split(jax.random.PRNGKey(seed), 3)[2] (the steps use [1])",
+        },
+        "timing_s": {"compile": float(res.compile_s), "steps": float(res.run_s),
+                     "estimate": float(res.eval_s)},
+    }
