@@ -11,7 +11,7 @@ section 5.8); ``"pipe_crawler"`` (designs/pipe_crawler.toml) designs every
 crawler segment on its own and writes DIR/recipe.json (schema ``softjax.pipe_crawler/1``,
 softjax/design/pipe_crawler_report.py) and DIR/crawler.png. Prints progress on every wait (compiling
 the design program, the optimiser's log with a legend of its columns, a line when something changes or
-every 2 s, evaluating the rounded recipe, drawing, writing; each with the elapsed time); ``--quiet``
+every 5 s, evaluating the rounded recipe, drawing, writing; each with the elapsed time); ``--quiet``
 silences it. A pipe crawler whose segments miss a requirement is reported (segment, needed, achieved),
 written with ``requirements_met = false``, and the command exits with status 1.
 

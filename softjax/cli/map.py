@@ -49,7 +49,7 @@ the glove's width W = 11.019 mm (designs/glove.toml, the source's requirement se
 
 Progress (stderr, unless --quiet): a line when the chunk function compiles, one per chunk ("solving
 chunk k/n (cells a-b of N), elapsed, about s left") and, during a long compile or chunk, a line at
-least every 2 s."""
+least every 5 s."""
 
 DEFAULT_AXES = {  # standard map -> (x param, x range, y param, y range)
     "extension": ("alpha", (5.0, 85.0, 81), "pressure", (0.0, 80.0, 81)),
@@ -341,7 +341,7 @@ def run(args) -> int:
     if not args.quiet:
         note(f"softjax map {name}: {model} model, {xp} x {yp or 'pressure'}, {n_states} cells",
              file=sys.stderr)
-        progress = sweeps.Progress(f"map {name}", after_s=0.0, every_s=2.0)
+        progress = sweeps.Progress(f"map {name}", after_s=0.0, every_s=5.0)
     kw = dict(params=params, chunk_size=args.chunk, progress=progress)
     if model == "textile":
         from softjax import textile

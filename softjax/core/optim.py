@@ -36,13 +36,13 @@ def _jaxopt():
 class Heartbeat:
     """Progress on a wait: ``with Heartbeat(say, "compiling the design program"):``.
 
-    Prints ``what ...`` on entry, then ``  ... short, 4 s`` every ``every`` seconds (from a daemon
+    Prints ``what ...`` on entry, then ``  ... short, 5 s`` every ``every`` seconds (from a daemon
     thread) while the block runs, and ``done`` (with ``{s}`` the elapsed seconds, e.g.
     ``"compiled in {s:.1f} s"``) on a normal exit. Silent when ``say`` is None. ``elapsed`` is the time
     spent in the block. No effect on what the block computes.
     """
 
-    def __init__(self, say: Callable | None, what: str, done: str | None = None, every: float = 4.0,
+    def __init__(self, say: Callable | None, what: str, done: str | None = None, every: float = 5.0,
                  indent: str = "  ", short: str = "still working"):
         self.say, self.what, self.done, self.every, self.indent = say, what, done, float(every), indent
         self.short = short
@@ -347,7 +347,7 @@ def least_squares(
     verbose : callable, optional
         Called with progress lines (e.g. ``print``): once a legend of the columns (:data:`LOG_LEGEND`),
         then a line at an iteration where the best objective fell by more than 10 % since the last line or the
-        number of active starts changed, or at least every 2 s (a heartbeat), and once per start when it
+        number of active starts changed, or at least every 5 s (a heartbeat), and once per start when it
         stops (its outcome); None: silent. Logging only: the iterations are the same either way.
     infeasible : callable, optional
         ``r (S, m) ndarray -> (S,) int``: the number of infeasible (penalised) configurations in each
@@ -470,7 +470,7 @@ def least_squares(
 
 
 _LOG_REL = 0.1  # a new best objective is logged when it falls by more than this, relative
-_LOG_EVERY_S = 2.0  # ... and at least this often (s)
+_LOG_EVERY_S = 5.0  # ... and at least this often (s)
 
 
 def _lm_status(reason: str, n_infeasible: int) -> str:

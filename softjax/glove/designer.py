@@ -461,7 +461,7 @@ class TextileDesigner:
     def samples(self):
         """omega_max(W) on the grid: a tuple of :class:`CurveSample` (widths ascending: ``width_samples``
         equally spaced on [W_lo, W_hi] and the kink), each solve warm-started from the ok state nearest.
-        With ``progress`` set (a callable), a line every 2 s: widths done, elapsed and remaining time."""
+        With ``progress`` set (a callable), a line every 5 s: widths done, elapsed and remaining time."""
         if self._samples is None:
             grid = set(np.linspace(self.w_lo, self.w_hi, self.width_samples).tolist()) | {self.kink()}
             ws = sorted(grid)
@@ -470,7 +470,7 @@ class TextileDesigner:
             for k, W in enumerate(ws):
                 out.append(self._sample(W))
                 now = time.perf_counter()
-                if self.progress is not None and (now - last >= 2.0 or k + 1 == len(ws)):
+                if self.progress is not None and (now - last >= 5.0 or k + 1 == len(ws)):
                     el = now - t0
                     left = el / (k + 1) * (len(ws) - k - 1)
                     self.progress(f"  sampling omega(W, P_op(W)): {k + 1}/{len(ws)} widths, {el:.1f} s"

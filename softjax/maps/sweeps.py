@@ -105,7 +105,7 @@ class Progress:
     Calling the object as ``progress(done, total)`` prints a one-line percentage (the older form).
     """
 
-    def __init__(self, label: str = "sweep", after_s: float = 2.0, every_s: float = 2.0,
+    def __init__(self, label: str = "sweep", after_s: float = 2.0, every_s: float = 5.0,
                  callback: Callable[[int, int, float], Any] | None = None, stream=None,
                  min_gap_s: float = 0.5, every_chunk_upto: int = 40):
         self.label, self.after_s, self.every_s, self.callback = label, after_s, every_s, callback
