@@ -5,6 +5,7 @@
 * :mod:`softjax.fe.textile_fe`: the textile bending actuator that bends and twists with FElupe (a 3-D
   closed cylinder of the two HGO knits, each with its wale at an angle to the axis, follower pressure,
   one end clamped, the bend and twist per length read in the middle); needs FElupe, imported lazily.
+* :mod:`softjax.fe.backend`: the one place FElupe is imported (on first use).
 * :func:`validity`: where the analytical tube agrees with that FE model (no FElupe needed).
 """
 

@@ -80,6 +80,7 @@ from typing import NamedTuple
 import numpy as np
 
 from softjax import textile
+from softjax.fe.backend import felupe
 
 __all__ = ["TextileFEOptions", "TextileFEResult", "TextileFEMesh", "build_mesh", "stiff_angles",
            "solve_textile_ramp"]
@@ -224,19 +225,6 @@ class TextileFEMesh(NamedTuple):
     z: np.ndarray
     inner: np.ndarray
     length: float
-
-
-def _felupe():
-    try:
-        import felupe as fem
-        import felupe.constitution.jax as fjax
-    except ModuleNotFoundError as exc:  # pragma: no cover - depends on the environment
-        raise ModuleNotFoundError(
-            "softjax.fe needs FElupe with its automatic-differentiation extra: "
-            'install the optional extra with  pip install -e ".[fe]"') from exc
-    if not hasattr(fjax, "Hyperelastic"):  # pragma: no cover
-        raise ModuleNotFoundError('felupe.constitution.jax is unavailable: pip install -e ".[fe]"')
-    return fem, fjax
 
 
 def stiff_angles(params) -> tuple[float, float]:
@@ -506,7 +494,7 @@ class _Model:
     """The FElupe objects of one actuator and mesh."""
 
     def __init__(self, params, opts: TextileFEOptions):
-        fem, fjax = _felupe()
+        fem, fjax = felupe()
         self.fem, self.opts = fem, opts
         self.mesh = build_mesh(params, opts)
         mesh = fem.Mesh(self.mesh.points, self.mesh.cells, "hexahedron")

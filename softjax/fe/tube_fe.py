@@ -41,6 +41,7 @@ from typing import NamedTuple
 import numpy as np
 
 from softjax import tube
+from softjax.fe.backend import felupe
 
 __all__ = ["FEOptions", "FETubeResult", "layer_weights", "thick_layer_params", "is_symmetric", "solve_ramp"]
 
@@ -90,19 +91,6 @@ class FETubeResult(NamedTuple):
     ro: np.ndarray
     converged: np.ndarray
     iterations: np.ndarray
-
-
-def _felupe():
-    try:
-        import felupe as fem
-        import felupe.constitution.jax as fjax
-    except ModuleNotFoundError as exc:  # pragma: no cover - depends on the environment
-        raise ModuleNotFoundError(
-            "softjax.fe needs FElupe with its automatic-differentiation extra: "
-            'install the optional extra with  pip install -e ".[fe]"') from exc
-    if not hasattr(fjax, "Hyperelastic"):  # pragma: no cover
-        raise ModuleNotFoundError('felupe.constitution.jax is unavailable: pip install -e ".[fe]"')
-    return fem, fjax
 
 
 def is_symmetric(params) -> bool:
@@ -215,7 +203,7 @@ class _Model:
     """The FElupe objects of one tube and mesh; :meth:`balance` solves one (P, lambda_z)."""
 
     def __init__(self, params, opts: FEOptions):
-        fem, fjax = _felupe()
+        fem, fjax = felupe()
         self.fem = fem
         ri, rm, t = params.Ri, params.Ri + params.wall, opts.layer
         self.Ri, self.h = ri, params.wall / opts.n_wall
