@@ -13,7 +13,7 @@ Rows of ``benchmarks/run_all.py`` (:func:`design_rows`):
   slope), each solve warm-started from the same segment's previous solution (which is what finite
   differences make cheap); no limit-pressure searches (softjax does one per tube segment per evaluation).
 * gradient / forward: ``jit(problem.residuals_of_x)`` at the initial guess vs the Jacobian softjax's
-  optimiser uses (``_res_and_jac(problem).of_x``: jitted, vmapped ``jax.jacfwd``), both after
+  optimiser uses (``residual_jacobian(problem).of_x``: jitted, vmapped ``jax.jacfwd``), both after
   compilation (target <= 3).
 
     python benchmarks/design.py            # one start (the source's guess), both to convergence
@@ -140,13 +140,13 @@ def gradient_row(pb=None, repeat=20, verbose=True):
     import jax
     import jax.numpy as jnp
 
-    from softjax.design.optimise import _res_and_jac
+    from softjax.design.optimise import residual_jacobian
 
     if pb is None:
         pb, _ = _problem()
     x0 = jnp.asarray(pb.x0_source())
     fwd = jax.jit(pb.residuals_of_x)
-    jac = _res_and_jac(pb)
+    jac = residual_jacobian(pb)
     X = x0[None]
     t0 = time.perf_counter()
     r = jax.block_until_ready(fwd(x0))
@@ -183,14 +183,14 @@ def design_rows(quick=False, verbose=True):
     """[optimisation row, incl.-compile row, gradient row] (dicts, see benchmarks/_common.py)."""
     import jax.numpy as jnp
 
-    from softjax.design.optimise import _res_and_jac, levenberg_marquardt
+    from softjax.design.optimise import levenberg_marquardt, residual_jacobian
 
     max_iter, max_nfev = 100, 3000  # both run to convergence (quick only repeats the timings less)
     pb, u0 = _problem()
     n_var = u0.size
 
     t0 = time.perf_counter()
-    fun = _res_and_jac(pb)
+    fun = residual_jacobian(pb)
     res1 = levenberg_marquardt(pb, u0[None], max_iter=max_iter, verbose=None, fun=fun)
     t_first = time.perf_counter() - t0
     t0 = time.perf_counter()

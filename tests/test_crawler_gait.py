@@ -125,10 +125,10 @@ def test_gradients_vs_central_differences():
     """d(distance per cycle)/d(anchor angle, extender angle, extender pressure, rotator angle): the exact
     Jacobian of the gait design (forward mode through the implicit solves) against central differences of
     the same compiled residuals (r0 = 1 / d)."""
-    from softjax.design.optimise import _res_and_jac
+    from softjax.design.optimise import residual_jacobian
 
     gp = cp.gait_problem(C)
-    fun = _res_and_jac(gp)
+    fun = residual_jacobian(gp)
     x = gp.x0()
     J, r = fun.of_x(x[None])
     d = 1.0 / float(r[0, 0])

@@ -7,7 +7,7 @@ import numpy as np
 
 from softjax.core.transforms import to_bounded
 from softjax.design import designfile
-from softjax.design.optimise import _res_and_jac, levenberg_marquardt
+from softjax.design.optimise import levenberg_marquardt, residual_jacobian
 from softjax.design.segments import ElastomerModels, Response
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -20,7 +20,7 @@ def test_glove_mounted_index_finger_from_the_same_targets():
     assert df.targets["default"].links_mm == top.targets["default"].links_mm
     models = ElastomerModels(df.actuator.materials)
     pb = df.problem(models)
-    fun = _res_and_jac(pb)
+    fun = residual_jacobian(pb)
     u0 = pb.u_from_x(pb.x0_source())
     U0 = u0[None]  # the source's initial guess
     res = levenberg_marquardt(pb, U0, max_iter=45, verbose=None, fun=fun)

@@ -13,7 +13,7 @@ import pytest
 
 from softjax.core.transforms import random_starts, to_bounded
 from softjax.design import designfile
-from softjax.design.optimise import METHODS, _res_and_jac, levenberg_marquardt, optimise
+from softjax.design.optimise import METHODS, levenberg_marquardt, optimise, residual_jacobian
 from softjax.design.segments import ElastomerModels
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -23,7 +23,7 @@ ROOT = Path(__file__).resolve().parents[1]
 def index():
     df = designfile.load(ROOT / "designs" / "index_finger.toml")
     pb = df.problem(ElastomerModels(df.actuator.materials))
-    return df, pb, _res_and_jac(pb)
+    return df, pb, residual_jacobian(pb)
 
 
 def test_gradient_implicit_vs_central_differences(index):

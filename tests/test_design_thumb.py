@@ -8,7 +8,7 @@ import pytest
 
 from softjax.core.transforms import random_starts, to_bounded
 from softjax.design import designfile
-from softjax.design.optimise import _res_and_jac, levenberg_marquardt
+from softjax.design.optimise import levenberg_marquardt, residual_jacobian
 from softjax.design.problem import PENALTY
 from softjax.design.segments import ElastomerModels
 
@@ -19,7 +19,7 @@ ROOT = Path(__file__).resolve().parents[1]
 def thumb():
     df = designfile.load(ROOT / "designs" / "thumb.toml")
     pb = df.problem(ElastomerModels(df.actuator.materials))
-    return df, pb, _res_and_jac(pb)
+    return df, pb, residual_jacobian(pb)
 
 
 def test_recovers_the_published_thumb_with_its_twist(thumb):

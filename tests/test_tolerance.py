@@ -18,7 +18,7 @@ from softjax import cli
 from softjax.core import units
 from softjax.core.errors import DesignFileError
 from softjax.design import designfile, recipe, tolerance
-from softjax.design.optimise import _res_and_jac
+from softjax.design.optimise import residual_jacobian
 from softjax.design.segments import ElastomerModels
 from softjax.design.targets import published
 
@@ -169,7 +169,7 @@ def test_robust_design_lowers_the_monte_carlo_expected_error(index, robust):
 
 def test_robust_objective_gradient_matches_central_differences(robust):
     rp, res, ev_r, ev_n, u0 = robust
-    fun = _res_and_jac(rp)  # the robust optimiser's compiled program (same problem)
+    fun = residual_jacobian(rp)  # the robust optimiser's compiled program (same problem)
     u = np.asarray(res.u[res.best])
     J, r = (np.asarray(a)[0] for a in fun(u[None]))
     g = 2.0 * J.T @ r

@@ -24,10 +24,11 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from softjax.bending.api import BendingParams, _check, make_params, mu_bar
+from softjax.bending.api import BendingParams, make_params, mu_bar
 from softjax.bending.api import solve as bend_solve
 from softjax.core import units
 from softjax.core.optim import least_squares, residual_and_jacobian
+from softjax.core.validation import check_range as _check
 
 
 class BendFit(NamedTuple):

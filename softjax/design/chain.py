@@ -107,7 +107,7 @@ def _rot_bend(psi, xp=jnp):
     return xp.array([[c, s, z], [-s, c, z], [z, z, o]])
 
 
-def _arc_offset(ell, psi, xp=None):
+def arc_offset(ell, psi, xp=None):
     """Local displacement along an arc of length ell and angle psi: (ell sin psi/psi,
     -ell (1 - cos psi)/psi, 0), written with sinc so psi = 0 is regular (and differentiable)."""
     xp = _xp(ell, psi) if xp is None else xp
@@ -159,7 +159,7 @@ def walk(kinds, ell, psi, theta):
     points, frames = [p], [R]
     for i, kind in enumerate(kinds):
         if kind == "bending":
-            p = p + R @ _arc_offset(ell[i], psi[i], xp)
+            p = p + R @ arc_offset(ell[i], psi[i], xp)
             R = R @ _rot_bend(psi[i], xp)
         else:
             p = p + ell[i] * R[:, 0]
@@ -186,7 +186,7 @@ def forward(actuator: Actuator, ell, psi, theta) -> Pose:
         Segment boundaries, joints (middles of the bending segments), frames and chord lengths.
     """
     points, frames = walk(actuator.kinds, ell, psi, theta)
-    joints = jnp.stack([points[i] + frames[i] @ _arc_offset(ell[i] / 2.0, psi[i] / 2.0)
+    joints = jnp.stack([points[i] + frames[i] @ arc_offset(ell[i] / 2.0, psi[i] / 2.0)
                         for i in actuator.joints])
     ends = [points[0]] if actuator.first_link == "base" else []
     ends = jnp.stack(ends + list(joints) + [points[-1]])
@@ -348,7 +348,7 @@ def measured_line(actuator: Actuator, ell_mm, links_mm, bends_deg, twists_deg, n
     kinds, e, s, t, arcs = measured_pieces(actuator, ell_mm, links_mm, bends_deg, twists_deg)
     pts, frames = walk(kinds, np.asarray(e, float), np.asarray(s, float), np.asarray(t, float))
     pts, frames = np.asarray(pts), np.asarray(frames)
-    joints = np.stack([pts[i] + frames[i] @ np.asarray(_arc_offset(e[i] / 2.0, s[i] / 2.0)) for i in arcs])
+    joints = np.stack([pts[i] + frames[i] @ np.asarray(arc_offset(e[i] / 2.0, s[i] / 2.0)) for i in arcs])
     fk, fe, fs, ft = [], [], [], []
     for kind, a, b, c in zip(kinds, e, s, t):
         m = n_arc if kind == "bending" else 1

@@ -228,11 +228,11 @@ def design_gait(c: Crawler, setup=None, gait=None, max_iter: int = 100, verbose=
     (alpha (4,) rad, pressure (4,) MPa, OptResult, GaitProblem)
         The design found (rear anchor, extender, front anchor, rotator) and the optimiser's result.
     """
-    from softjax.design.optimise import _res_and_jac, levenberg_marquardt
+    from softjax.design.optimise import levenberg_marquardt, residual_jacobian
 
     gp = gait_problem(c, setup, gait)
     u0 = to_unconstrained(gp.variables, gp.x0(), margin=0.02)
-    res = levenberg_marquardt(gp, u0[None], max_iter=max_iter, verbose=verbose, fun=_res_and_jac(gp))
+    res = levenberg_marquardt(gp, u0[None], max_iter=max_iter, verbose=verbose, fun=residual_jacobian(gp))
     x = to_bounded(gp.variables, jnp.asarray(res.u[res.best]))
     alpha, P = gp.design(x)
     return alpha, P, res, gp

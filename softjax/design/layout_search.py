@@ -40,7 +40,7 @@ from softjax.core.transforms import random_starts, to_bounded
 from softjax.design.chain import link_matrix, twist_matrix
 from softjax.design.layouts import BoundData, Grammar, Layout, candidates, kinds_of, lower_bound, structures
 from softjax.design.optimise import levenberg_marquardt
-from softjax.design.problem import PENALTY, Problem, _safe_responses
+from softjax.design.problem import PENALTY, Problem, safe_responses
 from softjax.design.segments import Actuator, SegmentSpec, elastomer_mu_kpa, lines
 
 CHUNK = 8
@@ -129,7 +129,7 @@ class Template:
         pb, act, models = self.problem, self.actuator, self.problem.models
         x = to_bounded(self.variables, u)
         alpha, l0, P = pb.split(x)
-        resp, _ = _safe_responses(pb, alpha, P, scale)
+        resp, _ = safe_responses(pb, alpha, P, scale)
         ok = jnp.all(resp.feasible | ~mask[None, :], axis=1)
         proj = np.array([not pb.free_length(i) for i in range(len(self.kinds))])
         fixed = jax.vmap(lambda r: lines(models, act, alpha, r, l0)[0])(resp)

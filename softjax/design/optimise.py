@@ -206,7 +206,7 @@ def compiled(problem, name, build: Callable):
     return memo((problem, name), build)
 
 
-def _res_and_jac(problem) -> ResidualJacobian:
+def residual_jacobian(problem) -> ResidualJacobian:
     """The compiled batched residuals and Jacobian of ``problem`` (:class:`ResidualJacobian`):
     ``fun(U)`` with ``U`` (S, n) unconstrained returns ``(J (S, m, n), r (S, m))``. Built once per
     problem (:func:`compiled`; the heavy program of a design problem once per structure) and reused."""
@@ -233,7 +233,7 @@ def levenberg_marquardt(problem, U0, max_iter: int = 100, verbose: Callable | No
     verbose : callable or None
         Progress printer: a line when the best objective changes, and each start's outcome.
     fun : ResidualJacobian, optional
-        The compiled ``_res_and_jac(problem)`` to reuse (else built here).
+        The compiled ``residual_jacobian(problem)`` to reuse (else built here).
     **tolerances
         ``ftol``, ``gtol``, ``xtol``, ``f_abs``, ``r_abs``, ``delta0``, ``patience`` of
         :func:`softjax.core.optim.least_squares` (its defaults otherwise; ``r_abs`` defaults to the
@@ -245,7 +245,7 @@ def levenberg_marquardt(problem, U0, max_iter: int = 100, verbose: Callable | No
     OptResult
         ``method = "lm"``, with ``status``, ``criterion``, ``message`` per start.
     """
-    fun = fun or _res_and_jac(problem)
+    fun = fun or residual_jacobian(problem)
     first = [True]
 
     def jacobian(U, args):
@@ -291,7 +291,7 @@ def lbfgsb(problem, U0, max_iter: int = 500, tol: float = 1e-9, verbose: Callabl
     verbose : callable or None
         Printer of one line per start.
     fun : ResidualJacobian, optional
-        The compiled ``_res_and_jac(problem)`` to reuse.
+        The compiled ``residual_jacobian(problem)`` to reuse.
 
     Returns
     -------
@@ -307,7 +307,7 @@ def lbfgsb(problem, U0, max_iter: int = 500, tol: float = 1e-9, verbose: Callabl
     from softjax.core.transforms import to_unconstrained, unit_scaling
 
     t0 = time.perf_counter()
-    fun = fun or _res_and_jac(problem)
+    fun = fun or residual_jacobian(problem)
     V = problem.variables
     offset, scale, lower, upper = unit_scaling(V)
     evals, seen = [0], []
@@ -413,7 +413,7 @@ def evaluate_designs(problem, X):
     """Evaluations of the bounded designs ``X`` (S, n) of a design problem (leading axis S, NumPy),
     by the problem's compiled :class:`DesignProgram` (the optimiser's own program: nothing is traced
     or compiled again after an optimisation of the same problem structure)."""
-    ev = _res_and_jac(problem).evaluate(X)
+    ev = residual_jacobian(problem).evaluate(X)
     return jax.tree_util.tree_map(np.asarray, ev)
 
 
@@ -424,5 +424,5 @@ def evaluate_given(problem, alpha, l0, pressures, whole: bool = False):
     alpha, l0, P = (np.asarray(a, float) for a in (alpha, l0, pressures))
     x = np.array([alpha[v.segment] if v.kind == "alpha" else l0[v.segment] if v.kind == "length"
                   else P[v.config] for v in problem.variables])
-    ev = _res_and_jac(problem).evaluate(x[None], l0[None], whole)
+    ev = residual_jacobian(problem).evaluate(x[None], l0[None], whole)
     return jax.tree_util.tree_map(lambda a: np.asarray(a)[0], ev)

@@ -40,7 +40,7 @@ from softjax.core.cache import memo
 from softjax.core.errors import DesignFileError
 from softjax.core.transforms import Var, random_starts, to_bounded, to_unconstrained
 from softjax.design.designfile import check_keys, read_toml
-from softjax.design.optimise import _res_and_jac, levenberg_marquardt
+from softjax.design.optimise import levenberg_marquardt, residual_jacobian
 
 KIND = "pipe_crawler"
 ROLES = ("anchor", "extender", "rotator")
@@ -382,7 +382,7 @@ def design_segment(crawler: Crawler, seg: CrawlerSegment, max_iter=None, starts=
     )
     # identical segments (the two anchors) share one compiled Jacobian (softjax.core.cache.memo)
     fun, state_j, touch_j, grad_j = memo(("pipe_crawler", key), lambda: (
-        _res_and_jac(sp),
+        residual_jacobian(sp),
         jax.jit(sp.state),
         jax.jit(sp.touch),
         jax.jit(jax.grad(sp.value_of_x)),

@@ -395,7 +395,7 @@ class Evaluation(NamedTuple):
     residuals: jnp.ndarray
 
 
-def _safe_responses(problem: Problem, alpha, P, scale=None, table=None):
+def safe_responses(problem: Problem, alpha, P, scale=None, table=None):
     """Responses (N, n_seg) at the pressures P (N,) with non-ok states replaced by the unloaded one,
     and the per-configuration ok (N,). ``scale`` (n_seg,): relative modulus factors
     (:func:`softjax.design.segments.responses`; None: the moduli as they are). ``table``: this
@@ -440,7 +440,7 @@ def _project_lengths(problem: Problem, alpha, l0, lam, ell_fixed, L_req):
 
 def evaluate(problem: Problem, x) -> Evaluation:
     alpha, l0, P = problem.split(x)
-    resp, ok_cfg = _safe_responses(problem, alpha, P)
+    resp, ok_cfg = safe_responses(problem, alpha, P)
     return _evaluate_from(problem, alpha, l0, P, resp, ok_cfg)
 
 
@@ -466,7 +466,7 @@ def point(problem: Problem, x, l0_given, use_given, table=None):
     design's responses solved beforehand (a row of :func:`softjax.design.segments.response_table`;
     first derivatives only), else they are solved here. Pure JAX."""
     alpha, l0, P = problem.split(x)
-    resp, ok_cfg = _safe_responses(problem, alpha, P, table=table)
+    resp, ok_cfg = safe_responses(problem, alpha, P, table=table)
     ev = _evaluate_from(problem, alpha, l0, P, resp, ok_cfg, l0_given, use_given)
     if problem.objective == "source":
         return _source_from(problem, alpha, l0, P, resp, ok_cfg), ev
@@ -536,7 +536,7 @@ def evaluate_design(problem: Problem, alpha, l0, pressures) -> Evaluation:
         Pure JAX.
     """
     alpha, l0, P = jnp.asarray(alpha, float), jnp.asarray(l0, float), jnp.asarray(pressures, float)
-    resp, ok_cfg = _safe_responses(problem, alpha, P)
+    resp, ok_cfg = safe_responses(problem, alpha, P)
     return _measure(problem, alpha, l0, P, resp, ok_cfg)
 
 
@@ -635,7 +635,7 @@ def source_residuals(problem: Problem, x):
     """Residuals of the source's objective (4.13 / A.36), see module docstring. Pure JAX."""
     alpha, l0, P = problem.split(x)
     # tube segments at the configuration pressures; bending segments are never solved here
-    resp, ok_cfg = _safe_responses(problem, alpha, P)  # bending responses computed but unused
+    resp, ok_cfg = safe_responses(problem, alpha, P)  # bending responses computed but unused
     return _source_from(problem, alpha, l0, P, resp, ok_cfg)
 
 

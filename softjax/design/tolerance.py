@@ -47,7 +47,7 @@ import numpy as np
 
 from softjax.core import units
 from softjax.design.chain import link_matrix, measures
-from softjax.design.problem import PENALTY, LeastSquaresObjective, _safe_responses, link_residuals
+from softjax.design.problem import PENALTY, LeastSquaresObjective, link_residuals, safe_responses
 from softjax.design.segments import lines, response_table
 
 #: quantities of a :class:`Tolerances`, their design-file key stem and unit
@@ -275,7 +275,7 @@ def measures_of(delta, problem, alpha, l0, pressures, table=None) -> Perturbed:
     act = problem.actuator
     a, l_act, w, scale = perturbed(delta, act, alpha, l0)
     P = jnp.asarray(pressures, float)
-    resp, ok = _safe_responses(problem, a, P, scale, table)
+    resp, ok = safe_responses(problem, a, P, scale, table)
     ell, psi, theta = jax.vmap(lambda r: lines(problem.models, act, a, r, l_act))(resp)
     m = jax.vmap(lambda e, p, th: measures(act, e, p, th))(ell, psi, theta)
     links = m.links + (jnp.asarray(boundary_matrix(act)) @ w)[None, :]
@@ -708,7 +708,7 @@ def sample_chains(an: Analysis, n_points: int = 400, n_lines: int = 30) -> list[
     list of dict
         Per configuration: ``points`` (s, n_joints + 1, 3) joints and tip, ``lines`` list of (m, 3).
     """
-    from softjax.design.chain import _arc_offset, measured_line, measured_pieces, walk
+    from softjax.design.chain import arc_offset, measured_line, measured_pieces, walk
 
     act = an.problem.actuator
     nl = len(act.joints) + (1 if act.first_link == "base" else 0)
@@ -726,7 +726,7 @@ def sample_chains(an: Analysis, n_points: int = 400, n_lines: int = 30) -> list[
 
         def ends(e, s, t, kinds=kinds, arcs=arcs):
             pts, fr = walk(kinds, e, s, t)
-            js = [pts[i] + fr[i] @ _arc_offset(e[i] / 2.0, s[i] / 2.0) for i in arcs]
+            js = [pts[i] + fr[i] @ arc_offset(e[i] / 2.0, s[i] / 2.0) for i in arcs]
             return jnp.stack(js + [pts[-1]])
 
         pts = np.asarray(jax.jit(jax.vmap(ends))(jnp.asarray(E), jnp.asarray(S_), jnp.asarray(T)))
