@@ -1,9 +1,11 @@
 """The glove's twisting thumb (softjax.glove.thumb, docs/physics.md section 6.5): implicit gradients, the
-plain limit, the optimised twist against the plain thumb, and the [thumb] keys' validation."""
+plain limit, the optimised twist against the plain thumb, the [thumb] keys' validation, and the figures
+(thumb.png, overview.png) drawn from the design's chains."""
 
 from __future__ import annotations
 
 from pathlib import Path
+from types import SimpleNamespace
 
 import jax
 import jax.numpy as jnp
@@ -68,9 +70,15 @@ def test_zero_wale_is_the_plain_bending_thumb(setup):
     assert np.linalg.norm(e.joints_mm[0]) == pytest.approx(L[0] / 2 * np.sinc(p1 / (2 * np.pi)), rel=1e-12)
 
 
-def test_optimised_thumb_twists_closer_than_the_plain_thumb(setup):
+@pytest.fixture(scope="module")
+def twist(setup):
+    """The twisting thumb designed at ``setup``'s operating point (one least squares for the module)."""
     targets, d, op, _ = setup
-    r = th.design_twist_thumb(targets, d.base, op, d.opts)
+    return th.design_twist_thumb(targets, d.base, op, d.opts)
+
+
+def test_optimised_thumb_twists_closer_than_the_plain_thumb(twist):
+    r = twist
     tw, pl = r.twisting.errors, r.plain.errors
     assert pl.twist_deg == pytest.approx(60.28)
     assert tw.twist_deg < 0.7 * pl.twist_deg
@@ -152,3 +160,119 @@ def test_the_glove_chain_without_twist_is_the_design_chain():
     idx = np.cumsum([1 if k == "bending" else 2 for k in kinds])
     np.testing.assert_allclose(np.asarray(pose.points)[idx], np.asarray(pts)[ends], atol=1e-10)
     np.testing.assert_allclose(np.asarray(pose.frames)[idx], np.asarray(frames)[ends], atol=1e-12)
+
+
+def _line(ax, gid):
+    (ln,) = [ln for ln in ax.get_lines() if ln.get_gid() == gid]
+    return np.column_stack([ln.get_xdata(), ln.get_ydata()]).astype(float)
+
+
+def _target_reference(tt):
+    """The target chain computed independently: the elastomer designs' measured line (softjax.design.chain,
+    another walker) of the thumb targets with the plain thumb's bending lengths."""
+    from softjax.design.chain import measured_line
+    from softjax.design.segments import Actuator, SegmentSpec
+
+    t, n = tt.targets, len(tt.targets.bends_deg)
+    segs = [s for j in t.joint_names for s in (SegmentSpec("bending", j), SegmentSpec("extending", "s"))]
+    act = Actuator(tuple(segs), first_link=t.first_link)
+    ell = np.zeros(2 * n)
+    ell[0::2] = tt.plain.lengths_mm
+    return measured_line(act, ell, t.links_mm, t.bends_deg, t.twists_deg)
+
+
+def _rot_x(deg):
+    c, s = np.cos(np.radians(deg)), np.sin(np.radians(deg))
+    return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
+
+
+def test_thumb_figure_draws_the_twisting_thumb_against_its_target(twist, tmp_path):
+    import matplotlib.image as mpimg
+
+    from softjax.cli import glove as cli_glove
+    from softjax.cli._common import save_figures
+    from softjax.glove.designer import ThumbDesign
+    from softjax.plots import use_agg
+
+    use_agg()
+    tt = twist
+    plain = ThumbDesign(50.0, tt.op.omega_deg_per_mm * 50.0, tt.op)
+    [(name, fig)] = cli_glove.thumb_figure(SimpleNamespace(thumb=plain, twist_thumb=tt))
+    side, end = fig.axes[:2]
+    assert name == "thumb.png" and "x-z" in side.get_title() and "y-z" in end.get_title()
+    assert side.get_xlabel().startswith("x") and end.get_xlabel().startswith("y")
+    assert side.get_ylabel().startswith("z") and end.get_ylabel().startswith("z")
+    assert side.get_aspect() == 1.0 and end.get_aspect() == 1.0
+    line, joints = _target_reference(tt)
+    tip = line[-1]
+    # the target is the plain thumb (links and bends exact) turned about the base axis by the twist the
+    # targets put before the first joint (every joint's twist -60.28 deg: none between the joints)
+    np.testing.assert_allclose(tip, _rot_x(tt.targets.twists_deg[0]) @ tt.plain.tip_mm, atol=1e-9)
+    assert abs(tip[1]) > 0.5 * np.linalg.norm(tip[1:])  # well out of the base bending plane
+    for ax, h in ((side, 0), (end, 1)):  # side view (x, z), end view (y, z)
+        np.testing.assert_allclose(_line(ax, "target tip")[0], tip[[h, 2]], atol=1e-9)
+        np.testing.assert_allclose(_line(ax, "target joints"), joints[:, [h, 2]], atol=1e-9)
+        np.testing.assert_allclose(_line(ax, "target")[-1], tip[[h, 2]], atol=1e-9)
+        for who, e in (("twisting", tt.twisting), ("plain", tt.plain)):
+            np.testing.assert_allclose(_line(ax, f"{who} tip")[0], e.tip_mm[[h, 2]], atol=1e-9)
+            np.testing.assert_allclose(_line(ax, who)[-1], e.tip_mm[[h, 2]], atol=1e-9)
+            np.testing.assert_allclose(_line(ax, f"{who} joints"), e.joints_mm[:, [h, 2]], atol=1e-9)
+    assert np.max(np.abs(_line(end, "plain")[:, 0])) < 1e-9  # the plain thumb stays in x-z
+    # the twisting thumb leaves x-z towards the target and ends closer to the target tip
+    assert np.sign(tt.twisting.tip_mm[1]) == np.sign(tip[1])
+    assert np.linalg.norm(tt.twisting.tip_mm - tip) < 0.5 * np.linalg.norm(tt.plain.tip_mm - tip)
+    title = fig._suptitle.get_text()
+    a, b = tt.twisting.errors, tt.plain.errors
+    assert f"twist {a.twist_deg:.1f}° | {b.twist_deg:.1f}°" in title
+    assert f"bend {a.bend_deg:.1f}° | {b.bend_deg:.1f}°" in title and "mm" in title
+    legend = [t.get_text() for t in fig.legends[0].get_texts()]
+    assert f"twisting thumb's tip ({np.linalg.norm(tt.twisting.tip_mm - tip):.1f} mm from the target tip)" \
+        in legend
+    [path] = save_figures([(name, fig)], tmp_path, cli_glove.DPI)  # as the CLI writes it
+    w, h = fig.get_size_inches() * cli_glove.DPI
+    assert path.name == "thumb.png" and mpimg.imread(path).shape[:2] == (round(h), round(w))
+
+
+def test_thumb_figure_without_twist_is_the_plain_arc(twist):
+    import matplotlib.pyplot as plt
+
+    from softjax.cli import glove as cli_glove
+    from softjax.glove.designer import ThumbDesign
+    from softjax.plots import use_agg
+
+    use_agg()
+    op = twist.op
+    plain = ThumbDesign(50.0, op.omega_deg_per_mm * 50.0, op)
+    assert cli_glove.thumb_figure(SimpleNamespace(thumb=None, twist_thumb=None)) == []
+    [(_, fig)] = cli_glove.thumb_figure(SimpleNamespace(thumb=plain, twist_thumb=None))
+    assert len(fig.axes) == 1
+    (arc,) = [ln for ln in fig.axes[0].get_lines() if ln.get_label() == "bending segment (arc)"]
+    psi = np.radians(plain.bend_deg)  # a circular arc of length L turning psi ends at the chord
+    np.testing.assert_allclose([arc.get_xdata()[-1], arc.get_ydata()[-1]],
+                               [50.0 * np.sin(psi) / psi, -50.0 * (1 - np.cos(psi)) / psi], atol=1e-6)
+    plt.close(fig)
+
+
+def test_overview_side_view_has_the_thumbs_target_band(twist):
+    import matplotlib.pyplot as plt
+
+    from softjax.glove import plot as gp
+    from softjax.glove.designer import ThumbDesign
+    from softjax.plots import use_agg
+
+    use_agg()
+    tt = twist
+    base = dict(fingers=(), shared_width_mm=tt.op.width_mm, spec=SimpleNamespace(name="thumb only"))
+    fig = gp.plot_overview(SimpleNamespace(thumb=None, twist_thumb=tt, **base))
+    side = fig.axes[1]
+    band, thumb = _line(side, "thumb target"), _line(side, "thumb actuator")
+    line, _ = _target_reference(tt)
+    np.testing.assert_allclose(band[-1], line[-1, [0, 2]], atol=1e-9)  # the same side projection (x, z)
+    np.testing.assert_allclose(thumb[-1], tt.twisting.tip_mm[[0, 2]], atol=1e-9)
+    (ln,) = [ln for ln in side.get_lines() if ln.get_gid() == "thumb target"]
+    assert ln.get_alpha() < 0.5 and ln.get_linewidth() > 2 * 2.5  # a pale band under the 2.5 pt line
+    plt.close(fig)
+    plain = ThumbDesign(50.0, tt.op.omega_deg_per_mm * 50.0, tt.op)
+    fig = gp.plot_overview(SimpleNamespace(thumb=plain, twist_thumb=None, **base))
+    assert not [ln for ln in fig.axes[1].get_lines() if ln.get_gid() == "thumb target"]  # no plain target
+    plt.close(fig)

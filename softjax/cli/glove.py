@@ -2,18 +2,21 @@
 
 Writes DIR/glove.json (per finger: width, operating pressure, bend per unit length, every segment with
 type and length, dropped segments, maximum bending length per joint; the sampled curve omega(W, P_op(W));
-with thumb twist targets the twisting thumb's wale angles, lengths and its errors beside the plain thumb's;
-schema ``softjax.glove-result/1``, see :mod:`softjax.glove.file` and docs/files.md), DIR/<finger>.png per
-finger (and thumb.png), DIR/width_curve.png (omega(W, P_op(W)) with the requirements, the chosen width,
-the maximum and the kink) and DIR/overview.png. ``--requirements NAME`` (alias ``--targets``, as for the
-elastomer design files) selects a ``[requirement_sets.NAME]`` table of the glove file. Progress on every
-wait (compiling, sampling the width curve with the time left, refining its maximum, each finger,
-drawing, writing) with elapsed times; ``--quiet`` silences it. The last line printed (also with
-``--quiet``), ``RESULT: ...``, gives the width(s) (mm), the operating pressure(s) (kPa), each finger's
-bend per unit length against its requirement (deg/mm), the thumb's bend (deg) or the twisting thumb's max
-twist and bend errors (deg, the plain thumb's beside them) and whether every requirement is met
-(:func:`unmet`). Exit 0 when every requirement is met, 1 when one is missed (the files are still written),
-2 for a glove file that cannot be designed at all (a requirement no width reaches).
+with thumb twist targets the twisting thumb's wale angles, lengths and its errors beside the plain
+thumb's; schema ``softjax.glove-result/1``, see :mod:`softjax.glove.file` and docs/files.md),
+DIR/<finger>.png per finger, DIR/thumb.png (the plain bending thumb's arc; with thumb twist targets the
+twisting thumb's 3-D chain against its target chain and the plain thumb, side view and view along the base
+axis: :func:`thumb_figure`), DIR/width_curve.png (omega(W, P_op(W)) with the requirements, the chosen
+width, the maximum and the kink) and DIR/overview.png (flat pattern, and side views over the targets).
+``--requirements NAME`` (alias ``--targets``, as for the elastomer design files) selects a
+``[requirement_sets.NAME]`` table of the glove file. Progress on every wait (compiling, sampling the width
+curve with the time left, refining its maximum, each finger, drawing, writing) with elapsed times;
+``--quiet`` silences it. The last line printed (also with ``--quiet``), ``RESULT: ...``, gives the
+width(s) (mm), the operating pressure(s) (kPa), each finger's bend per unit length against its requirement
+(deg/mm), the thumb's bend (deg) or the twisting thumb's max twist and bend errors (deg, the plain thumb's
+beside them) and whether every requirement is met (:func:`unmet`). Exit 0 when every requirement is met, 1
+when one is missed (the files are still written), 2 for a glove file that cannot be designed at all (a
+requirement no width reaches).
 
 ``--out`` and the glove file are checked before any work; DIR is written as one complete set
 (:class:`softjax.io.outputs.OutputSet`): an interrupted or failed run leaves the previous set, or
@@ -100,8 +103,7 @@ def run(args) -> int:
         use_agg()
         with Heartbeat(say, "drawing the figures", "figures drawn in {s:.1f} s", short="drawing"):
             figs = [(f"{f.name}.png", glove_plot.plot_finger(f)) for f in design.fingers]
-            if design.thumb is not None:
-                figs.append(("thumb.png", glove_plot.plot_thumb(design.thumb)))
+            figs += thumb_figure(design)
             figs.append(("width_curve.png", glove_plot.plot_width_curve(design)))
             figs.append(("overview.png", glove_plot.plot_overview(design)))
     with Heartbeat(say, f"writing {1 + len(figs)} file(s) to {out}", None, short="writing"), \
@@ -111,6 +113,20 @@ def run(args) -> int:
     note(f"wrote {', '.join(names)} to {out} ({time.perf_counter() - t0:.1f} s)")
     note(_result(design))
     return exit_code(design)
+
+
+def thumb_figure(design) -> list:
+    """``[("thumb.png", figure)]`` of a designed glove: with a twisting thumb its configurations figure
+    (:func:`softjax.glove.plot.plot_twist_thumb`: the twisting thumb's 3-D chain against its target chain
+    and the plain bending thumb, side view and view along the base axis), else the plain bending thumb's
+    arc (:func:`softjax.glove.plot.plot_thumb`); ``[]`` without a thumb."""
+    from softjax.glove import plot as glove_plot
+
+    if getattr(design, "twist_thumb", None) is not None:
+        return [("thumb.png", glove_plot.plot_twist_thumb(design.twist_thumb))]
+    if design.thumb is not None:
+        return [("thumb.png", glove_plot.plot_thumb(design.thumb))]
+    return []
 
 
 def exit_code(design) -> int:

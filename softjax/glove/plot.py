@@ -4,9 +4,14 @@
   bending segments as arcs, labelled with their lengths) over the target skeleton (Table B.1 links with
   point joints), tips marked;
 * :func:`plot_thumb`: the thumb's plain bending actuator at its operating pressure;
+* :func:`plot_twist_thumb`: the twisting thumb's 3-D chain at the operating pressure against its target
+  chain and the plain bending thumb (wale 0, the finger rule's lengths), in two orthogonal projections:
+  the side view (the base bending plane x-z) and the view along the base axis (y-z, where the twist shows
+  as the bending plane turned out of x-z); the chains come from :func:`twist_thumb_chains`;
 * :func:`plot_overview`: the flat cutting pattern of every actuator (width x segment lengths; the twisting
   thumb's segments hatched at their top knit's wale angle and labelled "wale +10°") and the side views of
-  all of them at pressure (the twisting thumb's 3-D chain projected on its base bending plane);
+  all of them at pressure over their targets as pale bands (the twisting thumb's 3-D chain and its target
+  chain projected on the base bending plane; the plain thumb has no target and no band);
 * :func:`plot_width_curve`: the sampled omega(W, P_op(W)) (deg/mm over mm) with the requirements, the chosen
   width, the true maximum and the kink, and the pressures P_op, P_crit (kPa); widths whose state is not ok
   are shaded, never drawn as data.
@@ -15,6 +20,8 @@ Call :func:`softjax.plots.use_agg` (or ``matplotlib.use("Agg")``) in scripts and
 """
 
 from __future__ import annotations
+
+from typing import NamedTuple
 
 import numpy as np
 
@@ -138,22 +145,182 @@ def _twist_segments(tt):
     return tuple(segs), wales
 
 
-def _twist_curve(tt, n_sub=12):
-    """Points (k, 3) mm along the twisting thumb at pressure (the 3-D chain, pieces subdivided)."""
-    from softjax.glove.chain import compose
+class ThumbChains(NamedTuple):
+    """The chains of :func:`plot_twist_thumb`, each ``(points (m, 3), joints (n, 3))`` mm in the base frame
+    of :mod:`softjax.glove.chain` (x the base axis, z the top side, bending towards -z): ``twisting``
+    and ``plain`` (the thumbs at the operating pressure, their bending pieces subdivided), ``target``
+    (the target chain, :func:`twist_thumb_chains`). ``points[-1]`` is the tip; the joints are the middles
+    of the bending pieces."""
 
-    e, n = tt.twisting, len(tt.targets.joint_names)
-    ell, psi, tau = [], [], []
-    if len(e.gaps_mm) > n:
-        ell, psi, tau = [float(e.gaps_mm[0])], [0.0], [0.0]
-    r = units.deg_to_rad(1.0)
+    target: tuple
+    twisting: tuple
+    plain: tuple
+
+
+def _walk(pieces, n_sub):
+    """Walk ``pieces`` [(ell mm, psi rad, tau rad, bending?), ...] from the base frame as
+    :func:`softjax.glove.chain.compose` does (each piece the rigid motion :func:`softjax.glove.chain.piece`
+    in the frame at its start), every bending piece split into ``n_sub`` (even) equal sub-pieces for the
+    drawing: the same helix, exp(xi) = exp(xi / n_sub)^n_sub, so one :func:`piece` per piece. Returns
+    (points (m, 3), the bending pieces' middles (n, 3)), mm."""
+    from softjax.glove.chain import BASE_FRAME, piece
+
+    p, R = np.zeros(3), np.array(BASE_FRAME)
+    pts, mids = [p], []
+    for e, ps, t, bending in pieces:
+        m = n_sub if bending else 1
+        Rs, ds = (np.asarray(a, float) for a in piece(float(e) / m, float(ps) / m, float(t) / m))
+        for k in range(m):
+            p, R = p + R @ ds, R @ Rs
+            pts.append(p)
+            if bending and k + 1 == m // 2:
+                mids.append(p)
+    return np.array(pts), np.array(mids).reshape(-1, 3)
+
+
+def _eval_pieces(e, n):
+    """The pieces [S_0,] B_1, S_1, ..., B_n, S_n of a :class:`softjax.glove.thumb.ThumbEval` (its lengths,
+    gaps, bend and twist per length): the chain of :func:`softjax.glove.thumb.shape`."""
+    r = float(units.deg_to_rad(1.0))
+    pieces = [(float(e.gaps_mm[0]), 0.0, 0.0, False)] if len(e.gaps_mm) > n else []
     for j in range(n):
         L = float(e.lengths_mm[j])
-        ell += [L / n_sub] * n_sub
-        psi += [float(e.omega_deg_per_mm[j]) * r * L / n_sub] * n_sub
-        tau += [float(e.twist_per_length_deg_per_mm[j]) * r * L / n_sub] * n_sub
-        ell, psi, tau = ell + [float(e.gaps_mm[j - n])], psi + [0.0], tau + [0.0]
-    return np.asarray(compose(np.array(ell), np.array(psi), np.array(tau)).points)
+        pieces.append((L, float(e.omega_deg_per_mm[j]) * r * L,
+                       float(e.twist_per_length_deg_per_mm[j]) * r * L, True))
+        pieces.append((float(e.gaps_mm[j - n]), 0.0, 0.0, False))
+    return pieces
+
+
+def _target_pieces(targets, lengths_mm):
+    """The target chain's pieces: the measures of ``targets`` (links, bends, twists before the joints;
+    docs/physics.md section 5.2) built the way they are defined, as the elastomer designs draw them
+    (softjax.design.chain.measured_pieces): each joint an arc of the given bending length and the
+    target bend, the straight piece between two joints the link less half of each arc, turning the frame
+    by the twist increment between the joints; the twist before the first joint turns the frame at the
+    base (first link from the first joint) or at the end of the leading straight (from the base)."""
+    r = float(units.deg_to_rad(1.0))
+    ell = [float(v) for v in lengths_mm]
+    L = [float(v) for v in targets.links_mm]
+    B = [float(v) * r for v in targets.bends_deg]
+    T = [float(v) * r for v in targets.twists_deg]
+    n = len(B)
+    if len(L) == n + 1:
+        pieces, between = [(L[0] - 0.5 * ell[0], 0.0, T[0], False)], L[1:-1]
+    else:
+        pieces, between = [(0.0, 0.0, T[0], False)], L[:-1]
+    for k in range(n):
+        pieces.append((ell[k], B[k], 0.0, True))
+        if k + 1 < n:
+            pieces.append((between[k] - 0.5 * ell[k] - 0.5 * ell[k + 1], 0.0, T[k + 1] - T[k], False))
+    pieces.append((L[-1] - 0.5 * ell[-1], 0.0, 0.0, False))
+    return pieces
+
+
+def twist_thumb_chains(tt, n_sub=12) -> ThumbChains:
+    """The chains drawn for a :class:`softjax.glove.thumb.TwistThumbDesign` (mm, :class:`ThumbChains`).
+
+    The twisting and the plain thumb: their 3-D chains at the operating pressure (helical bending
+    pieces, straight gaps), as :func:`softjax.glove.thumb.shape` composes them (tips and joints equal
+    ``tt.twisting.tip_mm`` / ``joints_mm``). The target: :func:`_target_pieces` of ``tt.targets``
+    (one configuration, the closed one) with the plain thumb's bending lengths (the finger rule's
+    psi*_j / omega): a chain whose links, bends and twists are exactly the targets, so the plain thumb
+    (links and bends exact, no twist) differs from it only by the missing twist, and a thumb that
+    misses the measures walks visibly elsewhere."""
+    n = len(tt.targets.bends_deg)
+    return ThumbChains(_target_chain(tt, n_sub), _walk(_eval_pieces(tt.twisting, n), n_sub),
+                       _walk(_eval_pieces(tt.plain, n), n_sub))
+
+
+def _target_chain(tt, n_sub=12):
+    """The target chain of :func:`twist_thumb_chains`: (points (m, 3), joints (n, 3)) mm."""
+    return _walk(_target_pieces(tt.targets, tt.plain.lengths_mm), n_sub)
+
+
+def _twist_curve(tt, n_sub=12):
+    """Points (k, 3) mm along the twisting thumb at pressure (the 3-D chain, pieces subdivided)."""
+    return _walk(_eval_pieces(tt.twisting, len(tt.targets.joint_names)), n_sub)[0]
+
+
+C_TWIST, C_PLAIN = style.PALETTE["vermillion"], style.PALETTE["blue"]
+
+
+def _plot_twist_thumb(tt):
+    """Figure of a :class:`softjax.glove.thumb.TwistThumbDesign` (module docstring)."""
+    import matplotlib.pyplot as plt
+
+    ch = twist_thumb_chains(tt)
+    tg, tw, pl, op = tt.targets, tt.twisting, tt.plain, tt.op
+    (tgt, tgt_j), (twp, tw_j), (plp, pl_j) = ch
+    allp = np.concatenate([tgt, twp, plp, np.zeros((1, 3))])
+    pad = 9.0
+    lo, hi = allp.min(0) - pad, allp.max(0) + pad
+    views = ((0, "side view: the base bending plane x-z", style.label("x, along the base axis", "mm")),
+             (1, "view along the base axis x (y-z, seen from +x): the twist turns the\nbending plane out "
+                 "of x-z" + (f" (arc: the target's twist before {tg.joint_names[0].upper()})"
+                             if abs(tg.twists_deg[0]) >= 0.5 else ""),
+              style.label("y, out of the base bending plane", "mm")))
+    fig, axes = plt.subplots(1, 2, figsize=(10.0, 8.0),
+                             gridspec_kw={"width_ratios": [hi[0] - lo[0], hi[1] - lo[1]]})
+    d_tw, d_pl = (float(np.linalg.norm(p[-1] - tgt[-1])) for p in (twp, plp))
+    for ax, (h, title, xlabel) in zip(axes, views):
+        ax.plot(tgt[:, h], tgt[:, 2], color=C_SKEL, lw=7, alpha=0.45, solid_capstyle="round", zorder=1,
+                gid="target", label="target chain (links, bends, twists of the targets)")
+        ax.plot(tgt_j[:, h], tgt_j[:, 2], "o", color="#555555", ms=6, zorder=2, gid="target joints",
+                label="target joints (" + ", ".join(n.upper() for n in tg.joint_names) + ")")
+        ax.plot(plp[:, h], plp[:, 2], color=C_PLAIN, lw=1.8, ls="--", zorder=3, gid="plain",
+                label="plain bending thumb (wale 0)")
+        ax.plot(twp[:, h], twp[:, 2], color=C_TWIST, lw=2.6, zorder=4, gid="twisting",
+                label="twisting thumb (top-knit wale per segment)")
+        ax.plot(tw_j[:, h], tw_j[:, 2], "o", color=C_TWIST, ms=4, zorder=5, gid="twisting joints",
+                label="thumbs' joints (middles of the bending segments)")
+        ax.plot(pl_j[:, h], pl_j[:, 2], "o", color=C_PLAIN, ms=3.5, zorder=5, gid="plain joints")
+        ax.plot(tgt[-1, h], tgt[-1, 2], "s", mfc="none", mec="k", ms=11, mew=1.4, zorder=6,
+                gid="target tip", label="target tip")
+        ax.plot(twp[-1, h], twp[-1, 2], "x", color=C_TWIST, ms=10, mew=2.2, zorder=7, gid="twisting tip",
+                label=f"twisting thumb's tip ({d_tw:.1f} mm from the target tip)")
+        ax.plot(plp[-1, h], plp[-1, 2], "+", color=C_PLAIN, ms=11, mew=2.0, zorder=7, gid="plain tip",
+                label=f"plain thumb's tip ({d_pl:.1f} mm from the target tip)")
+        ax.plot(0, 0, "k>" if h == 0 else "ko", ms=7, zorder=6, gid="base",
+                label="base (actuator fixed here, heading +x)")
+        ax.set_aspect("equal", adjustable="box")
+        ax.set_xlim(lo[h], hi[h])
+        ax.set_ylim(lo[2], hi[2])
+        ax.set_xlabel(xlabel)
+        ax.set_ylabel(style.label("z, towards the top knit at the base" if h == 0 else "z", "mm"))
+        ax.grid(True, lw=0.3, alpha=0.5)
+        ax.set_title(title, fontsize=9.5)
+    # the end view: the base bending plane and the target's, turned by the twist before the first joint
+    # (right-handed about +x: counter-clockwise seen from +x)
+    t0 = float(units.deg_to_rad(tg.twists_deg[0]))
+    if abs(tg.twists_deg[0]) >= 0.5:
+        R = 0.3 * float(np.linalg.norm(tgt[-1, 1:]))
+        a0 = -0.5 * np.pi  # the base bending direction -n = -z
+        arc = np.linspace(a0, a0 + t0, 40)
+        axes[1].plot(R * np.cos(arc), R * np.sin(arc), color="0.25", lw=0.9, zorder=2, gid="twist arc")
+        am = a0 + 0.8 * t0  # near the target's plane, clear of the thumbs
+        axes[1].text(1.3 * R * np.cos(am), 1.3 * R * np.sin(am), f"{tg.twists_deg[0]:+.1f}°", fontsize=7.5,
+                     ha="center", va="center", color="0.2", zorder=6)
+    lines = ["twisting: " + ", ".join(f"{n.upper()} {L:.1f} mm, wale {w:+.0f}°" for n, L, w in
+                                      zip(tg.joint_names, tw.lengths_mm, tw.wale_deg)),
+             "plain: wale 0, the finger rule's lengths " + ", ".join(f"{L:.1f}" for L in pl.lengths_mm)
+             + " mm (L = ψ*/ω)",
+             "target: bends " + ", ".join(f"{b:.1f}" for b in tg.bends_deg) + "°, twists before the joints "
+             + ", ".join(f"{t:+.1f}" for t in tg.twists_deg) + "°, links "
+             + ", ".join(f"{v:.1f}" for v in tg.links_mm) + " mm",
+             "(the target chain's arcs have the plain thumb's bending lengths)"]
+    fig.text(0.5, 0.012, "\n".join(lines), ha="center", va="bottom", fontsize=7.5,
+             bbox=dict(boxstyle="round,pad=0.4", facecolor="white", edgecolor="0.6"))
+    handles, labels = axes[0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="upper center", bbox_to_anchor=(0.5, 0.2), ncol=2, fontsize=7.5,
+               frameon=False)
+    a, b = tw.errors, pl.errors
+    fig.suptitle(f"thumb at the operating pressure P = {op.pressure_kpa:.0f} kPa (width W = "
+                 f"{op.width_mm:.3f} mm) against its target (the closed configuration)\n"
+                 f"max errors, twisting | plain thumb: twist {a.twist_deg:.1f}° | {b.twist_deg:.1f}°, "
+                 f"bend {a.bend_deg:.1f}° | {b.bend_deg:.1f}°, link {a.link_mm:.2f} | {b.link_mm:.2f} mm",
+                 fontsize=10.5)
+    fig.subplots_adjust(left=0.08, right=0.985, bottom=0.275, top=0.86, wspace=0.16)
+    return fig
 
 
 def _hatch(ax, x, y0, length, width, wale_deg, patch):
@@ -225,16 +392,20 @@ def _plot_overview(design):
             name = "thumb (twisting; side projection)"
         else:
             pts, _ = actuator_curve(segs)
-        ax2.plot(pts[:, 0], pts[:, 1], lw=2.5, color=c, label=name)
+        ax2.plot(pts[:, 0], pts[:, 1], lw=2.5, color=c, label=name, gid=f"{name.split()[0]} actuator")
         ax2.plot(*pts[-1], "o", color=c, ms=4)
+        if wales is not None:  # its target chain (plot_twist_thumb's), the same side projection
+            tgt = _target_chain(tt)[0]
+            ax2.plot(tgt[:, 0], tgt[:, 2], color=c, lw=6, alpha=0.18, gid="thumb target")
     for f, c in zip(design.fingers, colors):
         sk = skeleton_points(f.spec.link_lengths_mm, f.spec.joint_angles_deg)
-        ax2.plot(sk[:, 0], sk[:, 1], color=c, lw=6, alpha=0.18)
-    ax2.plot([], [], color="0.5", lw=6, alpha=0.3, label="target skeletons (pale bands)")
+        ax2.plot(sk[:, 0], sk[:, 1], color=c, lw=6, alpha=0.18, gid=f"{f.name} target")
+    ax2.plot([], [], color="0.5", lw=6, alpha=0.3,
+             label="targets (pale bands)" if tt is None else "targets (pale bands; thumb: its target chain)")
     ax2.plot([], [], "o", color="0.3", ms=4, label="actuator tips")
     op0 = items[0][2]
     shared = "shared" if design.shared_width_mm is not None else "per finger"
-    title = ("at the operating pressure (lines: actuators, pale bands: target skeletons)\n"
+    title = ("at the operating pressure (lines: actuators, pale bands: their targets)\n"
              f"width {shared}, pressure P = {op0.pressure_kpa:.0f} kPa")
     if tt is not None:
         a, b = tt.twisting.errors, tt.plain.errors
@@ -336,6 +507,14 @@ def plot_thumb(thumb):
     """Figure of the :class:`softjax.glove.ThumbDesign` (a single arc)."""
     with style.context():
         return _plot_thumb(thumb)
+
+
+def plot_twist_thumb(tt):
+    """Figure of a :class:`softjax.glove.thumb.TwistThumbDesign`: the twisting thumb's 3-D chain at the
+    operating pressure against its target chain, with the plain bending thumb (dashed), in the side view
+    (x-z) and the view along the base axis (y-z); the max errors of both thumbs in the title."""
+    with style.context():
+        return _plot_twist_thumb(tt)
 
 
 def plot_overview(design):
