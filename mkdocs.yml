@@ -119,4 +119,5 @@ nav:
       - softjax.maps: api/maps.md
       - softjax.design: api/design.md
       - softjax.glove: api/glove.md
+      - softjax.crawler: api/crawler.md
       - softjax.motion: api/motion.md

@@ -13,8 +13,8 @@ import pytest
 
 from softjax import bending, textile, tube
 from softjax.core.errors import DesignFileError
+from softjax.crawler import segments as crawler_file
 from softjax.design import designfile
-from softjax.design import pipe_crawler as crawler_file
 from softjax.glove import file as glove_file
 
 ROOT = Path(__file__).resolve().parents[1]

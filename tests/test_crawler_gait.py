@@ -16,16 +16,16 @@ import pytest
 
 from softjax import tube
 from softjax.core.errors import DesignFileError
-from softjax.design import crawler_gait as W
-from softjax.design import crawler_plan as cp
-from softjax.design import pipe_crawler as pc
-from softjax.design.crawler_grip import mechanics, segment_params
+from softjax.crawler import gait as W
+from softjax.crawler import plan as cp
+from softjax.crawler import segments as pc
+from softjax.crawler.grip import segment_params
 
 ROOT = Path(__file__).resolve().parents[1]
 FILE = ROOT / "designs" / "pipe_crawler_published.toml"
 C = pc.load(FILE)
 SETUP, ALPHA, P, GAIT = cp.setup_of(C)
-MECH = cp._jit("mechanics", mechanics)  # the compiled program the CLI uses too
+MECH = cp.mechanics_program()  # the compiled program the CLI uses too
 CYCLE = jax.jit(W.cycle, static_argnames="final")
 L = np.asarray(SETUP.lengths)
 

@@ -15,9 +15,10 @@ import pytest
 from softjax import tube
 from softjax.cli.design import main
 from softjax.core.errors import DesignFileError
+from softjax.crawler import figure as pcf
+from softjax.crawler import report as pcr
+from softjax.crawler import segments as pc
 from softjax.design import designfile
-from softjax.design import pipe_crawler as pc
-from softjax.design import pipe_crawler_report as pcr
 
 ROOT = Path(__file__).resolve().parents[1]
 FILE = ROOT / "designs" / "pipe_crawler.toml"
@@ -149,7 +150,7 @@ def test_a_missed_requirement_names_segment_need_and_achievement():
 def test_crawler_uses_only_the_public_tube_api():
     # the crawler reaches the tube model through softjax.tube's public names (the contract), never
     # through softjax.tube.model, and takes its constants from softjax.core.defaults
-    for mod in (pc, pcr):
+    for mod in (pc, pcr, pcf):
         src = Path(mod.__file__).read_text()
         for node in ast.walk(ast.parse(src)):
             if isinstance(node, ast.ImportFrom):

@@ -3,9 +3,9 @@
 Reads a pipe-crawler file (four segments: anchor, extender, anchor, rotator, rear to front; its
 ``[gait]`` table, e.g. designs/pipe_crawler_published.toml), checks every segment's state at its
 pressure (ok, below its limit pressure), and turns the source's pressure schedule into the positions
-of both ends (:mod:`softjax.design.crawler_gait`, docs/physics.md section 5.6). With ``--optimise`` (or
+of both ends (:mod:`softjax.crawler.gait`, docs/physics.md section 5.6). With ``--optimise`` (or
 ``[gait] objective = "gait"``) it first designs the gait from the file's values (largest distance per
-cycle with the grip margin, :func:`softjax.design.crawler_plan.design_gait`) and simulates that design.
+cycle with the grip margin, :func:`softjax.crawler.plan.design_gait`) and simulates that design.
 
 Writes, as one complete set: DIR/gait.json (schema ``softjax.crawl/1``), and unless ``--no-plots``
 DIR/gait.png (gait diagram) and DIR/crawl.gif (the worm in its pipe). Prints the anchor check, the
@@ -19,7 +19,7 @@ import argparse
 import math
 import time
 
-from softjax.cli._common import check_input_file, check_out, count, note, written
+from softjax.cli._common import check_input_file, check_out, count, note, save_figures, written
 
 OWNS = ("gait.json", "gait.png", "crawl.gif")
 
@@ -69,24 +69,24 @@ def run(args) -> int:
     t0 = time.perf_counter()
     args.out = check_out(args.out, OWNS)
     check_input_file(args.file, "pipe-crawler file")
+    # imported here, after the paths are checked: a bad path fails before JAX loads (start-up time)
     import dataclasses
 
     import jax
     import numpy as np
 
-    from softjax import __version__
+    from softjax import __version__, crawler
     from softjax.core.optim import Heartbeat
-    from softjax.design import crawler_animation as anim
-    from softjax.design import crawler_gait, crawler_plan, pipe_crawler
-    from softjax.design.crawler_grip import mechanics
+    from softjax.crawler import animation as anim
+    from softjax.crawler import plan
     from softjax.io.jsonio import write_json
     from softjax.io.outputs import OutputSet
     from softjax.plots import use_agg
 
     use_agg()
     say = None if args.quiet else (lambda s: note(s))
-    c = pipe_crawler.load(args.file)
-    setup, alpha, P, gait = crawler_plan.setup_of(c, friction=args.friction)
+    c = crawler.load(args.file)
+    setup, alpha, P, gait = plan.setup_of(c, friction=args.friction)
     over = {k: v for k, v in (("cycles", args.cycles), ("pipe_length_mm", args.pipe_length_mm),
                               ("load_n", args.load_n)) if v is not None}
     gait = dataclasses.replace(gait, **over)
@@ -95,23 +95,23 @@ def run(args) -> int:
           f"friction {gait.friction:g}, "
           f"front load {gait.load_n:g} N", flush=True)
     with Heartbeat(say, "the source's anchor tube, free at 100 kPa", "done in {s:.1f} s", short="solving"):
-        pub = crawler_plan.published_anchor()
+        pub = plan.published_anchor()
     print(f"anchor check: 8 mm OD, 1 mm wall, +-70 deg, Elastosil M4601 at 100 kPa, free: outer diameter "
           f"{pub['outer_diameter_mm']:.3f} mm (source 14.5 mm, difference {pub['difference_mm']:+.3f} mm, "
           f"{pub['difference_percent']:+.1f} %)")
     with Heartbeat(say, "segment states, anchors on the wall, one gait cycle (compiling on a first run)",
                    "done in {s:.1f} s", short="solving"):
-        info = crawler_plan.evaluate(c, alpha, P, setup, gait)
+        info = plan.evaluate(c, alpha, P, setup, gait)
     out = {"schema": "softjax.crawl/1", "softjax_version": __version__, "design_file": str(args.file),
            "name": c.name, "published_anchor": pub, "design": _design_block(c, alpha, P), "gait": info}
     status = 0
     if args.optimise or gait.objective == "gait":
         with Heartbeat(say, "gait design (Levenberg-Marquardt from the file's values)", "done in {s:.1f} s",
                        short="optimising"):
-            a2, P2, res, _ = crawler_plan.design_gait(c, setup, gait, max_iter=args.max_iter,
-                                                       verbose=None if args.quiet else print)
+            a2, P2, res, _ = plan.design_gait(c, setup, gait, max_iter=args.max_iter,
+                                              verbose=None if args.quiet else print)
         b = int(res.best)
-        info2 = crawler_plan.evaluate(c, a2, P2, setup, gait)
+        info2 = plan.evaluate(c, a2, P2, setup, gait)
         out["optimised"] = {"design": _design_block(c, a2, P2), "gait": info2,
                             "status": str(res.status[b]), "message": str(res.message[b]),
                             "objective": float(res.value[b]), "iterations": int(res.start_iterations[b])}
@@ -120,17 +120,15 @@ def run(args) -> int:
               f"(required >= {gait.min_grip_margin:g}); {res.message[b]}")
         alpha, P, info = a2, P2, info2
         status = 0 if str(res.status[b]) == "converged" else 1
-    mech = jax.tree_util.tree_map(np.asarray, crawler_plan._jit("mechanics", mechanics)(alpha, P, setup))
+    mech = jax.tree_util.tree_map(np.asarray, plan.mechanics_program()(alpha, P, setup))
     pk = [s["pressure_kpa"] for s in info["segments"]]
     figs, tl = [], None
     if not args.no_plots:
-        tl = crawler_gait.timeline(mech, setup, pk, gait.load_n, gait.cycles, sub=4)
+        tl = crawler.timeline(mech, setup, pk, gait.load_n, gait.cycles, sub=4)
         figs.append(("gait.png", anim.gait_figure(tl, info, f"{c.name}: gait over {gait.cycles} cycles")))
     with OutputSet(args.out) as tmp:
         written(write_json(out, tmp / "gait.json"))
         if figs:
-            from softjax.cli._common import save_figures
-
             save_figures(figs, tmp, anim.DPI)
             with Heartbeat(say, "animation (crawl.gif)", "written in {s:.1f} s", short="drawing"):
                 anim.write_animation(tl, mech, setup, tmp / "crawl.gif", pk)

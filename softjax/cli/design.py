@@ -9,7 +9,7 @@ counts; ``--tolerance``: recipe.json gains ``tolerance`` and the configuration f
 bands; ``--robust``: the robust design, with ``tolerance`` and ``robust_comparison``, docs/physics.md
 section 5.8); ``"pipe_crawler"`` (designs/pipe_crawler.toml) designs every
 crawler segment on its own and writes DIR/recipe.json (schema ``softjax.pipe_crawler/1``,
-softjax/design/pipe_crawler_report.py) and DIR/crawler.png. Prints progress on every wait (compiling
+softjax/crawler/report.py) and DIR/crawler.png (figure.py). Prints progress on every wait (compiling
 the design program, the optimiser's log with a legend of its columns, a line when something changes or
 every 5 s, evaluating the rounded recipe, drawing, writing; each with the elapsed time); ``--quiet``
 silences it. A pipe crawler whose segments miss a requirement is reported (segment, needed, achieved),
@@ -143,11 +143,12 @@ def run(args) -> int:
 def run_crawler(args) -> int:
     """The pipe-crawler job (see module docstring)."""
     t0 = time.perf_counter()
-    from softjax import __version__
-    from softjax.design import pipe_crawler, pipe_crawler_report
+    # imported on use: the actuator jobs do not load the crawler (start-up time)
+    from softjax import __version__, crawler
+    from softjax.crawler import figure, report
     from softjax.io.outputs import OutputSet
 
-    c = pipe_crawler.load(args.file)
+    c = crawler.load(args.file)
     other = [
         f"--{k.replace('_', '-')}"
         for k in ("follow", "objective", "method")
@@ -160,12 +161,12 @@ def run_crawler(args) -> int:
     if c.gait is not None and c.gait.objective == "gait":
         print(f"softjax design: {args.file}: gait.objective = 'gait' is designed by `softjax crawl`; "
               f"here every segment is designed on its own")
-    res = pipe_crawler.design(c, max_iter=args.max_iter, starts=args.starts, verbose=say)
-    rec = pipe_crawler_report.build(c, res, __version__, time.perf_counter() - t0)
-    figs = [] if args.no_plots else [("crawler.png", pipe_crawler_report.figure(c, res))]
+    res = crawler.design(c, max_iter=args.max_iter, starts=args.starts, verbose=say)
+    rec = report.build(c, res, __version__, time.perf_counter() - t0)
+    figs = [] if args.no_plots else [("crawler.png", figure.figure(c, res))]
     with OutputSet(args.out) as tmp:
-        written(pipe_crawler_report.write_json(rec, tmp))
-        pngs = save_figures(figs, tmp, pipe_crawler_report.DPI)
+        written(report.write_json(rec, tmp))
+        pngs = save_figures(figs, tmp, figure.DPI)
     path = args.out / "recipe.json"
     print(
         f"{'segment':13s} {'role':9s} {'P kPa':>6s} {'limit kPa':>10s} {'alpha deg':>9s} "

@@ -5,9 +5,10 @@ flag), :mod:`.chain` (the one chain walker: 3-D forward kinematics, plotting pol
 joint measures), :mod:`.problem` (targets, bounds, objectives; variables mapped by
 :mod:`softjax.core.transforms`), :mod:`.optimise` (the optimisers a design file may name, on
 :func:`softjax.core.optim.least_squares`), :mod:`.designfile` (TOML), :mod:`.targets` (forward
-simulation, target generation), :mod:`.recipe` (recipe.json content, plots), :mod:`.pipe_crawler` (the
-chapter-3 pipe crawler), :mod:`.run` (:func:`design_file`: load a file and design it; the library entry
-point behind ``softjax design``).
+simulation, target generation), :mod:`.recipe` (recipe.json content, plots), :mod:`.run`
+(:func:`design_file`: load a file and design it; the library entry point behind ``softjax design``).
+The chapter-3 pipe crawler, built on this package's design-file reading and optimisers, is
+:mod:`softjax.crawler`.
 """
 
 from softjax import _config  # noqa: F401  (float64 and the cache, whichever part is imported first)

@@ -77,7 +77,7 @@ LMAX = defaults.MAX_LENGTH_MM
 INF = math.inf
 
 TOP = {
-    "kind": Key("str"),  # "actuator" (default); pipe-crawler files: softjax.design.pipe_crawler
+    "kind": Key("str"),  # "actuator" (default); pipe-crawler files: softjax.crawler.segments
     "schema": Key("str"),
     "name": Key("str", True),
     "description": Key("str"),

@@ -2,8 +2,8 @@
 
 Roles (each segment designed on its own, at its own operating pressure P, by the same exact-gradient
 machinery: residuals through :func:`softjax.tube.solve` / :func:`softjax.tube.touch_state` with implicit
-derivatives, trust-region LM of :mod:`.optimise`, variables mapped by :mod:`softjax.core.transforms`; the
-tube is used only through the public names of :mod:`softjax.tube`):
+derivatives, trust-region LM of :mod:`softjax.design.optimise`, variables mapped by
+:mod:`softjax.core.transforms`; the tube is used only through the public names of :mod:`softjax.tube`):
 
 * ``anchor``: must press on the pipe wall (inner radius R = D/2) with at least the contact pressure
   p_c while changing its length as little as possible. The *touch state*
@@ -38,9 +38,12 @@ from softjax import tube
 from softjax.core import defaults, units
 from softjax.core.cache import memo
 from softjax.core.errors import DesignFileError
+from softjax.core.optim import describe
 from softjax.core.transforms import Var, random_starts, to_bounded, to_unconstrained
 from softjax.design.designfile import check_keys, read_toml
 from softjax.design.optimise import levenberg_marquardt, residual_jacobian
+from softjax.io.toml import check_in_range, check_schema
+from softjax.materials import get_material
 
 KIND = "pipe_crawler"
 ROLES = ("anchor", "extender", "rotator")
@@ -65,7 +68,7 @@ class CrawlerSegment:
 
 @dataclass(frozen=True)
 class Gait:
-    """The ``[gait]`` table of a crawler file (:mod:`softjax.design.crawler_gait`; user units).
+    """The ``[gait]`` table of a crawler file (:mod:`softjax.crawler.gait`; user units).
 
     friction: anchor-wall Coulomb coefficient (-); load_n: resistance of the front end, N;
     pipe_length_mm: the pipe to traverse, mm; cycles: cycles drawn and animated; contact_fraction:
@@ -167,8 +170,6 @@ def load(path) -> Crawler:
         lists or non-finite numbers where numbers belong, values outside their range, a tube that
         does not fit into the pipe at rest, an unsupported schema.
     """
-    from softjax.io.toml import check_in_range, check_schema
-
     d = read_toml(path, "pipe-crawler file")
     path = str(path)
     check_keys(path, "", d, TOP)
@@ -177,8 +178,6 @@ def load(path) -> Crawler:
     check_schema(path, d, ("softjax.pipe_crawler/1",))
     check_keys(path, "materials", d["materials"], MATS)
     m = d["materials"]
-    from softjax.materials import get_material
-
     for k, law in (("elastomer", "neo-hookean"), ("fibre", "linear fibre")):
         try:
             get_material(m[k], law=law)
@@ -267,8 +266,6 @@ def load(path) -> Crawler:
 
 def _gait(path, g) -> Gait:
     """The validated ``[gait]`` table (ranges in :func:`load`)."""
-    from softjax.io.toml import check_in_range
-
     check_keys(path, "gait", g, GAIT)
     for k, lo, hi, lo_inc, unit in (("friction", 0.0, 10.0, True, ""), ("load_n", 0.0, 1e6, True, "N"),
                                     ("pipe_length_mm", 0.0, 1e5, False, "mm"), ("cycles", 1, 1000, True, ""),
@@ -468,8 +465,6 @@ def _outcome(res, pg: float, out: dict) -> dict:
     optimum on a bound is approached slowly in u) is ``"converged"`` (criterion
     ``"projected_gradient"``), and a design whose state at the operating pressure is not ok (or an
     anchor that reaches no wall: penalty residuals) is ``"infeasible"``."""
-    from softjax.core.optim import describe
-
     b = int(res.best)
     status, crit, msg = str(res.status[b]), str(res.criterion[b]), str(res.message[b])
     its, f, rel = int(res.start_iterations[b]), float(res.value[b]), float(res.relative_change[b])

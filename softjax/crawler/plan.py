@@ -1,16 +1,17 @@
-"""The crawler file's gait, evaluated and designed (eager, user units; :mod:`.crawler_gait` underneath).
+"""The crawler file's gait, evaluated and designed (eager, user units; :mod:`softjax.crawler.gait`
+underneath).
 
-* :func:`setup_of`: a pipe-crawler file (:func:`softjax.design.pipe_crawler.load`, its ``[gait]``
-  table) to the internal :class:`~softjax.design.crawler_grip.GripSetup`, fibre angles and pressures;
+* :func:`setup_of`: a pipe-crawler file (:func:`softjax.crawler.segments.load`, its ``[gait]``
+  table) to the internal :class:`~softjax.crawler.grip.GripSetup`, fibre angles and pressures;
 * :func:`evaluate`: every number of the gait in user units, each segment checked ``ok`` and below its
   limit pressure (raising softjax errors otherwise);
 * :func:`published_anchor`: the source's anchor (8 mm OD, 1 mm wall, +-70 deg, Elastosil M4601) at
   100 kPa, free, against the source's 14.5 mm;
-* :func:`design_gait`: the gait design: Levenberg-Marquardt (:mod:`.optimise`) over the anchors' common
-  fibre angle, the extender's angle and pressure and the rotator's angle, from the file's values:
-  largest distance per cycle with the grip margin (:func:`~.crawler_gait.grip_margin` >= the file's
-  ``min_grip_margin``), the extender clear of the wall and the prong rotation at the rotator's
-  ``twist_deg``.
+* :func:`design_gait`: the gait design: Levenberg-Marquardt (:mod:`softjax.design.optimise`) over the
+  anchors' common fibre angle, the extender's angle and pressure and the rotator's angle, from the
+  file's values: largest distance per cycle with the grip margin
+  (:func:`~softjax.crawler.gait.grip_margin` >= the file's ``min_grip_margin``), the extender clear of
+  the wall and the prong rotation at the rotator's ``twist_deg``.
 """
 
 from __future__ import annotations
@@ -26,12 +27,13 @@ from softjax.core import units
 from softjax.core.cache import memo
 from softjax.core.errors import DesignFileError
 from softjax.core.transforms import Var, to_bounded, to_unconstrained
-from softjax.design.crawler_gait import cycle, cycles_for, grip_margin
-from softjax.design.crawler_grip import ROLES, GripSetup, holding_force, mechanics, segment_params
-from softjax.design.pipe_crawler import Crawler, Gait
+from softjax.crawler.gait import cycle, cycles_for, grip_margin
+from softjax.crawler.grip import ROLES, GripSetup, holding_force, mechanics, segment_params
+from softjax.crawler.segments import Crawler, Gait
+from softjax.design.optimise import levenberg_marquardt, residual_jacobian
 
-__all__ = ["setup_of", "evaluate", "published_anchor", "design_gait", "gait_problem", "GaitProblem",
-           "SOURCE_OD_MM"]
+__all__ = ["setup_of", "mechanics_program", "evaluate", "published_anchor", "design_gait", "gait_problem",
+           "GaitProblem", "SOURCE_OD_MM"]
 
 MARGIN_TAU = 1e-3  # width of the smooth one-sided grip-margin penalty (-)
 SOURCE_OD_MM = 14.5  # Connolly (2018) ch. 3: free outer diameter of the anchor at 100 kPa
@@ -41,6 +43,12 @@ def _jit(name, f, **kw):
     """``jax.jit(f, **kw)`` once per ``name`` (:func:`softjax.core.cache.memo`, the one table of
     compiled programs)."""
     return memo(("crawler_plan", name), lambda: jax.jit(f, **kw))
+
+
+def mechanics_program():
+    """The jitted :func:`softjax.crawler.grip.mechanics` ``(alpha (4,), P (4,), setup) -> Mechanics``,
+    compiled once per process (the program the gait evaluation, the CLI and the tests share)."""
+    return _jit("mechanics", mechanics)
 
 
 def setup_of(c: Crawler, friction=None, contact_fraction=None):
@@ -129,7 +137,7 @@ def evaluate(c: Crawler, alpha=None, pressure=None, setup=None, gait: Gait | Non
     alpha = a0 if alpha is None else jnp.asarray(alpha, float)
     P = p0 if pressure is None else jnp.asarray(pressure, float)
     segs = _checked_segments(c, setup, alpha, P)
-    m = jax.tree_util.tree_map(np.asarray, _jit("mechanics", mechanics)(alpha, P, setup))
+    m = jax.tree_util.tree_map(np.asarray, mechanics_program()(alpha, P, setup))
     if not bool(m.ok):
         raise DesignFileError(f"{c.path}: a touch or blocked state of the design did not converge "
                               "(ok = False)")
@@ -228,8 +236,6 @@ def design_gait(c: Crawler, setup=None, gait=None, max_iter: int = 100, verbose=
     (alpha (4,) rad, pressure (4,) MPa, OptResult, GaitProblem)
         The design found (rear anchor, extender, front anchor, rotator) and the optimiser's result.
     """
-    from softjax.design.optimise import levenberg_marquardt, residual_jacobian
-
     gp = gait_problem(c, setup, gait)
     u0 = to_unconstrained(gp.variables, gp.x0(), margin=0.02)
     res = levenberg_marquardt(gp, u0[None], max_iter=max_iter, verbose=verbose, fun=residual_jacobian(gp))

@@ -1,6 +1,6 @@
 """Gait of the worm-like pipe crawler: a pressure schedule turned into end positions (Connolly 2018, ch. 3).
 
-Segments rear to front: 1 rear anchor, 2 extender, 3 front anchor, 4 rotator (:mod:`.crawler_grip`).
+Segments rear to front: 1 rear anchor, 2 extender, 3 front anchor, 4 rotator (:mod:`softjax.crawler.grip`).
 One cycle is the source's sequence, one segment's pressure changed per phase:
 
     0 anchor rear (inflate 1)   1 extend (inflate 2)   2 anchor front (inflate 3)
@@ -45,7 +45,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from softjax.design.crawler_grip import GripSetup, Mechanics, mechanics
+from softjax.crawler.grip import GripSetup, Mechanics, mechanics
 
 __all__ = ["PHASES", "FINAL", "Cycle", "cycle", "distance_per_cycle", "grip_margin", "cycles_for",
            "timeline", "LOAD_MAX_N"]
@@ -103,7 +103,7 @@ def cycle(mech: Mechanics, setup: GripSetup, load_n=0.0, final: bool = False) ->
     Parameters
     ----------
     mech : Mechanics
-        From :func:`softjax.design.crawler_grip.mechanics`.
+        From :func:`softjax.crawler.grip.mechanics`.
     setup : GripSetup
         Lengths (mm) of the segments.
     load_n : float

@@ -1,6 +1,6 @@
 """Figures of the crawler gait: the gait diagram (PNG) and the worm in its pipe (GIF).
 
-Both draw :func:`softjax.design.crawler_gait.timeline` (exact phase ends, linear in between).
+Both draw :func:`softjax.crawler.gait.timeline` (exact phase ends, linear in between).
 """
 
 from __future__ import annotations
@@ -27,8 +27,8 @@ def _slip_spans(tl):
 
 def gait_figure(tl, info: dict, title: str):
     """Gait diagram: segment pressures (kPa) over time (top); rear and front end positions (mm), slip
-    phases shaded (bottom). ``info`` is :func:`softjax.design.crawler_plan.evaluate`'s dict."""
-    import matplotlib.pyplot as plt
+    phases shaded (bottom). ``info`` is :func:`softjax.crawler.plan.evaluate`'s dict."""
+    import matplotlib.pyplot as plt  # on use: importing this module stays cheap (start-up time)
 
     with style.context():
         fig, (a1, a2) = plt.subplots(2, 1, figsize=style.SIZES["tall"], sharex=True,
@@ -85,6 +85,7 @@ def write_animation(tl, mech, setup, path, pressures_kpa, frames: int = 40, fps:
     list of int
         The timeline indices drawn (frame order).
     """
+    # matplotlib on use: importing this module stays cheap (start-up time)
     import matplotlib.pyplot as plt
     from matplotlib.animation import FuncAnimation, PillowWriter
     from matplotlib.patches import Rectangle

@@ -1,0 +1,30 @@
+"""The worm-like pipe crawler of the source's chapter 3 (Connolly 2018; docs/physics.md section 5.6).
+
+Modules: :mod:`.segments` reads a pipe-crawler file and designs each segment on its own for its role
+(behind ``softjax design``); :mod:`.grip` is the anchoring mechanics of the four-segment worm against
+the pipe wall; :mod:`.gait` turns the pressure schedule into the positions of both ends; :mod:`.plan`
+evaluates and designs the file's gait in user units (behind ``softjax crawl``); :mod:`.report` builds
+the crawler's recipe.json (schema ``softjax.pipe_crawler/1``); :mod:`.figure` draws its PNG;
+:mod:`.animation` draws the gait diagram and the GIF of the worm in its pipe.
+"""
+
+from softjax import _config  # noqa: F401  (float64 and the cache, whichever part is imported first)
+from softjax.crawler.gait import timeline
+from softjax.crawler.grip import GripSetup, mechanics
+from softjax.crawler.plan import design_gait, evaluate, setup_of
+from softjax.crawler.segments import Crawler, CrawlerSegment, Gait, check, design, load
+
+__all__ = [
+    "Crawler",
+    "CrawlerSegment",
+    "Gait",
+    "GripSetup",
+    "check",
+    "design",
+    "design_gait",
+    "evaluate",
+    "load",
+    "mechanics",
+    "setup_of",
+    "timeline",
+]
