@@ -28,7 +28,7 @@ from softjax.bending.api import BendingParams, make_params, mu_bar
 from softjax.bending.api import solve as bend_solve
 from softjax.core import units
 from softjax.core.optim import least_squares, residual_and_jacobian
-from softjax.core.validation import check_range as _check
+from softjax.core.validation import check_range
 
 
 class BendFit(NamedTuple):
@@ -103,22 +103,22 @@ def fit_modulus(pressures_kpa, kappas_rad_per_mm, params: BendingParams | None =
     if P.size < n_fit + 1:
         raise ValueError(f"need at least {n_fit + 1} (P, kappa) pairs to fit {n_fit} parameter(s), "
                          f"got {P.size}")
-    _check("pressures_kpa", P, 0.0, math.inf, "kPa")
-    _check("kappas_rad_per_mm", K, -math.inf, math.inf, "rad/mm")
+    check_range("pressures_kpa", P, 0.0, math.inf, "kPa")
+    check_range("kappas_rad_per_mm", K, -math.inf, math.inf, "rad/mm")
     alpha = None
     if alpha_deg is not None:
         A = np.atleast_1d(np.asarray(alpha_deg, dtype=float))
         if A.shape != P.shape:
             raise ValueError(f"alpha_deg must have the shape of pressures_kpa {P.shape}, got {A.shape}")
-        _check("alpha_deg", A, -90.0, 90.0, "deg")
+        check_range("alpha_deg", A, -90.0, 90.0, "deg")
         alpha = units.deg_to_rad(A)
     base = make_params() if params is None else params
     if mu0_kpa is not None:
-        _check("mu0_kpa", mu0_kpa, 0.0, math.inf, "kPa", lo_inc=False)
+        check_range("mu0_kpa", mu0_kpa, 0.0, math.inf, "kPa", lo_inclusive=False)
         s = units.kpa_to_mpa(mu0_kpa) / mu_bar(base)
         base = base._replace(mu_limited=base.mu_limited * s, mu_extensible=base.mu_extensible * s)
     if phi_bar0_deg is not None:
-        _check("phi_bar0_deg", phi_bar0_deg, 0.0, 90.0, "deg", lo_inc=False, hi_inc=False)
+        check_range("phi_bar0_deg", phi_bar0_deg, 0.0, 90.0, "deg", lo_inclusive=False, hi_inclusive=False)
         base = base._replace(phi_bar=units.deg_to_rad(phi_bar0_deg))
     x0 = [0.0]
     if fit_phi_bar:
