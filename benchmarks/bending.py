@@ -1,9 +1,13 @@
 """Bending tube kappa(P): softjax batched (implicit-differentiable solve) vs SciPy brentq per point.
 
 Grid: 91 fibre angles (0..90 deg, symmetric +-alpha) x 81 pressures (0..80 kPa), thesis geometry, mu_bar =
-78 kPa. softjax: :func:`softjax.bending.solve_batch` with the default ``bending.Options()`` (every state
-carries the contract's status fields: converged, stable, admissible, ok), timed after compilation (best
-of ``--repeat``). Baseline: a NumPy port of the same equations (closed-form sigma_zz, the same
+78 kPa. softjax: the map path, one :func:`softjax.bending.ramp` per angle (``lax.map``; what
+``softjax map bending`` computes: per-angle limit search, every state from a Chebyshev start and one
+checked model evaluation) with the default ``bending.Options()`` (every state carries the contract's
+status fields: converged, stable, admissible, ok), timed after compilation (best of ``--repeat``),
+interleaved with the pre-issue-24 path (:func:`softjax.bending.solve_batch`, independent cold solves),
+whose time, largest relative kappa difference and flag identity are printed too. Baseline: a NumPy
+port of the same equations (closed-form sigma_zz, the same
 Gauss-Legendre points, tables built once per angle outside the timing), one scalar root per state along
 the pressures of each angle (no status checks), two ways, the faster being the baseline:
 
@@ -195,15 +199,39 @@ def bending_row(quick=False, subset=None, repeat=5, batch_size=16, verbose=True)
     pressures = np.linspace(0.0, 80.0, N_P) / 1000.0
     AA, PP = (x.ravel() for x in np.meshgrid(alphas, pressures, indexing="ij"))
 
-    def grid(al, pr):
+    def grid(al, pr):  # the pre-issue-24 path: independent cold solves, kept for the record
         return jax.block_until_ready(bending.solve_batch(
             params._replace(alpha=jnp.stack([al, -al], axis=1)), pr, batch_size=batch_size))
 
+    # the map path (what softjax map bending computes): one bending.ramp per angle (per-angle limit
+    # search, every pressure from the Chebyshev start, one checked evaluation per state)
+    ramp_map = jax.jit(lambda al, pr: jax.lax.map(
+        lambda a: bending.ramp(params._replace(alpha=jnp.stack([a, -a])), pr)[0], al))
+
+    def ramps(al, pr):
+        return jax.block_until_ready(ramp_map(al, pr))
+
     t0 = time.perf_counter()
-    st = grid(AA, PP)
+    st = ramps(jnp.asarray(alphas), jnp.asarray(pressures))
     t_first = time.perf_counter() - t0
-    t_jax, st = best_of(lambda: grid(AA, PP), 2 if quick else repeat)
+    t0 = time.perf_counter()
+    st_old = grid(AA, PP)
+    t_first_old = time.perf_counter() - t0
+    t_jax, t_old = float("inf"), float("inf")
+    for _ in range(2 if quick else repeat):  # interleaved: the machine's load hits both alike
+        t, st = best_of(lambda: ramps(jnp.asarray(alphas), jnp.asarray(pressures)), 1)
+        t_jax = min(t_jax, t)
+        t, st_old = best_of(lambda: grid(AA, PP), 1)
+        t_old = min(t_old, t)
+    st = jax.tree_util.tree_map(lambda v: np.asarray(v).ravel(), st)
     n = AA.size
+    old_us = 1e6 * t_old / n
+    okj_old = np.asarray(st_old.ok)
+    same = okj_old & np.asarray(st.ok) & (PP > 0)  # at P = 0 both are rounding (|kappa| ~ 1e-17)
+    kold = np.asarray(st_old.kappa)
+    rel_old = float(np.max(np.abs(st.kappa[same] - kold[same]) / np.abs(kold[same])))
+    flags_same = all(np.array_equal(np.asarray(getattr(st_old, f)), getattr(st, f))
+                     for f in ("ok", "converged", "stable", "admissible"))
 
     idx = list(range(0, N_ALPHA, subset))
     models = {i: NumpyBend(params, alphas[i]) for i in idx}  # NumPy tables built outside the timing
@@ -226,17 +254,21 @@ def bending_row(quick=False, subset=None, repeat=5, batch_size=16, verbose=True)
     both = okj & bm.ok
     diff = float(np.max(np.abs(kj[both] - bm.kappa[both]))) if both.any() else float("nan")
     n_ok_diff = int(np.sum(okj != bm.ok))
-    note = (f"batched NumPy (all states, Hermite fill, flags); ok differ {n_ok_diff}; per-state loops: "
+    note = (f"batched NumPy (all states, Hermite fill, flags); ok differ {n_ok_diff}; old solve_batch "
+            f"{old_us:.1f} us/state; per-state loops: "
             f"{labels[best]} {times[best]:.0f} us, {labels[other]} {times[other]:.0f} us, old cold brentq "
             f"{times['cold']:.0f} us ({len(idx)}/{N_ALPHA} angles)")
     r = row(f"bending kappa(P) {N_ALPHA}x{N_P}", t_jax, n, np_us, diff, note, first_s=t_first,
             brentq_us=times["brentq"], newton_us=times["newton"], cold_us=times["cold"], loop_us=times[best],
-            loop_diff=loop_diff, ok_differ=n_ok_diff)
+            loop_diff=loop_diff, ok_differ=n_ok_diff, old_us=old_us, old_first_s=t_first_old,
+            old_rel_diff=rel_old, old_flags_same=flags_same)
     if verbose:
         print(f"bending: {N_ALPHA} x {N_P} = {n} states, quadrature {bending.Options().quad}, device "
-              f"{jax.devices()[0].platform}, solve_batch(batch_size={batch_size}); compile+first "
+              f"{jax.devices()[0].platform}, bending.ramp per angle (lax.map); compile+first "
               f"{t_first:.1f} s, timed {t_jax * 1e3:.1f} ms ({r['sj_us']:.2f} us/state); all ok "
               f"{bool(np.all(st.ok))}, max iterations {int(np.max(st.iterations))}")
+        print(f"  old path solve_batch(batch_size={batch_size}): compile+first {t_first_old:.1f} s, "
+              f"{old_us:.2f} us/state; max rel kappa diff {rel_old:.1e}, flags identical {flags_same}")
         print(f"  batched NumPy: {t_np * 1e3:.1f} ms ({np_us:.2f} us/state), ok {int(bm.ok.sum())} (softjax "
               f"{int(okj.sum())}, {n_ok_diff} differ), max |kappa diff| {diff:.1e} rad/mm")
         print(f"  per-state loops: brentq warm {times['brentq']:.1f} us, Newton {times['newton']:.1f} us, "

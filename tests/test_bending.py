@@ -384,3 +384,49 @@ def test_bad_parameters_raise_naming_argument_and_range(kwargs, name):
 def test_bad_pressure_raises(P):
     with pytest.raises(ValueError, match=r"pressure_kpa.*range.*\[0, inf\)"):
         b.curvature(P0, P)
+
+
+def test_moment_and_slope_kernel_equals_the_stress_quadrature():
+    """M = dPi/dkappa (the energy form of the map kernel) equals the stress quadrature and its
+    forward-mode slope to rounding, at both fibre families and signs of kappa."""
+    for a in (0.0, 0.3, 1.2, 0.5 * np.pi):
+        sec = b.model.section(sym(P0, jnp.asarray(a)))
+        for k in (-0.02, 0.0, 0.01, 0.1, 0.3):
+            p, dp = b.model.pressure_and_slope(sec, k)
+            p0, dp0 = jax.jvp(lambda x, s=sec: b.model.section_pressure(s, x), (jnp.asarray(k),),
+                              (jnp.ones(()),))
+            np.testing.assert_allclose(p, p0, rtol=1e-13, atol=1e-16)
+            np.testing.assert_allclose(dp, dp0, rtol=1e-13)
+
+
+def test_map_ramp_equals_independent_solves_on_an_angle_grid():
+    """The map path (bending.ramp: Chebyshev start, one checked evaluation per state) gives the states
+    of independent solves to 1e-10 with identical flags, every state from its start (no fallback)."""
+    a = jnp.deg2rad(jnp.array([0.0, 5.0, 20.0, 45.0, 90.0]))
+    ps = jnp.linspace(0.0, 0.08, 81)
+    sts, lp = jax.jit(jax.vmap(lambda x: b.ramp(sym(P0, x), ps)))(a)
+    one = jax.vmap(lambda x: solve_many(sym(P0, x), ps))(a)
+    assert bool(jnp.all(sts.ok)) and not bool(jnp.any(lp.found))
+    assert int(jnp.max(sts.iterations)) == 1
+    np.testing.assert_allclose(sts.kappa[:, 1:], one.kappa[:, 1:], rtol=1e-10)
+    np.testing.assert_allclose(sts.kappa[:, 0], 0.0, atol=1e-14)
+    for f in ("ok", "converged", "stable", "admissible"):
+        np.testing.assert_array_equal(getattr(sts, f), getattr(one, f))
+
+
+def test_map_ramp_gradients_match_central_differences():
+    """Implicit derivatives of a map state (through softjax.core.solver.attach) w.r.t. the fibre angle,
+    the pressure and the modulus, against central differences in float64."""
+    ps = jnp.linspace(0.01, 0.06, 6)
+
+    def k(x, P, mu):
+        prm = sym(P0, x)._replace(mu_limited=mu, mu_extensible=mu)
+        return b.ramp(prm, ps * P)[0].kappa[-1]
+
+    f = jax.jit(k)
+    x0, s0, m0 = 0.3, 1.0, float(P0.mu_limited)
+    g = jax.jit(jax.grad(k, argnums=(0, 1, 2)))(x0, s0, m0)
+    for i, h in enumerate((1e-5, 1e-5, 1e-7)):
+        e = np.eye(3)[i] * h
+        fd = (f(x0 + e[0], s0 + e[1], m0 + e[2]) - f(x0 - e[0], s0 - e[1], m0 - e[2])) / (2 * h)
+        np.testing.assert_allclose(g[i], fd, rtol=1e-6)

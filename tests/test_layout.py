@@ -126,3 +126,29 @@ def test_the_checker_catches_a_violation(tmp_path):
 def test_package_init_is_small():
     n = len((ROOT / "__init__.py").read_text().splitlines())
     assert n <= 60, f"softjax/__init__.py has {n} lines"
+
+
+@pytest.mark.parametrize("path", FILES, ids=lambda p: str(p.relative_to(ROOT)))
+def test_no_module_imports_another_modules_private_names(path):
+    """``from softjax.x.y import _name`` only from the module itself (``_config`` and dunders aside):
+    a name used across modules is public, documented and kept."""
+    mod = _module_name(path)
+    for name, names in _imports(path):
+        if _sub(name) is None or name == mod or not names:
+            continue
+        private = [n for n in names if n.startswith("_") and not n.startswith("__") and n != "_config"]
+        assert not private, f"{mod} imports private names {private} from {name}"
+
+
+def test_the_private_name_rule_catches_a_violation(tmp_path):
+    fake_root = tmp_path / "softjax"
+    (fake_root / "design").mkdir(parents=True)
+    bad = fake_root / "design" / "bad.py"
+    bad.write_text("from softjax.design.optimise import _res_and_jac\n")
+    global ROOT
+    old, ROOT = ROOT, fake_root
+    try:
+        with pytest.raises(AssertionError, match="private names"):
+            test_no_module_imports_another_modules_private_names(bad)
+    finally:
+        ROOT = old

@@ -47,18 +47,19 @@ from softjax.bending.model import (
     Options,
     Quadrature,
     Section,
-    _kappa_of_u,
     admissible_curvature,
     cap_integral,
     cap_moment,
     check_options,
     fibre_fractions,
     inverse_pressure,
+    kappa_of_u,
     lever_arm,
     material_moment,
     max_curvature,
     min_stretch,
     mu_bar,
+    pressure_and_slope,
     quadrature_points,
     section,
     section_pressure,
@@ -66,11 +67,13 @@ from softjax.bending.model import (
     sigma_zz_elastomer,
     sigma_zz_fibre_layer,
     unknown_of_curvature,
+    unknown_of_section_curvature,
 )
 from softjax.core import defaults, units
 from softjax.core.continuation import LimitPoint, first_maximum
 from softjax.core.contract import Output, Sweepable, jit_with_options, ok_flag, raise_for
 from softjax.core.errors import InadmissibleError, LimitPointError
+from softjax.core.solver import attach as _attach
 from softjax.core.solver import solve as _root_solve
 from softjax.core.validation import check_broadcast, check_fibre_angles, check_number, check_range
 from softjax.materials import get_material
@@ -310,11 +313,13 @@ def _bounds(sec: Section, opts: Options, limit: LimitPoint | None) -> _Bounds:
 def _sample(sec: Section, opts: Options):
     """``P(kappa)`` and ``dP/dkappa`` at ``kappa_0 (1 - margin^t)``, ``t`` equally spaced in [0, 1]:
     equally spaced in ``-log(1 - kappa/kappa_0)``, dense where P rises steeply; the last sample is the
-    covered end. Returns (kappas, loads, slopes), each (n_limit,); one forward-mode pass per sample."""
+    covered end. Returns (kappas, loads, slopes), each (n_limit,); one pass of the compact
+    value-and-slope kernel (:func:`softjax.bending.model.pressure_and_slope`) per sample. The sample
+    curvatures do not depend on the fibre angles (nor does the elastomer part of the section), so under
+    ``vmap`` over angles only the fibre terms are evaluated per angle."""
     frac = 1.0 - float(opts.kappa_margin) ** np.linspace(0.0, 1.0, int(opts.n_limit))
     kappas = sec.kappa_0 * frac
-    loads, slopes = jax.vmap(lambda k: jax.jvp(lambda k_: section_pressure(sec, k_), (k,),
-                                               (jnp.ones_like(k),)))(kappas)
+    loads, slopes = jax.vmap(lambda k: pressure_and_slope(sec, k))(kappas)
     return kappas, loads, slopes
 
 
@@ -348,7 +353,7 @@ def _solve_from(params: BendingParams, sec: Section, pressure, kappa_guess, opts
     u0 = jax.lax.stop_gradient(unknown_of_curvature(params, kappa_guess))
     u0 = jnp.atleast_1d(jnp.where(jnp.isfinite(u0), u0, 0.0))  # a guess past a bound: straight start
     sol = _root_solve(section_residual, u0, (sec, pressure), opts.solver)
-    kappa = _kappa_of_u(sec.kappa_0, sec.kappa_rev, sol.y[0])
+    kappa = kappa_of_u(sec.kappa_0, sec.kappa_rev, sol.y[0])
     stable = _slope(sec, jax.lax.stop_gradient(kappa)) > 0
     admissible = _in_range(params, kappa, b) & (pressure <= b.p_cov * (1.0 + _RTOL))
     below = ~b.found | (stable & (kappa <= b.kappa_lim))
@@ -423,18 +428,44 @@ def limit_pressure(params: BendingParams, *, opts: Options = OPTIONS) -> LimitPo
 def _limit_search(sec: Section, opts: Options):
     """(LimitPoint, kappa samples, P samples, dP/dkappa samples, each (n_limit,)): :func:`limit_pressure`
     with the samples of ``P(kappa)`` it searched (which :func:`ramp` starts its states from); ``sec``
-    the :class:`Section` tables of the parameters."""
+    the :class:`Section` tables of the parameters.
+
+    Without a decrease among the samples (the ordinary case) no maximum can be found and the result
+    is written down from the samples (``found = False``, ``load`` the largest sample, ``control`` the
+    last one); only with a decrease :func:`softjax.core.continuation.first_maximum` refines it (in a
+    gated loop that runs no trip otherwise, also under ``vmap``: its refinement loop would otherwise
+    bisect a bracket that cannot contain a maximum, ~40 evaluations per angle). The refinement runs
+    without derivatives; the load at the refined maximum is evaluated again outside it, so the limit's
+    derivatives are those of :func:`first_maximum` with ``attach``."""
     kappas, loads, slopes = _sample(sec, opts)
+    n = loads.shape[0]
+    valid = jnp.cumprod(jnp.isfinite(loads).astype(jnp.int32)).astype(bool)
+    has_dec = jnp.any((loads[1:] < loads[:-1]) & valid[1:])
+    last = kappas[jnp.max(jnp.where(valid, jnp.arange(n), 0))]
+    fixed = jax.lax.stop_gradient((sec, kappas, loads))
 
-    def load_of_control(k):
-        return section_pressure(sec, k), jnp.atleast_1d(k), jnp.asarray(True)
+    def refine(c):
+        # every input through the loop flag: XLA would otherwise hoist the loop-invariant refinement out
+        # of the gated loop (and run it always)
+        sec_, ks, ls = jax.tree_util.tree_map(lambda x: jnp.where(c[0], x, jnp.nan), fixed)
 
-    def attach(k, y):  # explicit P(kappa): the derivatives at the final kappa need no solve
-        return section_pressure(sec, k), jnp.atleast_1d(k)
+        def load_of_control(k):
+            return section_pressure(sec_, k), jnp.atleast_1d(k), jnp.asarray(True)
 
-    lp = first_maximum(load_of_control, kappas, loads, jnp.isfinite(loads), n_bisect=int(opts.n_bisect),
-                       attach=attach, y_like=jnp.zeros(1))
-    return lp._replace(y=jnp.where(lp.found, lp.y, jnp.atleast_1d(lp.control))), kappas, loads, slopes
+        def attach(k, y):
+            return section_pressure(sec_, k), jnp.atleast_1d(k)
+
+        lp = first_maximum(load_of_control, ks, ls, jnp.isfinite(ls), n_bisect=int(opts.n_bisect),
+                           attach=attach, y_like=jnp.zeros(1))
+        return jnp.asarray(False), lp.found, lp.control
+
+    _, found, ctl = jax.lax.while_loop(lambda c: c[0], refine,
+                                       (has_dec, jnp.asarray(False), jax.lax.stop_gradient(last)))
+    found = found & has_dec
+    control = jnp.where(found, ctl, last)
+    load = jnp.where(found, section_pressure(sec, jnp.where(found, ctl, last)),
+                     jnp.max(jnp.where(valid, loads, -jnp.inf)))
+    return LimitPoint(found, control, load, jnp.atleast_1d(control)), kappas, loads, slopes
 
 
 def _guess_from_samples(kappas, loads, slopes, pressure, kappa_cov):
@@ -462,6 +493,141 @@ def _guess_from_samples(kappas, loads, slopes, pressure, kappa_cov):
     k_in = jnp.where(hermite & jnp.isfinite(k_cub), k_cub, k_lin)
     k = jnp.where(jnp.any(above), k_in, kappas[last])
     return jax.lax.stop_gradient(jnp.minimum(k, kappa_cov))
+
+
+N_CHEB = 16
+"""Degree of the Chebyshev interpolant of ``P(kappa)`` from which :func:`ramp` starts its states."""
+N_POLY = 5
+"""Newton steps on that interpolant per state (no model evaluation)."""
+
+_T = -np.cos(np.pi * np.arange(N_CHEB + 1) / N_CHEB)  # Chebyshev-Lobatto nodes on [-1, 1], ascending
+# values at the nodes -> Chebyshev coefficients (the discrete cosine transform of the Lobatto rule)
+_CHEB = (2.0 / N_CHEB) * np.cos(np.outer(np.arange(N_CHEB + 1), np.arccos(_T)))
+_CHEB[:, [0, -1]] *= 0.5
+_CHEB[[0, -1], :] *= 0.5
+
+
+def _cheb_value_and_slope(c, t):
+    """``sum c_k T_k(t)`` and its t-derivative (``T_k' = k U_{k-1}``) by the three-term recurrences."""
+    t0, t1, u0, u1 = jnp.ones_like(t), t, jnp.zeros_like(t), jnp.ones_like(t)
+    p, dp = c[0] + c[1] * t, c[1] * jnp.ones_like(t)
+    for k in range(2, c.shape[0]):
+        t0, t1 = t1, 2.0 * t * t1 - t0
+        u0, u1 = u1, 2.0 * t * u1 - u0
+        p, dp = p + c[k] * t1, dp + (k * c[k]) * u1
+    return p, dp
+
+
+def _range_top(sec, kappas, loads, slopes, p_top, kappa_cov):
+    """Curvature of the largest pressure of a ramp, from the limit search's samples and two Newton
+    steps (clamped to the covered range): the end of the interval the starts are interpolated on."""
+    k = _guess_from_samples(kappas, loads, slopes, p_top, kappa_cov)
+    for _ in range(2):
+        p, dp = pressure_and_slope(sec, k)
+        step = (p - p_top) / jnp.where(dp > 0, dp, jnp.inf)
+        k = jnp.clip(k - step, 0.5 * k, jnp.minimum(2.0 * k, kappa_cov))
+    return jax.lax.stop_gradient(k)
+
+
+def _start_curvatures(sec, kappas, loads, slopes, pressures, kappa_cov):
+    """Start of every state of a ramp: the root of the degree-``N_CHEB`` Chebyshev interpolant of
+    ``P(kappa)`` on ``[0, kappa_top]`` (``kappa_top``: the ramp's largest pressure,
+    :func:`_range_top`), found by ``N_POLY`` Newton steps on the interpolant from the piecewise-linear
+    inverse of its node values. ``P`` is analytic well beyond that interval (the nearest singularity is
+    the zero stretch of the extensible side at ``kappa = -1 / d_max``), so the start lies within
+    rounding of the root for ordinary ramps; one evaluation of the model then checks it."""
+    top = _range_top(sec, kappas, loads, slopes, jnp.max(pressures), kappa_cov)
+    top = jnp.where(top > 0, top, kappa_cov * 1e-3)
+    nodes = 0.5 * top * (1.0 + _T)
+    vals = jax.lax.stop_gradient(jax.vmap(lambda k: pressure_and_slope(sec, k)[0])(nodes))
+    c = jnp.asarray(_CHEB) @ vals
+    T = jnp.asarray(_T)
+
+    def one(P):
+        j = jnp.clip(jnp.sum(vals[1:-1] <= P), 0, N_CHEB - 1)  # node interval [j, j + 1] (monotone values)
+        dv = vals[j + 1] - vals[j]
+        t = T[j] + (T[j + 1] - T[j]) * jnp.clip((P - vals[j]) / jnp.where(dv > 0, dv, 1.0), 0.0, 1.0)
+        for _ in range(N_POLY):
+            p, dp = _cheb_value_and_slope(c, t)
+            t = jnp.clip(t - (p - P) / jnp.where(dp > 0, dp, jnp.inf), -1.0, 1.5)
+        return jnp.minimum(0.5 * top * (1.0 + t), kappa_cov)
+
+    return jax.lax.stop_gradient(jax.vmap(one)(pressures))
+
+
+class _Cell(NamedTuple):
+    """What the map solve of one state carries (no derivatives): the unknown ``u`` and the status."""
+
+    u: jax.Array
+    converged: jax.Array
+    residual_norm: jax.Array
+    iterations: jax.Array
+    stable: jax.Array
+
+
+def _check_start(sec: Section, pressure, kappa, opts: Options) -> _Cell:
+    """One evaluation of the model at the start ``kappa``: ``converged`` is the solver's test
+    (``|(P(kappa) - P) / mu_bar| <= tol``, finite), ``stable`` the sign of ``dP/dkappa`` there, and the
+    state is the start plus one Newton step in ``u`` (the polishing step of
+    :func:`softjax.core.solver.solve`: a converged start is within ``tol`` of the root, the step
+    brings it to rounding)."""
+    p, dp = pressure_and_slope(sec, kappa)
+    r = (p - pressure) / sec.mu_bar
+    u = unknown_of_section_curvature(sec, kappa)
+    dk_du = jnp.where(kappa >= 0, sec.kappa_0 - kappa, kappa + sec.kappa_rev)
+    du = r * sec.mu_bar / (dp * dk_du)
+    rn = jnp.abs(r)
+    conv = (rn <= opts.solver.tol) & jnp.isfinite(rn) & jnp.isfinite(du)
+    return _Cell(jnp.where(conv, u - du, u), conv, rn, jnp.ones((), jnp.int32), dp > 0)
+
+
+def _ramp_states(params: BendingParams, sec: Section, pressures, opts: Options, b: _Bounds,
+                 samples) -> BendState:
+    """States of :func:`ramp` (with the limit search's ``samples``): every start from
+    :func:`_start_curvatures`, checked by one model evaluation (:func:`_check_start`); a state whose
+    start does not pass the solver's test is solved by :func:`softjax.core.solver.solve` from the
+    Hermite start of the samples (:func:`_guess_from_samples`), exactly as before, in a loop gated on
+    such a state (no trip, also under ``vmap``, when every start passes). Derivatives: the implicit ones
+    of :func:`softjax.core.solver.solve` (:func:`softjax.core.solver.attach` at the found root)."""
+    kappas, loads, slopes = samples
+    sec0 = jax.lax.stop_gradient(sec)
+    P0 = jax.lax.stop_gradient(pressures)
+    starts = _start_curvatures(sec0, *jax.lax.stop_gradient((kappas, loads, slopes)), P0,
+                               jax.lax.stop_gradient(b.kappa_cov))
+    cells = jax.vmap(lambda P, k: _check_start(sec0, P, k, opts))(P0, starts)
+
+    def fallback(c):
+        todo, cur = c
+        # every input through the loop flag: XLA would otherwise hoist the loop-invariant solves out of
+        # the gated loop (and run them always)
+        ks, ls, ss, k_cov, sec_, ps = jax.tree_util.tree_map(
+            lambda x: jnp.where(todo, x, jnp.nan),
+            jax.lax.stop_gradient((kappas, loads, slopes, b.kappa_cov, sec0, P0)))
+
+        def one(P):
+            g = _guess_from_samples(ks, ls, ss, P, k_cov)
+            u0 = unknown_of_section_curvature(sec_, g)
+            u0 = jnp.atleast_1d(jnp.where(jnp.isfinite(u0), u0, 0.0))
+            sol = _root_solve(section_residual, u0, (sec_, P), opts.solver)
+            kappa = kappa_of_u(sec_.kappa_0, sec_.kappa_rev, sol.y[0])
+            return _Cell(sol.y[0], sol.converged, sol.residual_norm, sol.iterations, _slope(sec_, kappa) > 0)
+
+        old = jax.vmap(one)(ps)
+        keep = cur.converged
+        return jnp.asarray(False), jax.tree_util.tree_map(lambda a, o: jnp.where(keep, a, o), cur, old)
+
+    _, cells = jax.lax.while_loop(lambda c: c[0], fallback, (~jnp.all(cells.converged), cells))
+
+    def finish(P, cell):
+        u = _attach(section_residual, jnp.atleast_1d(cell.u), (sec, P))
+        kappa = kappa_of_u(sec.kappa_0, sec.kappa_rev, u[0])
+        admissible = _in_range(params, kappa, b) & (P <= b.p_cov * (1.0 + _RTOL))
+        below = ~b.found | (cell.stable & (kappa <= b.kappa_lim))
+        return BendState(kappa, min_stretch(params, kappa), cell.converged, cell.residual_norm,
+                         cell.iterations, cell.stable, admissible,
+                         ok_flag(cell.converged, cell.stable, admissible, below))
+
+    return jax.vmap(finish)(pressures, cells)
 
 
 def ramp(params: BendingParams, pressures, *, opts: Options = OPTIONS):
@@ -499,9 +665,7 @@ def ramp(params: BendingParams, pressures, *, opts: Options = OPTIONS):
         # interpolated at its pressure, all pressures at once
         lp, kappas, loads, slopes = _limit_search(sec, opts)
         b = _bounds(sec, opts, lp)
-        guesses = jax.vmap(lambda P: _guess_from_samples(kappas, loads, slopes, P, b.kappa_cov))(pressures)
-        states = jax.vmap(lambda P, g: _solve_from(params, sec, P, g, opts, b))(pressures, guesses)
-        return states, lp
+        return _ramp_states(params, sec, pressures, opts, b, (kappas, loads, slopes)), lp
     lp = _no_limit()
     b = _bounds(sec, opts, None)
     slope0 = _slope(sec, jnp.zeros(()))

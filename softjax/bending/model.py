@@ -430,6 +430,63 @@ def moment_integrand(sec: Section, kappa):
     return wall, sec.wd_layer * axial_stress(_layer_law, lam, sec.S, sec.layer) / lam
 
 
+def _stretch_derivatives(law, lam, S, params):
+    """``dW/dlambda`` and ``d2W/dlambda2`` (MPa) per point of ``W(lambda) = law(I1(lambda), I4(lambda))``
+    along ``F = diag(1/lambda, 1, lambda)`` (docs/physics.md section 3.2).
+
+    ``I1 = lambda^-2 + 1 + lambda^2`` and ``I4_k = cos^2 alpha_k + lambda^2 sin^2 alpha_k`` (fibres in
+    the wall, ``S = (0, cos alpha, sin alpha)``, :func:`hoop_axial_direction`) with their
+    lambda-derivatives in closed form; ``(W_1, W_4)`` by ``jax.grad`` of the scalar law
+    (:func:`softjax.materials.quantity.invariant_derivatives`) and their derivatives along
+    ``(dI1/dlambda, dI4/dlambda)`` by one forward-mode pass through that gradient. Arguments as
+    :func:`axial_stress` (``S`` with ``S_r = 0``); returns two arrays of shape (N,).
+    ``lambda dW/dlambda = sigma_zz - sigma_rr``
+    (the stress of :func:`axial_stress`), so ``w d dW/dlambda`` is the moment integrand and
+    ``w d^2 d2W/dlambda2`` its kappa-derivative.
+    """
+    il = 1.0 / lam
+    il2 = il * il
+    l2 = lam * lam
+    I1 = il2 + 1.0 + l2
+    dI1 = 2.0 * (lam - il2 * il)
+    d2I1 = 2.0 + 6.0 * il2 * il2
+    t2, z2 = S[:, 1:2] ** 2, S[:, 2:3] ** 2  # the fibres lie in the wall (S_r = 0)
+    I4 = t2 + z2 * l2
+    dI4 = 2.0 * z2 * lam
+    d2I4 = 2.0 * z2
+
+    def point(i1, i4, di1, di4, p):
+        return jax.jvp(lambda a, b: invariant_derivatives(law, a, b, p), (i1, i4), (di1, di4))
+
+    axes = jax.tree_util.tree_map(lambda x: 0 if jnp.ndim(x) else None, params)
+    (W1, W4), (dW1, dW4) = jax.vmap(point, in_axes=(0, 1, 0, 1, axes), out_axes=((0, 1), (0, 1)))(
+        I1, I4, dI1, dI4, params)
+    first = W1 * dI1 + jnp.sum(W4 * dI4, axis=0)
+    second = W1 * d2I1 + dW1 * dI1 + jnp.sum(W4 * d2I4 + dW4 * dI4, axis=0)
+    return first, second
+
+
+def moment_and_slope(sec: Section, kappa):
+    """``(M_mat, dM_mat/dkappa)`` (N mm, N mm^2) at the scalar ``kappa`` in one pass: the moment as the
+    derivative of the section's strain energy, ``M = dPi/dkappa = sum w d dW/dlambda`` and
+    ``dM/dkappa = sum w d^2 d2W/dlambda2`` (:func:`_stretch_derivatives`; the same quadrature as
+    :func:`section_moment`, equal to it to rounding). The compact kernel of the map solves
+    (:func:`softjax.bending.ramp`)."""
+    lam = 1.0 + kappa * sec.d_wall
+    fw, sw = _stretch_derivatives(_elastomer_law, lam, jnp.zeros((0, 3)), sec.mu_wall)
+    lam = 1.0 + kappa * sec.d_layer
+    fl, sl = _stretch_derivatives(_layer_law, lam, sec.S, sec.layer)
+    m = jnp.dot(sec.wd_wall, fw) + jnp.dot(sec.wd_layer, fl)
+    dm = jnp.dot(sec.wd_wall * sec.d_wall, sw) + jnp.dot(sec.wd_layer * sec.d_layer, sl)
+    return m, dm
+
+
+def pressure_and_slope(sec: Section, kappa):
+    """``(P(kappa), dP/dkappa)`` (MPa, MPa mm) from :func:`moment_and_slope` (no admissibility check)."""
+    m, dm = moment_and_slope(sec, jnp.asarray(kappa, dtype=float))
+    return m / sec.cap, dm / sec.cap
+
+
 def section_moment(sec: Section, kappa):
     """``M_mat(kappa)`` (N mm) from the tables: the sum of :func:`moment_integrand`."""
     wall, layer = moment_integrand(sec, jnp.asarray(kappa, dtype=float))
@@ -614,10 +671,12 @@ def curvature_of_unknown(params: BendingParams, u):
     jax.Array
         Curvature, rad/mm.
     """
-    return _kappa_of_u(max_curvature(params), _reverse_curvature(params), u)
+    return kappa_of_u(max_curvature(params), _reverse_curvature(params), u)
 
 
-def _kappa_of_u(kappa_0, kappa_rev, u):
+def kappa_of_u(kappa_0, kappa_rev, u):
+    """:func:`curvature_of_unknown` from the two bounds ``kappa_0`` and ``kappa_rev`` (rad/mm; e.g. a
+    :class:`Section`'s): ``kappa_0 (1 - exp(-u))`` for ``u >= 0``, ``-kappa_rev (1 - exp(u))`` below."""
     return kappa_0 * -jnp.expm1(-jnp.maximum(u, 0.0)) + kappa_rev * jnp.expm1(jnp.minimum(u, 0.0))
 
 
@@ -637,6 +696,12 @@ def unknown_of_curvature(params: BendingParams, kappa):
     """
     return (-jnp.log1p(-jnp.maximum(kappa, 0.0) / max_curvature(params))
             + jnp.log1p(jnp.minimum(kappa, 0.0) / _reverse_curvature(params)))
+
+
+def unknown_of_section_curvature(sec: Section, kappa):
+    """:func:`unknown_of_curvature` from a :class:`Section`'s bounds (no parameters needed)."""
+    return (-jnp.log1p(-jnp.maximum(kappa, 0.0) / sec.kappa_0)
+            + jnp.log1p(jnp.minimum(kappa, 0.0) / sec.kappa_rev))
 
 
 def residual(y, args, opts: Options = OPTIONS):
@@ -666,5 +731,5 @@ def section_residual(y, args):
     pressure in MPa; ``y`` shape (1,) -> shape (1,). The root solves use it (the tables are built
     once per parameters, outside the Newton loop; implicit derivatives flow through them)."""
     sec, pressure = args
-    kappa = _kappa_of_u(sec.kappa_0, sec.kappa_rev, y[0])
+    kappa = kappa_of_u(sec.kappa_0, sec.kappa_rev, y[0])
     return jnp.atleast_1d((section_pressure(sec, kappa) - pressure) / sec.mu_bar)
