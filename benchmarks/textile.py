@@ -2,9 +2,16 @@
 
 softjax: one jitted ``vmap`` over widths of :func:`softjax.textile.ramp` (per width: the volume path,
 P_crit, then 60 Newton solves warm-started from the path, with stability and admissibility of every
-state), timed after compilation (best of 3).
+state), timed after compilation (best of 3). The knits lie on the axes (the standard map's layout), so
+the untwisted system is solved, ``Options(twist=False)``: the same states as the twisting solve
+(tests/test_textile_untwisted.py); ``--twist`` times the twisting 6-unknown solve instead.
 
-Baseline (as careful as the softjax side): the same five equations softjax solves (stationarity of
+Batched NumPy baseline (benchmarks/_numpy_textile.py, issue 24): the same untwisted equations for all
+3000 states at once, analytic Jacobian, batched 5 x 5 solves, a coarse pressure march (all widths at
+once) and a Hermite predictor, softjax's stopping rule and the same flags (stability, admissibility, the
+branch test dP/dV > 0); checked against softjax (psi/L and the ok masks).
+
+Per-state baseline (as careful as the softjax side): the same five equations softjax solves (stationarity of
 U - lam V in q = (c, a, b, k), and P_hoop(q) = P; softjax/textile/model.py) in NumPy, vectorised over the
 Gauss-Legendre points of both textiles, the gradient of U written by hand (chain rule through the
 principal stretches) and the Jacobian of that residual by complex step (all five directions in one
@@ -34,6 +41,7 @@ from scipy import optimize
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from _common import best_of, damped_newton, print_table, row  # noqa: E402
+from _numpy_textile import BatchedTextile, solve_grid  # noqa: E402
 
 from softjax import textile as tx  # noqa: E402
 from softjax.core import defaults  # noqa: E402
@@ -204,13 +212,15 @@ def slsqp_states(W, pressures_mpa, T=defaults.TEXTILE_THICKNESS_MM):
 
 
 # ------------------------------------------------------------------------------------------ row
-def textile_row(quick=False, old=None, verbose=True):
-    """50 x 60 hoop states: softjax ramp grid vs the Newton baseline. Returns a row dict."""
+def textile_row(quick=False, old=None, verbose=True, twist=False):
+    """50 x 60 hoop states: softjax ramp grid vs the batched NumPy baseline (and the per-state Newton
+    one). ``twist``: softjax solves the twisting 6-unknown system (else the untwisted one, the same states
+    for these knits). Returns a row dict."""
     old = (not quick) if old is None else old
     base = tx.make_params()
     params = base._replace(W=jnp.asarray(WIDTHS))
     axes = jax.tree_util.tree_map(lambda _: None, base)._replace(W=0)
-    opts = tx.Options(definition="hoop")
+    opts = tx.Options(definition="hoop", twist=twist)
     sweep = jax.jit(jax.vmap(lambda p, P: tx.ramp(p, P, opts=opts)[0], in_axes=(axes, None)))
     P = jnp.asarray(P_KPA / 1000.0)
     t0 = time.perf_counter()
@@ -219,6 +229,15 @@ def textile_row(quick=False, old=None, verbose=True):
     t_grid, s = best_of(lambda: jax.block_until_ready(sweep(params, P)), 2 if quick else 3)
     ok = np.asarray(s.ok)
     psi = np.asarray(s.psi_per_L)
+
+    bt = BatchedTextile(base, N_QUAD, "hoop")  # constants built outside the timing
+    t_np, g = best_of(lambda: solve_grid(bt, WIDTHS, P_KPA / 1000.0), 3)
+    np_us = 1e6 * t_np / (N_W * N_P)
+    np_diff = float(np.max(np.abs(g["psi_per_L"] - psi)))
+    y_sj = np.delete(np.asarray(s.y), 4, axis=-1)
+    np_ydiff = float(np.max(np.abs(g["y"] - y_sj) / np.maximum(np.abs(y_sj), 1.0)))
+    np_masks = all(np.array_equal(g[f], np.asarray(getattr(s, f))) for f in ("ok", "converged", "stable",
+                                                                              "admissible"))
 
     sub_w = [0, 49] if quick else [0, 12, 24, 36, 49]
     t_b, diff, n_b, n_fail = 0.0, 0.0, 0, 0
@@ -238,14 +257,22 @@ def textile_row(quick=False, old=None, verbose=True):
         for i in (0, 49):
             slsqp_states(WIDTHS[i], P_KPA[sub_p] / 1000.0)
         old_us = 1e6 * (time.perf_counter() - t0) / (2 * len(sub_p))
-    note = (f"Newton, hand grad U + complex-step J, no path/P_crit/stability; {n_b} states timed"
-            + (f"; old SLSQP+secant {old_us / 1e3:.0f} ms/state" if old_us else ""))
-    r = row(f"textile {N_W}x{N_P} (hoop)", t_grid, N_W * N_P, base_us, diff, note, first_s=t_first,
-            old_us=old_us, ok=int(ok.sum()), baseline_failures=n_fail)
+    same = "same flags" if np_masks else "flags DIFFER"
+    note = (f"batched NumPy (analytic J, march + Hermite predictor, {same}); "
+            f"per-state Newton {base_us:.0f} us ({n_b} states)"
+            + (f"; old SLSQP+secant {old_us / 1e3:.0f} ms/state" if old_us else "")
+            + ("; softjax twisting solve" if twist else ""))
+    r = row(f"textile {N_W}x{N_P} (hoop)", t_grid, N_W * N_P, np_us, max(np_diff, diff), note,
+            first_s=t_first, old_us=old_us, ok=int(ok.sum()), baseline_failures=n_fail, newton_us=base_us,
+            numpy_ok=int(g["ok"].sum()), numpy_masks_equal=np_masks, numpy_y_diff=np_ydiff)
     if verbose:
-        print(f"textile: {N_W} widths x {N_P} pressures, ok {ok.sum()}/{ok.size}; compile+first "
-              f"{t_first:.1f} s, timed {t_grid:.3f} s ({r['sj_us']:.1f} us/state)")
-        print(f"  baseline Newton per state {base_us:.0f} us ({n_b} states, {n_fail} not converged)"
+        print(f"textile: {N_W} widths x {N_P} pressures ({'twisting' if twist else 'untwisted'} solve), ok "
+              f"{ok.sum()}/{ok.size}; compile+first {t_first:.1f} s, timed {t_grid:.3f} s "
+              f"({r['sj_us']:.1f} us/state)")
+        print(f"  batched NumPy {np_us:.0f} us/state (all {N_W * N_P} states, ok {int(g['ok'].sum())}, masks "
+              f"{'equal' if np_masks else 'DIFFER'}; max |psi/L diff| {np.degrees(np_diff):.1e} deg/mm, "
+              f"max |y diff| {np_ydiff:.1e})")
+        print(f"  per-state Newton {base_us:.0f} us ({n_b} states, {n_fail} not converged)"
               + (f", old SLSQP+secant {old_us:.0f} us" if old_us else "")
               + f"; max |psi/L diff| {np.degrees(diff):.1e} deg/mm")
     return r
@@ -255,8 +282,9 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="2 widths for the baseline, no old baseline")
     ap.add_argument("--old", action="store_true", help="also time the old SLSQP baseline (a few states)")
+    ap.add_argument("--twist", action="store_true", help="softjax solves the twisting 6-unknown system")
     a = ap.parse_args()
-    r = textile_row(a.quick, old=True if a.old else None)
+    r = textile_row(a.quick, old=True if a.old else None, twist=a.twist)
     print()
     print_table([r])
 

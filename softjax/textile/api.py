@@ -13,7 +13,10 @@ it as a static argument (one compile per Options).
   Lagrange multiplier = the "energy" pressure dU/dV. The twist is free (no end torque); it is exactly 0
   when each knit's stiff direction lies on an axis (the default layout, wale along the axis) and not
   otherwise (a knit laid with its wale at an angle, ``make_params(top_wale_angle=...,
-  bottom_wale_angle=...)``, or an off-axis ``top_stiff``/``bottom_stiff``).
+  bottom_wale_angle=...)``, or an off-axis ``top_stiff``/``bottom_stiff``). ``Options(twist=False)``
+  solves the untwisted system (5 unknowns, t held at 0): the same states, faster, for a layout with
+  every stiff direction and wale on the axes (:func:`softjax.textile.model.untwisted_layout`); for one
+  that twists its states are flagged not admissible and the eager functions refuse it.
 * :func:`limit_pressure`: the first maximum of p_hoop or p_energy along that path
   (:func:`softjax.core.continuation.first_maximum`), the ballooning pressure P_crit.
 * :func:`solve` / :func:`ramp`: pressure-controlled states on the loaded branch. The path gives the
@@ -91,6 +94,8 @@ from softjax.textile.model import (
     stiff_direction,
     stretches,
     unknowns,
+    untwisted_layout,
+    untwisted_unknowns,
     volume,
     volume_ratio,
     volume_residual,
@@ -105,7 +110,8 @@ __all__ = [
     "critical_pressure_kpa", "bend_per_length", "REFERENCE", "V_PATH", "N_BISECT", "N_QUAD", "DEFINITIONS",
     # the physics (internal units, jittable)
     "energy", "volume", "volume_ratio", "hoop_pressure", "hoop_stress", "pressures", "stretches",
-    "section_stretches", "shear", "stiff_direction", "unknowns", "stability", "admissible", "make_state",
+    "section_stretches", "shear", "stiff_direction", "unknowns", "untwisted_unknowns", "untwisted_layout",
+    "stability", "admissible", "make_state",
     "volume_residual", "pressure_residual", "radii", "scales",
 ]
 
@@ -133,6 +139,17 @@ class Options(NamedTuple):
         dP/dv, :func:`softjax.core.continuation.first_maximum`).
     n_quad : int
         Gauss-Legendre points per textile half.
+    twist : bool
+        Solve for the twist (default True): the unknowns (c, a, b, k, t, lam_hat), right for every
+        layout. False: the untwisted system, t held at 0 and the twist equation dropped (5 unknowns,
+        no shear terms; about a third less work per state). It gives the same states, to round-off,
+        where the twist is 0 by symmetry: both knits' stiff directions on the axes with their wales
+        on the axes (0 or +-90 deg; :func:`softjax.textile.untwisted_layout`), e.g. the standard textile
+        map and the glove's fingers. For a layout that couples stretch and shear (a wale at an
+        angle) its answer would be wrong, so such states are flagged ``admissible = ok = False``,
+        :func:`limit_pressure` reports ``found = False`` with ``load`` NaN, and the eager
+        :func:`state` / :func:`critical_pressure_kpa` raise a ``ValueError`` naming ``Options.twist``.
+        The states' ``y`` is (6,) either way (t = 0 inserted).
     """
 
     definition: str = "hoop"
@@ -140,6 +157,7 @@ class Options(NamedTuple):
     solver: SolverOptions = SolverOptions()
     n_bisect: int = N_BISECT
     n_quad: int = N_QUAD
+    twist: bool = True
 
 
 Params = TextileParams
@@ -164,6 +182,8 @@ def _check_opts(opts) -> Options:
         raise ValueError(f"opts.n_bisect = {opts.n_bisect!r} must be an integer >= 1")
     if not (_is_int(opts.n_quad) and opts.n_quad >= 1):
         raise ValueError(f"opts.n_quad = {opts.n_quad!r} must be an integer >= 1")
+    if not isinstance(opts.twist, (bool, np.bool_)):
+        raise ValueError(f"opts.twist = {opts.twist!r} must be True or False")
     if not isinstance(opts.solver, SolverOptions):
         raise TypeError(f"opts.solver must be a softjax.core.solver.SolverOptions, got "
                         f"{type(opts.solver).__name__}")
@@ -179,11 +199,44 @@ def _v_max(opts: Options) -> float:
 
 
 def _vres(opts: Options):
-    return functools.partial(volume_residual, n_quad=opts.n_quad)
+    return functools.partial(volume_residual, n_quad=opts.n_quad, twist=bool(opts.twist))
 
 
 def _pres(opts: Options):
-    return functools.partial(pressure_residual, definition=opts.definition, n_quad=opts.n_quad)
+    return functools.partial(pressure_residual, definition=opts.definition, n_quad=opts.n_quad,
+                             twist=bool(opts.twist))
+
+
+def _system_y(y, opts: Options):
+    """Unknowns in the layout of ``opts``' system: (6,) with the twist, the untwisted (5,) without."""
+    return unknowns(y) if opts.twist else untwisted_unknowns(y)
+
+
+def _state(y, params, opts: Options, *args):
+    """:func:`make_state` of a solution y of ``opts``' system (its ``y`` (6,) either way)."""
+    return make_state(y, params, *args, n_quad=opts.n_quad, twist=bool(opts.twist))
+
+
+def _public_limit(lp: LimitPoint, params, opts: Options) -> LimitPoint:
+    """The limit point as returned: ``y`` (6,); for the untwisted system (``opts.twist`` False) and a
+    layout that twists, ``found`` False and ``load`` NaN (that system's maximum is not the knit's)."""
+    lp = lp._replace(y=unknowns(lp.y))
+    if opts.twist:
+        return lp
+    good = untwisted_layout(params)
+    return lp._replace(found=lp.found & good, load=jnp.where(good, lp.load, jnp.nan))
+
+
+def _refuse_twisting(params, opts: Options):
+    """Eager: a ValueError naming ``Options.twist`` for the untwisted system on a layout that twists."""
+    if opts.twist or bool(untwisted_layout(params)):
+        return
+    deg = lambda x: float(units.rad_to_deg(np.asarray(x, float)))  # noqa: E731
+    raise ValueError(
+        f"opts.twist = False solves without the twist, but this layout twists (a knit's stiff direction "
+        f"is off the axes: top wale {deg(params.top_wale):g} deg, stiff {deg(params.top_alpha):g} deg; "
+        f"bottom wale {deg(params.bottom_wale):g} deg, stiff {deg(params.bottom_alpha):g} deg); use "
+        f"Options(twist=True)")
 
 
 def _load(y, params, opts: Options):
@@ -196,7 +249,7 @@ def _load(y, params, opts: Options):
 
 
 def _path_y(params, v_ratios, opts: Options):
-    ref = jnp.array(REFERENCE)
+    ref = _system_y(jnp.array(REFERENCE), opts)
     return path(_vres(opts), ref, (params, v_ratios[0]), lambda a, v: (a[0], v), v_ratios, opts.solver)
 
 
@@ -227,7 +280,7 @@ def volume_path(params: TextileParams, v_ratios=None, *, opts: Options = Options
     valid = jnp.cumprod(sols.converged.astype(jnp.int32)).astype(bool)
     rising = jnp.concatenate([jnp.array([True]), loads[1:] >= loads[:-1]])
     loaded = jnp.cumprod((valid & rising).astype(jnp.int32)).astype(bool)
-    return jax.vmap(lambda y, c, rn, it, b: make_state(y, params, c, rn, it, b, n_quad=opts.n_quad))(
+    return jax.vmap(lambda y, c, rn, it, b: _state(y, params, opts, c, rn, it, b))(
         sols.y, sols.converged, sols.residual_norm, sols.iterations, loaded)
 
 
@@ -251,7 +304,7 @@ def _limit(params, opts: Options, v_ratios, sols):
 class _PathContext(NamedTuple):
     v: jax.Array  # (m,) v ratios, the non-rising tail replaced by the limit point
     loads: jax.Array  # (m,)
-    ys: jax.Array  # (m, 5)
+    ys: jax.Array  # (m, 6), or (m, 5) for the untwisted system (opts.twist False)
     limit: LimitPoint
 
 
@@ -286,10 +339,12 @@ def limit_pressure(params: TextileParams, *, opts: Options = Options()) -> Limit
         ``found``; ``control`` = V/(pi Ri^2 L) at the maximum; ``load`` = P_crit (MPa); ``y`` (6,) the
         limit state. ``found`` is False when the pressure rises over the whole traced path
         (``opts.v_path``): then ``load`` is the largest pressure on it, ``control`` and ``y`` those of
-        its last converged state. Jittable and vmappable in params; the derivative of ``load``
-        w.r.t. params is the envelope derivative dP/dparams at the limit state.
+        its last converged state (and with ``opts.twist`` False on a layout that twists, ``load`` NaN).
+        Jittable and vmappable in params; the derivative of ``load`` w.r.t. params is the envelope
+        derivative dP/dparams at the limit state.
     """
-    return _context(params, _check_opts(opts)).limit
+    opts = _check_opts(opts)
+    return _public_limit(_context(params, opts).limit, params, opts)
 
 
 # ------------------------------------------------------------------------------------------------
@@ -320,7 +375,7 @@ def _solve_on_branch(params, pressure, opts: Options, ctx: _PathContext) -> Text
     converged = sol.converged & feasible
     rn = jnp.where(feasible, sol.residual_norm, jnp.inf)
     its = jnp.where(feasible, sol.iterations, 0)
-    return make_state(y, params, converged, rn, its, on_branch, _v_max(opts), covered, opts.n_quad)
+    return _state(y, params, opts, converged, rn, its, on_branch, _v_max(opts), covered)
 
 
 def _path_slope(y, params, opts: Options):
@@ -333,13 +388,14 @@ def _path_slope(y, params, opts: Options):
 def _solve_local(params, pressure, y0, opts: Options) -> TextileState:
     sol = _root(_pres(opts), y0, (params, pressure), opts.solver)
     slope = _path_slope(sol.y, params, opts)
-    return make_state(sol.y, params, sol.converged, sol.residual_norm, sol.iterations, slope > 0,
-                      _v_max(opts), True, opts.n_quad)
+    return _state(sol.y, params, opts, sol.converged, sol.residual_norm, sol.iterations, slope > 0,
+                  _v_max(opts), True)
 
 
-def _as_y(y0):
-    """The unknowns (6,) of a warm start: a state's ``y``, a (6,) array, or an untwisted (5,) one."""
-    return y0.y if isinstance(y0, TextileState) else unknowns(jnp.asarray(y0, float))
+def _as_y(y0, opts: Options):
+    """The unknowns of a warm start in ``opts``' layout (:func:`_system_y`): a state's ``y``, a (6,)
+    array, or an untwisted (5,) one."""
+    return _system_y(y0.y if isinstance(y0, TextileState) else jnp.asarray(y0, float), opts)
 
 
 def solve(params: TextileParams, pressure, *, y0=None, opts: Options = Options()) -> TextileState:
@@ -371,7 +427,7 @@ def solve(params: TextileParams, pressure, *, y0=None, opts: Options = Options()
     pressure = jnp.asarray(pressure, float)
     if y0 is None:
         return _solve_on_branch(params, pressure, opts, _context(params, opts))
-    return _solve_local(params, pressure, _as_y(y0), opts)
+    return _solve_local(params, pressure, _as_y(y0, opts), opts)
 
 
 def ramp(params: TextileParams, pressures, *, opts: Options = Options()):
@@ -400,7 +456,7 @@ def ramp(params: TextileParams, pressures, *, opts: Options = Options()):
     opts = _check_opts(opts)
     ctx = _context(params, opts)
     states = jax.vmap(lambda P: _solve_on_branch(params, P, opts, ctx))(jnp.asarray(pressures, float))
-    return states, ctx.limit
+    return states, _public_limit(ctx.limit, params, opts)
 
 
 class WidthState(NamedTuple):
@@ -411,9 +467,9 @@ class WidthState(NamedTuple):
     state: TextileState
 
 
-def _width_residual(x, args, definition, n_quad):
+def _width_residual(x, args, definition, n_quad, twist):
     omega, P, base = args
-    r = pressure_residual(x[1:], (base._replace(W=x[0]), P), definition, n_quad)
+    r = pressure_residual(x[1:], (base._replace(W=x[0]), P), definition, n_quad, twist)
     return jnp.concatenate([r, ((bend_per_length(x[0], x[1:]) - omega) / omega)[None]])
 
 
@@ -449,14 +505,14 @@ def solve_width(params: TextileParams, pressure, omega, *, y0, opts: Options = O
     """
     opts = _check_opts(opts)
     guess = jnp.concatenate([jnp.atleast_1d(jax.lax.stop_gradient(jnp.asarray(params.W, float))),
-                             _as_y(y0)])
-    res = functools.partial(_width_residual, definition=opts.definition, n_quad=opts.n_quad)
+                             _as_y(y0, opts)])
+    res = functools.partial(_width_residual, definition=opts.definition, n_quad=opts.n_quad,
+                            twist=bool(opts.twist))
     sol = _root(res, guess, (jnp.asarray(omega, float), jnp.asarray(pressure, float), params), opts.solver)
     W, y = sol.y[0], sol.y[1:]
     p = params._replace(W=W)
     slope = _path_slope(y, p, opts)
-    st = make_state(y, p, sol.converged, sol.residual_norm, sol.iterations, slope > 0, _v_max(opts), True,
-                    opts.n_quad)
+    st = _state(y, p, opts, sol.converged, sol.residual_norm, sol.iterations, slope > 0, _v_max(opts), True)
     return WidthState(W, st)
 
 
@@ -644,7 +700,7 @@ solve_width = jit_with_options(solve_width, Options)
 
 def _solve_full(params, pressure, opts):
     ctx = _context(params, opts)
-    return _solve_on_branch(params, pressure, opts, ctx), ctx.limit
+    return _solve_on_branch(params, pressure, opts, ctx), _public_limit(ctx.limit, params, opts)
 
 
 _solve_full_jit = jax.jit(_solve_full, static_argnames="opts")  # one compile per Options
@@ -672,11 +728,14 @@ def critical_pressure_kpa(params: TextileParams, definition: str | None = None, 
     ------
     ConvergenceError
         The traced volume path (``opts.v_path``) shows no maximum.
+    ValueError
+        ``opts.twist`` is False and the layout twists (see :class:`Options`).
     """
     if definition is not None:
         opts = opts._replace(definition=definition)
     opts = _check_opts(opts)
-    _, lp = _solve_full_jit(validate_params(params), jnp.asarray(0.0, dtype=float), opts=opts)
+    _refuse_twisting(validate_params(params), opts)
+    _, lp = _solve_full_jit(params, jnp.asarray(0.0, dtype=float), opts=opts)
     if not bool(lp.found):
         raise ConvergenceError(f"no pressure maximum on the volume path up to V/(pi Ri^2 L) = "
                                f"{opts.v_path[1]:g} (largest pressure {float(units.mpa_to_kpa(lp.load)):.4g} "
@@ -732,12 +791,13 @@ def state(params: TextileParams, pressure_kpa, *, opts: Options = Options()) -> 
         The state is unstable under pressure control.
     ValueError
         Bad input (naming the argument, its value and the allowed range), e.g. "pressure_kpa must be a
-        single number (kPa), not a list or array; got [10, 20]".
+        single number (kPa), not a list or array; got [10, 20]"; ``opts.twist`` False for a layout that
+        twists (see :class:`Options`).
     TypeError
         ``opts`` is not an :class:`Options`.
     """
     opts = _check_opts(opts)
-    validate_params(params)
+    _refuse_twisting(validate_params(params), opts)
     check_finite("pressure_kpa", pressure_kpa, "kPa")
     check_nonnegative("pressure_kpa", pressure_kpa, "kPa")
     check_number("pressure_kpa", pressure_kpa, "kPa")  # as tube.state: one pressure, not a list

@@ -33,6 +33,15 @@ For backward compatibility every function also takes the untwisted layouts of be
 ``q = (c, a, b, k)`` (4,) and unknowns ``y = (c, a, b, k, lam_hat)`` (5,), read with ``t = 0``
 (:func:`shape_vector`, :func:`unknowns`; shapes are static, so this is decided at trace time).
 
+The untwisted system (``twist=False`` of the residuals, ``Options.twist`` of the API): with no shear
+coupling (:func:`untwisted_layout`: every knit's stiff direction on an axis) ``t = 0`` solves the twist
+equation exactly and the Jacobian is block diagonal in ``t`` (every t-derivative of the other equations
+carries a factor ``gamma = 0`` or ``m_theta m_z = 0``), so the 5 unknowns ``(c, a, b, k, lam_hat)`` with
+``t`` held at 0 and the twist equation dropped give the same states as the 6-unknown solve, with a
+smaller Jacobian and no shear in the per-point work. A (4,) shape skips the shear terms altogether
+(adding an exact 0 would not change a bit). With a coupling it would be the wrong answer (the knit
+twists): the API flags such states not admissible and its eager functions refuse them.
+
 The integrals over Theta use the ``n_quad``-point Gauss-Legendre rule of
 :func:`softjax.core.quadrature.reference_rule` on each textile half (a static Python int, default
 :data:`N_QUAD`). The pressure ``definition`` ("hoop" | "energy") is a static string.
@@ -105,6 +114,15 @@ def unknowns(y):
     return y
 
 
+def untwisted_unknowns(y):
+    """The untwisted unknowns ``(c, a, b, k, lam_hat)`` (5,) of ``y``: a (5,) ``y`` itself, a (6,) one with
+    its twist entry dropped (the inverse of :func:`unknowns` where ``t = 0``)."""
+    y = jnp.asarray(y)
+    if y.shape[-1] == N_SHAPE + 1:
+        return jnp.concatenate([y[..., :4], y[..., 5:]], axis=-1)
+    return y
+
+
 def radii(params: TextileParams):
     """(Ri, Ro) in mm: Ri = W/pi, Ro = Ri + T."""
     Ri = params.W / jnp.pi
@@ -154,8 +172,21 @@ def stiff_direction(alpha, wale=0.0):
         layout has no shear coupling at all.
     """
     ca, sa = _axis_exact_cos_sin(alpha)
-    cw, sw = jnp.cos(wale), jnp.sin(wale)
+    cw, sw = _axis_exact_cos_sin(wale)  # exact at wale = 0 and +-pi/2 too (bit-identical below pi/4)
     return ca * cw + sa * sw, sa * cw - ca * sw
+
+
+def untwisted_layout(params: TextileParams):
+    """Whether neither knit couples stretch and shear: ``m_theta m_z == 0`` exactly for both (bool array).
+
+    True for stiff directions on the axes with the wales on the axes (0 or +-90 deg; exact by
+    :func:`stiff_direction`): then the twist is exactly 0 by symmetry and the untwisted system
+    (``twist=False``) gives the same states as the twisting one. Jittable (the angles may be traced).
+    """
+    two = lambda b, t: jnp.stack([jnp.asarray(b, float), jnp.asarray(t, float)])  # noqa: E731
+    m_theta, m_z = stiff_direction(two(params.bottom_alpha, params.top_alpha),
+                                   two(params.bottom_wale, params.top_wale))
+    return jnp.all(m_theta * m_z == 0.0)
 
 
 class _Halves(NamedTuple):
@@ -189,13 +220,14 @@ def _half_kinematics(q, h: _Halves):
     """(lam_r (n,), lam_theta (scalar: uniform on a half), lam_z (n,), gamma (scalar)) on ONE half (``h``
     unstacked, as under ``vmap``) of the shape q (5,): the share ``s = 2 top + sgn k`` (``k`` bottom,
     ``2 - k`` top) and ``theta = pi top + s (pi/2) x`` reproduce :func:`stretches` to the last bit;
-    ``gamma = a t b/(1 + a c)`` is the shear F_theta_z, uniform over the section."""
-    c, a, b, k, t = q[0], q[1], q[2], q[3], q[4]
+    ``gamma = a t b/(1 + a c)`` is the shear F_theta_z, uniform over the section. An untwisted (4,) q
+    gives ``gamma = None``: no shear terms at all (static, decided at trace time)."""
+    c, a, b, k = q[0], q[1], q[2], q[3]
     share = 2.0 * h.top + h.sgn * k
     theta = jnp.pi * h.top + share * (jnp.pi / 2.0) * h.x
     lam_t = share * a
     lam_z = b * (1.0 - a * c * jnp.cos(theta)) / (1.0 + a * c)
-    gamma = a * t * b / (1.0 + a * c)
+    gamma = None if q.shape[-1] == N_SHAPE - 1 else a * q[4] * b / (1.0 + a * c)
     return 1.0 / (lam_t * lam_z), lam_t, lam_z, gamma
 
 
@@ -238,7 +270,7 @@ def shear(q):
 def section_stretches(q, params: TextileParams, n_quad: int = N_QUAD):
     """Diagonal stretches (2 n_quad, 3) (lam_r, lam_theta, lam_z) at the quadrature points of both layers
     (bottom, then top); q (4,) or (5,)."""
-    q = shape_vector(q)
+    q = jnp.asarray(q)
     lam = jax.vmap(lambda h: jnp.stack(jnp.broadcast_arrays(*_half_kinematics(q, h)[:3]), axis=-1))(
         _halves(params, n_quad))
     return jnp.reshape(lam, (-1, 3))
@@ -246,9 +278,13 @@ def section_stretches(q, params: TextileParams, n_quad: int = N_QUAD):
 
 def _invariants(lam_r, lam_t, lam_z, gamma, m_theta, m_z):
     """I1 and I4 (arrays of the stretches' shape) of F = [[lam_r, 0, 0], [0, lam_t, gamma], [0, 0, lam_z]]
-    with the stiff direction M = (0, m_theta, m_z): ``I1 = tr F^T F``, ``I4 = |F M|^2``."""
-    I1 = lam_r * lam_r + lam_t * lam_t + lam_z * lam_z + gamma * gamma
-    f_theta = m_theta * lam_t + m_z * gamma
+    with the stiff direction M = (0, m_theta, m_z): ``I1 = tr F^T F``, ``I4 = |F M|^2``; ``gamma = None``:
+    no shear (the same numbers as ``gamma = 0``, without the terms)."""
+    I1 = lam_r * lam_r + lam_t * lam_t + lam_z * lam_z
+    f_theta = m_theta * lam_t
+    if gamma is not None:
+        I1 = I1 + gamma * gamma
+        f_theta = f_theta + m_z * gamma
     f_z = m_z * lam_z
     return I1, f_theta * f_theta + f_z * f_z
 
@@ -266,8 +302,8 @@ def _half_energy(q, h: _Halves):
 
 def energy_integral(q, params: TextileParams, n_quad: int = N_QUAD):
     """u = int_{-pi/2}^{3pi/2} W(Theta) dTheta (MPa*rad) of the shape q (4,) or (5,), Gauss-Legendre
-    per half."""
-    q = shape_vector(q)
+    per half (a (4,) q: without the shear terms, the same numbers as t = 0)."""
+    q = jnp.asarray(q)
     return jnp.sum(jax.vmap(lambda h: _half_energy(q, h))(_halves(params, n_quad)))
 
 
@@ -310,6 +346,9 @@ def _hoop_stress(lam_r, lam_t, lam_z, gamma, m_theta, m_z, p: HGO):
     I1, I4 = _invariants(lam_r, lam_t, lam_z, gamma, m_theta, m_z)
     W1, W4 = jax.vmap(lambda i1, i4: invariant_derivatives(_law, i1, i4, p))(jnp.ravel(I1), jnp.ravel(I4))
     W1, W4 = jnp.reshape(W1, jnp.shape(I1)), jnp.reshape(W4, jnp.shape(I4))
+    if gamma is None:  # untwisted: no shear terms
+        f_theta = m_theta * lam_t
+        return 2.0 * W1 * (lam_t * lam_t - lam_r * lam_r) + 2.0 * W4 * f_theta * f_theta
     f_theta = m_theta * lam_t + m_z * gamma
     return 2.0 * W1 * (lam_t * lam_t + gamma * gamma - lam_r * lam_r) + 2.0 * W4 * f_theta * f_theta
 
@@ -333,7 +372,7 @@ def hoop_pressure(q, params: TextileParams, n_quad: int = N_QUAD):
     P = 1/(2 pi) sum_layers int sigma_thth ln(ro/ri) dTheta,  ro = ri + lam_r T (local current thickness),
     sigma_thth the Cauchy hoop stress of the sheared F (:func:`_hoop_stress`).
     """
-    q = shape_vector(q)
+    q = jnp.asarray(q)
     Ri, _ = radii(params)
 
     def half(h):
@@ -345,45 +384,156 @@ def hoop_pressure(q, params: TextileParams, n_quad: int = N_QUAD):
 
 
 # ------------------------------------------------------------------------------------------------
+# The untwisted kernel (t = 0, the twist equation dropped): the gradient written out by hand
+# ------------------------------------------------------------------------------------------------
+
+
+class _Untwisted(NamedTuple):
+    """Per-point terms of an untwisted shape q (4,) on both halves at once (arrays (2, n), or (2, 1) where
+    uniform over a half): the stretches, ``W_4 = dW/dI4`` of the HGO law, the reduced stretch derivatives
+    ``W_lt = dW/dlam_theta``, ``W_lz = dW/dlam_z`` (lam_r = 1/(lam_theta lam_z) eliminated) and the
+    kinematic derivatives of lam_theta and lam_z in (c, a, b, k)."""
+
+    w: jax.Array
+    lam_r: jax.Array
+    lam_t: jax.Array
+    lam_z: jax.Array
+    W4: jax.Array
+    W_lt: jax.Array
+    W_lz: jax.Array
+    dlt: tuple
+    dlz: tuple
+    C: jax.Array
+    m_theta: jax.Array
+    m_z: jax.Array
+
+
+def _untwisted_terms(q, params: TextileParams, n_quad: int = N_QUAD) -> _Untwisted:
+    """The :class:`_Untwisted` terms of q = (c, a, b, k): the kinematics of :func:`_half_kinematics` and the
+    HGO law of :func:`_law` (``W_1 = C``, ``W_4 = k1 (I4 - 1) exp(k2 (I4 - 1)^2)``) by hand, elementwise
+    over both halves, so that the residual is one forward pass (no reverse pass inside a Jacobian)."""
+    h = _halves(params, n_quad)
+    c, a, b, k = q[0], q[1], q[2], q[3]
+    col = lambda v: v[:, None]  # noqa: E731  (2,) -> (2, 1): one value per half
+    top, sgn = col(h.top), col(h.sgn)
+    share = 2.0 * top + sgn * k
+    theta = jnp.pi * top + share * (jnp.pi / 2.0) * h.x
+    cth = jnp.cos(theta)
+    D = 1.0 + a * c
+    lam_t = share * a
+    num = 1.0 - a * c * cth
+    lam_z = b * num / D
+    lam_r = 1.0 / (lam_t * lam_z)
+    m_theta, m_z = col(h.m_theta), col(h.m_z)
+    C, k1, k2 = col(h.mat.C), col(h.mat.k1), col(h.mat.k2)
+    f_t, f_z = m_theta * lam_t, m_z * lam_z
+    e = f_t * f_t + f_z * f_z - 1.0
+    W4 = k1 * e * jnp.exp(k2 * e * e)
+    lr2 = lam_r * lam_r
+    W_lt = 2.0 * C * (lam_t - lr2 / lam_t) + 2.0 * W4 * m_theta * f_t
+    W_lz = 2.0 * C * (lam_z - lr2 / lam_z) + 2.0 * W4 * m_z * f_z
+    one_c = (1.0 + cth) / (D * D)
+    dth_dk = sgn * (jnp.pi / 2.0) * h.x
+    dlt = (0.0, share, 0.0, a * sgn)
+    dlz = (-a * b * one_c, -b * c * one_c, num / D, b * a * c * jnp.sin(theta) * dth_dk / D)
+    return _Untwisted(h.w, lam_r, lam_t, lam_z, W4, W_lt, W_lz, dlt, dlz, C, m_theta, m_z)
+
+
+def _untwisted_stationarity(y, params: TextileParams, n_quad: int = N_QUAD):
+    """:func:`stationarity` of the untwisted unknowns y = (c, a, b, k, lam_hat) (4,): grad U/U_s on
+    (c, a, b, k) by the chain rule through the stretches, less lam_hat grad V/V_s (closed form)."""
+    c, a, b = y[0], y[1], y[2]
+    u = _untwisted_terms(y[:4], params, n_quad)
+    wt, wz = u.w * u.W_lt, u.w * u.W_lz
+    csum = params.top.C + params.bottom.C  # U_s/(L (Ro^2 - Ri^2)/2)
+    gU = jnp.stack([jnp.sum(wt * dt + wz * dz) for dt, dz in zip(u.dlt, u.dlz)]) / csum
+    D = 1.0 + a * c
+    gV = jnp.stack([-a * a * a * b / (D * D), a * b * (2.0 + a * c) / (D * D), a * a / D, jnp.zeros_like(a)])
+    return gU - y[4] * gV
+
+
+def _untwisted_hoop_pressure(q, params: TextileParams, n_quad: int = N_QUAD):
+    """:func:`hoop_pressure` of an untwisted shape q (4,), the stress of :func:`_hoop_stress` by hand."""
+    Ri, _ = radii(params)
+    u = _untwisted_terms(q, params, n_quad)
+    f_t = u.m_theta * u.lam_t
+    sig = 2.0 * u.C * (u.lam_t * u.lam_t - u.lam_r * u.lam_r) + 2.0 * u.W4 * f_t * f_t
+    return jnp.sum(u.w * sig * jnp.log1p(u.lam_r * params.T / (q[1] * Ri))) / (2.0 * jnp.pi)
+
+
+def _untwisted_twist_stiffness(q, params: TextileParams, n_quad: int = N_QUAD):
+    """d^2(U/U_s)/dt^2 at t = 0 of an untwisted shape q (4,) on a layout without shear coupling: the
+    t-t entry of the Hessian of :func:`stability` (its t row and column are otherwise exactly 0 there).
+
+    ``gamma = a t b/(1 + a c)``; at gamma = 0 and m_theta m_z = 0, dI1/dgamma = dI4/dgamma = 0,
+    d^2I1/dgamma^2 = 2 and d^2I4/dgamma^2 = 2 m_z^2, so d^2W/dt^2 = (2 W_1 + 2 W_4 m_z^2) (ab/(1+ac))^2."""
+    c, a, b = q[0], q[1], q[2]
+    u = _untwisted_terms(q, params, n_quad)
+    g_t = a * b / (1.0 + a * c)
+    csum = params.top.C + params.bottom.C
+    return g_t * g_t * jnp.sum(u.w * (2.0 * u.C + 2.0 * u.W4 * u.m_z * u.m_z)) / csum
+
+
+# ------------------------------------------------------------------------------------------------
 # Residuals (y = (c, a, b, k, t, lam_hat); lam_hat = energy pressure / P_s)
 # ------------------------------------------------------------------------------------------------
 
 
-def stationarity(y, params: TextileParams, n_quad: int = N_QUAD):
+def _checked(y, twist: bool):
+    """The unknowns of the system: (6,) for ``twist`` (an untwisted (5,) read with t = 0), else the
+    untwisted (5,) (a (6,) y is refused: its twist would be dropped silently)."""
+    if twist:
+        return unknowns(y)
+    y = jnp.asarray(y)
+    if y.shape[-1] != N_SHAPE:
+        raise ValueError(f"twist=False takes the untwisted unknowns (c, a, b, k, lam_hat) (5,), got shape "
+                         f"{y.shape}")
+    return y
+
+
+def stationarity(y, params: TextileParams, n_quad: int = N_QUAD, twist: bool = True):
     """grad U/U_s - lam_hat grad V/V_s (5,): stationarity of U - P V on the family, P = lam_hat P_s.
 
     Its t entry is the end torque (over U_s): zero, the ends free to turn (the pressure does no work
-    on the twist, V does not depend on t)."""
-    y = unknowns(y)
+    on the twist, V does not depend on t). ``twist=False`` (static): y the untwisted (5,), t held at 0,
+    the gradient on (c, a, b, k) only (4,) (the module docstring: the same numbers where
+    :func:`untwisted_layout`)."""
+    y = _checked(y, twist)
+    if not twist:
+        return _untwisted_stationarity(y, params, n_quad)
     U_s, V_s, _ = scales(params)
-    q = y[:N_SHAPE]
+    q = y[:-1]
     gU = jax.grad(lambda q_: energy(q_, params, n_quad))(q) / U_s
     gV = jax.grad(volume)(q, params) / V_s
-    return gU - y[N_SHAPE] * gV
+    return gU - y[-1] * gV
 
 
-def volume_residual(y, args, n_quad: int = N_QUAD):
-    """Volume control, args = (params, v0): stationarity and V/(pi Ri^2 L) = v0. (6,)"""
+def volume_residual(y, args, n_quad: int = N_QUAD, twist: bool = True):
+    """Volume control, args = (params, v0): stationarity and V/(pi Ri^2 L) = v0. (6,); ``twist=False``
+    (static): the untwisted system (5,) in y (5,) (:func:`stationarity`)."""
     params, v0 = args
-    y = unknowns(y)
+    y = _checked(y, twist)
     _, V_s, _ = scales(params)
-    return jnp.concatenate([stationarity(y, params, n_quad), (volume(y[:N_SHAPE], params) / V_s - v0)[None]])
+    last = volume(y[:-1], params) / V_s - v0
+    return jnp.concatenate([stationarity(y, params, n_quad, twist), last[None]])
 
 
-def pressure_residual(y, args, definition: str = "hoop", n_quad: int = N_QUAD):
-    """Pressure control, args = (params, P MPa); ``definition`` static. (6,)
+def pressure_residual(y, args, definition: str = "hoop", n_quad: int = N_QUAD, twist: bool = True):
+    """Pressure control, args = (params, P MPa); ``definition`` static. (6,); ``twist=False`` (static):
+    the untwisted system (5,) in y (5,) (:func:`stationarity`).
 
     "hoop": stationarity (the volume-path equations) and P_hoop(q) = P, the volume free;
     "energy": stationarity and lam = P, i.e. grad (U - P V) = 0.
     """
     params, P = args
-    y = unknowns(y)
+    y = _checked(y, twist)
     _, _, P_s = scales(params)
     if check_definition(definition) == "hoop":
-        last = (hoop_pressure(y[:N_SHAPE], params, n_quad) - P) / P_s
+        hoop = hoop_pressure if twist else _untwisted_hoop_pressure
+        last = (hoop(y[:-1], params, n_quad) - P) / P_s
     else:
-        last = y[N_SHAPE] - P / P_s
-    return jnp.concatenate([stationarity(y, params, n_quad), last[None]])
+        last = y[-1] - P / P_s
+    return jnp.concatenate([stationarity(y, params, n_quad, twist), last[None]])
 
 
 def pressures(y, params: TextileParams, n_quad: int = N_QUAD):
@@ -402,7 +552,7 @@ def load(y, params: TextileParams, definition: str = "hoop", n_quad: int = N_QUA
     return y[N_SHAPE] * P_s
 
 
-def stability(y, params: TextileParams, n_quad: int = N_QUAD):
+def stability(y, params: TextileParams, n_quad: int = N_QUAD, twist: bool = True):
     """(constrained_min, stable_pc, min_eig_projected, min_eig_full) of a state y (6,) (or (5,)).
 
     H = Hessian of (U - lam V)/U_s on q = (c, a, b, k, t) (the Jacobian of :func:`stationarity`,
@@ -410,13 +560,26 @@ def stability(y, params: TextileParams, n_quad: int = N_QUAD):
     definite (a minimum of U at fixed V, i.e. stable under volume control); stable_pc: H itself is
     positive definite (a minimum of U - lam V: stable under pressure control at the state's
     work-conjugate pressure lam; on a path it is constrained_min plus dlam/dV > 0).
+
+    ``twist=False`` (static): y the untwisted (5,) on a layout without shear coupling; the same 5 x 5 H,
+    assembled from the untwisted kernel's Jacobian on (c, a, b, k) and the twist stiffness
+    (:func:`_untwisted_twist_stiffness`; the t row and column are exactly 0 otherwise), so the twist
+    direction is still tested.
     """
-    y = unknowns(y)
-    lam = y[N_SHAPE:]
-    H = jax.jacfwd(lambda q: stationarity(jnp.concatenate([q, lam]), params, n_quad))(y[:N_SHAPE])
-    H = 0.5 * (H + H.T)
     _, V_s, _ = scales(params)
-    g = jax.grad(volume)(y[:N_SHAPE], params) / V_s
+    if twist:
+        y = unknowns(y)
+        lam = y[N_SHAPE:]
+        H = jax.jacfwd(lambda q: stationarity(jnp.concatenate([q, lam]), params, n_quad))(y[:N_SHAPE])
+        g = jax.grad(volume)(y[:N_SHAPE], params) / V_s
+    else:
+        y = _checked(y, False)
+        lam = y[4:]
+        H4 = jax.jacfwd(lambda q: _untwisted_stationarity(jnp.concatenate([q, lam]), params, n_quad))(y[:4])
+        H = jnp.zeros((N_SHAPE, N_SHAPE), H4.dtype).at[:4, :4].set(H4)
+        H = H.at[4, 4].set(_untwisted_twist_stiffness(y[:4], params, n_quad))
+        g = jnp.concatenate([jax.grad(volume)(y[:4], params) / V_s, jnp.zeros(1, H4.dtype)])
+    H = 0.5 * (H + H.T)
     g = g / jnp.linalg.norm(g)
     Pm = jnp.eye(N_SHAPE) - jnp.outer(g, g)
     shift = 1.0 + jnp.linalg.norm(H)
@@ -488,7 +651,7 @@ class TextileState(NamedTuple):
 
 
 def make_state(y, params: TextileParams, converged, residual_norm, iterations, below_limit, v_max=jnp.inf,
-               covered=True, n_quad: int = N_QUAD) -> TextileState:
+               covered=True, n_quad: int = N_QUAD, twist: bool = True) -> TextileState:
     """Assemble a :class:`TextileState` from unknowns y (6,) (single state; vmap for batches).
 
     Parameters
@@ -506,6 +669,11 @@ def make_state(y, params: TextileParams, converged, residual_norm, iterations, b
         The requested pressure lies inside the range the limit search covered (part of ``admissible``).
     n_quad : int
         Gauss-Legendre points per textile half (static).
+    twist : bool
+        Static: False when ``y`` came from the untwisted system (``twist=False`` of the residuals, t held
+        at 0); then ``admissible`` also requires :func:`untwisted_layout` (a knit that couples stretch
+        and shear twists, and its untwisted solution is not its state). ``stable`` always includes the
+        twist direction (the 5 x 5 Hessian at t = 0).
 
     Returns
     -------
@@ -513,6 +681,7 @@ def make_state(y, params: TextileParams, converged, residual_norm, iterations, b
         With ``stable`` and ``admissible`` evaluated at ``y`` and
         ``ok = ok_flag(converged, stable, admissible, below_limit)``.
     """
+    y5 = None if twist else _checked(y, False)
     y = unknowns(y)
     Ri, _ = radii(params)
     c, a, b, k, t = y[0], y[1], y[2], y[3], y[4]
@@ -520,15 +689,21 @@ def make_state(y, params: TextileParams, converged, residual_norm, iterations, b
     c_safe = jnp.where(straight, 1.0, c)
     rho = jnp.where(straight, jnp.inf, Ri / c_safe)
     psi = b * params.L * c / (Ri * (1.0 + a * c))  # curvature c/Ri times the centre-line length
-    twist = b * params.L * t / (Ri * (1.0 + a * c))  # torsion t/Ri times the centre-line length
-    p_h, p_e = pressures(y, params, n_quad)
-    cmin, stable_pc, _, _ = stability(y, params, n_quad)
+    turn = b * params.L * t / (Ri * (1.0 + a * c))  # torsion t/Ri times the centre-line length
+    if twist:
+        p_h, p_e = pressures(y, params, n_quad)
+        cmin, stable_pc, _, _ = stability(y, params, n_quad)
+    else:
+        p_h, p_e = _untwisted_hoop_pressure(y5[:4], params, n_quad), y5[4] * scales(params)[2]
+        cmin, stable_pc, _, _ = stability(y5, params, n_quad, twist=False)
     stable = stable_pc & cmin
     converged = jnp.asarray(converged, bool)
     adm = admissible(y, params, v_max, n_quad) & jnp.asarray(covered, bool)
+    if not twist:
+        adm = adm & untwisted_layout(params)
     ok = ok_flag(converged, stable, adm, below_limit)
     return TextileState(
-        c, a, b, k, t, rho, a * Ri, b * params.L, psi, psi / params.L, t / Ri, twist, twist / params.L, a,
+        c, a, b, k, t, rho, a * Ri, b * params.L, psi, psi / params.L, t / Ri, turn, turn / params.L, a,
         volume(y[:N_SHAPE], params), volume_ratio(y), p_h, p_e, cmin, y, converged,
         jnp.asarray(residual_norm, float), jnp.asarray(iterations, jnp.int32), stable, adm, ok,
     )
