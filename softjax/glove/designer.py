@@ -350,7 +350,9 @@ class TextileDesigner:
                  definition="hoop", width_samples=WIDTH_SAMPLES):
         self.base = tx.validate_params(base)
         self.definition = definition
-        self.opts = tx.Options(definition=definition)
+        # the untwisted system (5 unknowns, the same states) where the knits lie on the axes, as the
+        # fingers' do; a layout that twists keeps the twisting solve
+        self.opts = tx.Options(definition=definition, twist=not bool(tx.untwisted_layout(self.base)))
         self.p_limit = float(units.kpa_to_mpa(pressure_limit_kpa))
         self.w_lo, self.w_hi = (float(w) for w in width_range_mm)
         self.margin = float(balloon_margin)

@@ -271,7 +271,8 @@ def design_twist_thumb(targets, base: tx.Params, op, opts: tx.Options = tx.Optio
     op : softjax.glove.designer.OperatingPoint
         The glove's operating point (width mm, pressure kPa, state y): the thumb works there.
     opts : softjax.textile.Options
-        Static textile configuration (the glove's pressure definition).
+        Static textile configuration (the glove's pressure definition; solved with ``twist=True``
+        whatever it says, the fingers' untwisted system does not apply to knits at an angle).
     max_iter : int
         Iteration limit of the least squares.
     progress : callable, optional
@@ -281,6 +282,7 @@ def design_twist_thumb(targets, base: tx.Params, op, opts: tx.Options = tx.Optio
     -------
     TwistThumbDesign
     """
+    opts = opts._replace(twist=True)  # the thumb's knits lie at angles: the twisting solve, always
     model = model_for(base, op)
     n = len(targets.bends_deg)
     (wlo, whi), (llo, lhi) = targets.wale_range_deg, targets.length_range_mm
