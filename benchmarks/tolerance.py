@@ -38,6 +38,13 @@ from softjax.design.targets import published  # noqa: E402
 FILE = Path(__file__).resolve().parents[1] / "designs" / "index_finger.toml"
 
 
+def timed(run):
+    """(``run()``, its wall seconds)."""
+    t0 = time.perf_counter()
+    out = run()
+    return out, time.perf_counter() - t0
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true", help="skip the robust design")
@@ -50,15 +57,18 @@ def main(argv=None) -> int:
     tol = df.tolerances
     comps = tolerance.components(tol, pb.actuator)
     D = tolerance.sample(comps, 1000, 0)
-    mc1 = tolerance.monte_carlo(pb, ev, D)
-    mc2 = tolerance.monte_carlo(pb, ev, tolerance.sample(comps, 1000, 7))
-    print(f"Monte Carlo, 1000 samples, one compiled call: compile {mc1.compile_s:.1f} s, first call "
-          f"{mc1.wall_s:.2f} s, second call {mc2.wall_s:.2f} s ({1e3 * mc2.wall_s / 1000:.2f} ms/sample, "
+    # the results carry no timings: the compiled programs and their calls are timed here, the caller
+    _, c_mc = timed(lambda: tolerance.monte_carlo_program(pb, ev, D))
+    _, w_mc1 = timed(lambda: tolerance.monte_carlo(pb, ev, D))
+    _, w_mc2 = timed(lambda: tolerance.monte_carlo(pb, ev, tolerance.sample(comps, 1000, 7)))
+    print(f"Monte Carlo, 1000 samples, one compiled call: compile {c_mc:.1f} s, first call "
+          f"{w_mc1:.2f} s, second call {w_mc2:.2f} s ({1e3 * w_mc2 / 1000:.2f} ms/sample, "
           f"{len(comps.names)} tolerances, {ev.pressures.size} configurations)")
-    lin = tolerance.linearised(pb, ev, comps)
-    lin2 = tolerance.linearised(pb, ev, comps)
-    print(f"linearised (jacfwd, d = {len(comps.names)}): compile {lin.compile_s:.1f} s, "
-          f"call {lin2.wall_s:.3f} s")
+    _, c_lin = timed(lambda: tolerance.linearised_program(pb, ev, comps))
+    tolerance.linearised(pb, ev, comps)
+    _, w_lin2 = timed(lambda: tolerance.linearised(pb, ev, comps))
+    print(f"linearised (jacfwd, d = {len(comps.names)}): compile {c_lin:.1f} s, "
+          f"call {w_lin2:.3f} s")
     for f in (0.1, 1.0, 3.0):
         an = tolerance.analyse(pb, ev, tol.scaled(f))
         k = an.linear.sd > 1e-6

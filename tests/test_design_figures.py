@@ -14,7 +14,7 @@ import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 from _design_mock import MockModels  # noqa: E402
 
-from softjax.design import chain, recipe, targets  # noqa: E402
+from softjax.design import chain, recipe_figures, targets  # noqa: E402
 from softjax.design.problem import Targets  # noqa: E402
 from softjax.design.segments import Actuator, SegmentSpec  # noqa: E402
 
@@ -50,7 +50,8 @@ def thumb():
 
 @pytest.fixture(scope="module")
 def figs(index, thumb):
-    out = {"index": dict(recipe.figures(*index, title="index")), "thumb": dict(recipe.figures(*thumb))}
+    out = {"index": dict(recipe_figures.figures(*index, title="index")),
+           "thumb": dict(recipe_figures.figures(*thumb))}
     yield out
     for d in out.values():
         for f in d.values():
@@ -88,7 +89,7 @@ def test_the_measured_target_walk_is_the_design_walk_when_the_measures_agree(fir
 
 def test_a_design_on_its_targets_coincides_and_a_miss_shows(index, thumb):
     for pb, sim in (index, thumb):
-        for d in recipe.configuration_lines(pb, sim):
+        for d in recipe_figures.configuration_lines(pb, sim):
             np.testing.assert_allclose(d["target_joints"], d["design_joints"], atol=1e-6)  # mm
             np.testing.assert_allclose(d["target_line"][-1], d["design_line"][-1], atol=1e-6)
     pb, sim = index
@@ -96,7 +97,7 @@ def test_a_design_on_its_targets_coincides_and_a_miss_shows(index, thumb):
     links = np.asarray(t.links_mm).copy()
     links[:, 1] += 3.0  # the MCP-PIP link 3 mm longer than the design's
     missed = types.SimpleNamespace(actuator=pb.actuator, targets=dataclasses.replace(t, links_mm=links))
-    for d in recipe.configuration_lines(missed, sim):
+    for d in recipe_figures.configuration_lines(missed, sim):
         gap = np.linalg.norm(d["target_joints"] - d["design_joints"], axis=1)
         assert gap[0] < 1e-6 and np.all(gap[1:] > 1.0)  # PIP and DIP visibly off, MCP in place
 
@@ -113,8 +114,8 @@ def test_every_drawn_series_is_in_the_legend(figs):
             for ln in drawn:
                 assert ln.get_gid() in labels, (name, ln.get_gid())
                 assert matplotlib.colors.to_hex(ln.get_color()) in colors
-            assert {recipe.DESIGN_LINE, recipe.TARGET_LINE, recipe.TARGET_JOINT, recipe.DESIGN_JOINT,
-                    recipe.BASE} <= labels
+            assert {recipe_figures.DESIGN_LINE, recipe_figures.TARGET_LINE, recipe_figures.TARGET_JOINT,
+                    recipe_figures.DESIGN_JOINT, recipe_figures.BASE} <= labels
             for p in P_KPA:
                 assert any(f"P = {p:.1f} kPa" in text for text in labels)
         fig = case["errors.png"]
@@ -154,7 +155,7 @@ def test_errors_figure_names_the_exact_design_and_the_rounded_recipe(index):
     design's bars, each labelled, with both largest errors in the titles and the caption."""
     pb, sim = index
     off = sim._replace(links_mm=sim.links_mm + 0.02, bends_deg=sim.bends_deg - 0.3)
-    out = dict(recipe.figures(pb, sim, title="index", rounded=off))
+    out = dict(recipe_figures.figures(pb, sim, title="index", rounded=off))
     try:
         fig = out["errors.png"]
         link_ax, bend_ax = _data_axes(fig)[:2]

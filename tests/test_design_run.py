@@ -8,7 +8,7 @@ import pytest
 import softjax
 from softjax.core.errors import DesignFileError
 from softjax.core.optim import STOP_REASONS
-from softjax.design import designfile, recipe
+from softjax.design import designfile, recipe_report
 from softjax.io.jsonio import write_json
 
 FILE = "designs/index_finger.toml"
@@ -24,7 +24,7 @@ def test_design_file_from_the_source_guess_matches_targets(tmp_path):
     # the recipe reports the design whose objective was minimised: its objective is that of the
     # evaluated design, and its fibre angles and lengths are that design's
     df = designfile.load(FILE)
-    rec = recipe.build(pb, df, ev, sim, res, "default", softjax.__version__, 0.0)
+    rec = recipe_report.build(pb, df, ev, sim, res, "default", softjax.__version__, 0.0)
     np.testing.assert_allclose(rec["objective"]["value"], np.sum(ev.residuals**2), rtol=1e-9)
     for i, seg in enumerate(rec["segments"]):
         np.testing.assert_allclose(seg["fibre_angles_deg"][0], np.degrees(ev.alpha[i]), rtol=1e-12)

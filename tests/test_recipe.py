@@ -15,7 +15,7 @@ import pytest
 import softjax
 from softjax.core import units
 from softjax.core.errors import DesignFileError
-from softjax.design import designfile, drawing, recipe
+from softjax.design import designfile, drawing, fabrication, recipe_report
 from softjax.design.problem import Problem, Targets, source_bending_length, with_length_rule
 from softjax.design.run import evaluate_rounded
 from softjax.design.segments import (
@@ -38,15 +38,15 @@ def finger():
     pb, ev, sim, res = softjax.design.design_file(FILE, starts=1, max_iter=60)
     df = designfile.load(FILE)
     rounded = evaluate_rounded(pb, ev, df.fabrication)
-    rec = recipe.build(pb, df, ev, sim, res, "default", softjax.__version__, 0.0, rounded=rounded)
+    rec = recipe_report.build(pb, df, ev, sim, res, "default", softjax.__version__, 0.0, rounded=rounded)
     return pb, ev, sim, res, df, rounded, rec
 
 
 def test_positions_on_the_mandrel_add_up_to_the_lengths_plus_allowances(finger):
     pb, ev, sim, res, df, rounded, _ = finger
-    fab = recipe.Fabrication(base_allowance_mm=7.5, tip_allowance_mm=4.0)
-    rec = recipe.build(pb, dataclasses.replace(df, fabrication=fab), ev, sim, res, "default", "t", 0.0,
-                       rounded=rounded)
+    fab = fabrication.Fabrication(base_allowance_mm=7.5, tip_allowance_mm=4.0)
+    rec = recipe_report.build(pb, dataclasses.replace(df, fabrication=fab), ev, sim, res, "default", "t",
+                              0.0, rounded=rounded)
     segs = rec["segments"]
     L = np.array([s["initial_length_mm"] for s in segs])
     Lr = np.array([s["rounded"]["initial_length_mm"] for s in segs])
@@ -123,11 +123,29 @@ def test_rounded_recipe_is_the_forward_model_of_the_rounded_values(finger):
     assert "rounded_recipe" in text
 
 
+def test_the_recipe_blocks_are_built_from_the_typed_fabrication_results(finger):
+    """fabrication.fabricated and fabrication.rounded_check are the numbers behind recipe.json's rounded
+    values and its rounded_recipe block; recipe_report only turns them into the document."""
+    pb, ev, sim, res, df, rounded, rec = finger
+    fx = fabrication.fabricated(pb, ev, df.fabrication)
+    assert isinstance(fx, fabrication.Fabricated)
+    segs = rec["segments"]
+    assert [s["rounded"]["initial_length_mm"] for s in segs] == fx.length_rounded_mm.tolist()
+    assert [s["rounded"]["start_mm"] for s in segs] == fx.start_rounded_mm.tolist()
+    assert [s["rounded"]["fibres_per_family"] for s in segs] == fx.fibres_rounded.tolist()
+    assert rec["mandrel"]["length_rounded_mm"] == fx.total_rounded_mm
+    chk = fabrication.rounded_check(pb, sim, rounded)
+    rr = rec["rounded_recipe"]
+    assert rr["all_states_ok"] is chk.all_states_ok and rr["pressures_kpa"] == list(chk.pressures_kpa)
+    assert rr["max_abs_error"] == {"exact": chk.exact, "rounded": chk.rounded, "change": chk.change,
+                                   "configurations": list(chk.configurations)}
+
+
 def test_a_state_that_is_not_ok_is_reported_not_used(finger):
     pb, ev, sim, res, df, (pr, ev_r, sim_r), rec = finger
     feas = np.array(sim_r.feasible, bool)
     feas[2, 3] = False  # pretend the pip segment has no answer at the third pressure
-    blk = recipe.rounded_block(pb, sim, (pr, ev_r, sim_r._replace(feasible=feas)))
+    blk = recipe_report.rounded_block(pb, sim, (pr, ev_r, sim_r._replace(feasible=feas)))
     assert blk["all_states_ok"] is False
     assert blk["not_ok"] == [{"configuration": 2, "pressure_kpa": pytest.approx(sim_r.pressures_kpa[2]),
                               "segments": ["pip"]}]
@@ -157,7 +175,7 @@ def test_whole_fibre_design_winds_whole_fibres(finger, tmp_path, monkeypatch):
     # its recipe reports those whole counts, as integers
     dfw = df.with_whole_fibres()
     pbw = dataclasses.replace(pb, actuator=dfw.actuator)
-    rec = recipe.build(pbw, dfw, ev, sim, res, "default", "t", 0.0)
+    rec = recipe_report.build(pbw, dfw, ev, sim, res, "default", "t", 0.0)
     assert rec["geometry"]["fibre_counts"] == "whole"
     for s in rec["segments"]:
         n = s["fibres_per_family"]
@@ -218,7 +236,7 @@ def test_segment_elastomer_is_read_and_validated(tmp_path):
 
 def test_fabrication_and_whole_fibre_keys(tmp_path):
     df = designfile.load(FILE)
-    assert df.fabrication == recipe.Fabrication(0.5, 1.0, 0.0, 0.0)
+    assert df.fabrication == fabrication.Fabrication(0.5, 1.0, 0.0, 0.0)
     assert df.actuator.materials.whole_fibres is False
     p = _with(tmp_path, "phi_bar_deg = 35.0\n", "phi_bar_deg = 35.0\nwhole_fibres = true\n")
     assert designfile.load(p).actuator.materials.whole_fibres is True

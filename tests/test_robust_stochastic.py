@@ -1,6 +1,6 @@
-"""The stochastic robust design (softjax.design.stochastic, ``robust_mode = "stochastic"``): reproducible
-under its seed, at least as good on fresh samples as the fixed-sample (K = 64) design, its design-file
-keys validated.
+"""The stochastic robust design (softjax.design.tolerance.stochastic, ``robust_mode = "stochastic"``):
+reproducible under its seed, at least as good on fresh samples as the fixed-sample (K = 64) design, its
+design-file keys validated.
 
 The start is the published index-finger design at its target pressures (as tests/test_tolerance.py's
 robust fixture); the step count is small (the test's time is the compilation of the loop)."""
@@ -17,10 +17,11 @@ import pytest
 from softjax.core import units
 from softjax.core.errors import DesignFileError
 from softjax.core.transforms import to_bounded
-from softjax.design import designfile, stochastic, tolerance
+from softjax.design import designfile, tolerance
 from softjax.design.optimise import evaluate_designs
 from softjax.design.segments import ElastomerModels
 from softjax.design.targets import published
+from softjax.design.tolerance import stochastic
 
 INDEX = "designs/index_finger.toml"
 STEPS, BATCH = 60, 16

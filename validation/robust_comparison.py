@@ -6,8 +6,9 @@ robust designs of :func:`softjax.design.tolerance.robust_design`:
 
 * ``linearised``: Levenberg-Marquardt on mean + linearised variance;
 * ``samples``: Levenberg-Marquardt on the average over K = 64 fixed common-random-number samples;
-* ``stochastic``: Adam (optax) on fresh samples every step (:mod:`softjax.design.stochastic`, the file's
-  ``robust_batch`` / ``robust_steps`` / ``robust_learning_rate`` / ``robust_schedule`` or their defaults);
+* ``stochastic``: Adam (optax) on fresh samples every step (:mod:`softjax.design.tolerance.stochastic`,
+  the file's ``robust_batch`` / ``robust_steps`` / ``robust_learning_rate`` / ``robust_schedule`` or
+  their defaults);
 * ``linearised_inside``: the linearised mode again, from the nominal optimum moved 1 % of each range
   inside its bounds. The nominal thumb has fibre angles exactly on their lower bound, where the sine
   transform's slope is 0 and Levenberg-Marquardt does not move them. This row shows how much of the
@@ -49,9 +50,10 @@ import numpy as np
 
 import softjax  # noqa: F401  (float64)
 from softjax.core.transforms import to_bounded
-from softjax.design import designfile, stochastic, tolerance
+from softjax.design import designfile, tolerance
 from softjax.design.run import design
 from softjax.design.segments import ElastomerModels
+from softjax.design.tolerance import stochastic
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 FILES = {"index finger": ROOT / "designs" / "index_finger.toml", "thumb": ROOT / "designs" / "thumb.toml"}

@@ -1,14 +1,14 @@
 """``softjax design FILE --out DIR``: design a multi-segment elastomer actuator from a TOML design file.
 
 The file's ``kind`` key selects the job: ``"actuator"`` (default; designs/index_finger.toml) writes
-DIR/recipe.json (schema ``softjax.recipe/1``, softjax/design/recipe.py: the exact and the
+DIR/recipe.json (schema ``softjax.recipe/1``, softjax/design/recipe_report.py: the exact and the
 fabrication-rounded recipe, the rounded one re-evaluated by the forward model), the fabrication drawing
 DIR/fabrication.png and DIR/fabrication.svg (softjax/design/drawing.py) and DIR/configurations_3d.png,
-DIR/configurations_2d.png, DIR/errors.png (``--whole-fibres``: design with whole fibre
-counts; ``--tolerance``: recipe.json gains ``tolerance`` and the configuration figures the fabrication
-bands; ``--robust``: the robust design, with ``tolerance`` and ``robust_comparison``, docs/physics.md
-section 5.8); ``"pipe_crawler"`` (designs/pipe_crawler.toml) designs every
-crawler segment on its own and writes DIR/recipe.json (schema ``softjax.pipe_crawler/1``,
+DIR/configurations_2d.png, DIR/errors.png (softjax/design/recipe_figures.py; ``--whole-fibres``:
+design with whole fibre counts; ``--tolerance``: recipe.json gains ``tolerance`` and the configuration
+figures the fabrication bands; ``--robust``: the robust design, with ``tolerance`` and
+``robust_comparison``, docs/physics.md section 5.8); ``"pipe_crawler"`` (designs/pipe_crawler.toml)
+designs every crawler segment on its own and writes DIR/recipe.json (schema ``softjax.pipe_crawler/1``,
 softjax/crawler/report.py) and DIR/crawler.png (figure.py). Prints progress on every wait (compiling
 the design program, the optimiser's log with a legend of its columns, a line when something changes or
 every 5 s, evaluating the rounded recipe, drawing, writing; each with the elapsed time); ``--quiet``
@@ -291,7 +291,7 @@ def _actuator_job(args, df, t0, extra=None) -> int:
     """Design ``df`` and write its output set (``extra(tmp)`` writes further files into it)."""
     from softjax import __version__
     from softjax.core.optim import Heartbeat
-    from softjax.design import drawing, recipe
+    from softjax.design import drawing, recipe_figures, recipe_report
     from softjax.design.run import design, evaluate_rounded
     from softjax.design.segments import ElastomerModels
     from softjax.design.verdict import result_line
@@ -325,8 +325,8 @@ def _actuator_job(args, df, t0, extra=None) -> int:
             ev_nom, res_nom = ev, res
             details = None
             if df.robust_mode == "stochastic":  # Adam on fresh samples: robust_steps, not --max-iter
-                from softjax.design import stochastic
                 from softjax.design.run import simulation_of
+                from softjax.design.tolerance import stochastic
 
                 if say is not None:
                     say("robust design (stochastic) from the nominal optimum")
@@ -352,19 +352,19 @@ def _actuator_job(args, df, t0, extra=None) -> int:
                    "rounded recipe evaluated in {s:.1f} s", short="evaluating"):
         rounded = evaluate_rounded(pb, ev, df.fabrication)
     total = time.perf_counter() - t0
-    rec = recipe.build(pb, df, ev, sim, res, args.targets, __version__, total, rounded=rounded,
+    rec = recipe_report.build(pb, df, ev, sim, res, args.targets, __version__, total, rounded=rounded,
                        tolerance=tol_block, robust_comparison=comparison)
     figs = []
     if not args.no_plots:
         with Heartbeat(say, "drawing the figures", "figures drawn in {s:.1f} s", short="drawing"):
-            figs = recipe.figures(pb, sim, title=df.name, bands=bands, rounded=rounded[2])
+            figs = recipe_figures.figures(pb, sim, title=df.name, bands=bands, rounded=rounded[2])
     n_files = 1 + (0 if args.no_plots else 2 + len(figs)) + (0 if extra is None else 3 - bool(args.no_plots))
     with Heartbeat(say, f"writing {n_files} file(s) to {args.out}", "written in {s:.1f} s",
                    short="writing"), \
             OutputSet(args.out) as tmp:
         written(write_json(rec, tmp / "recipe.json"))
         pngs = [] if args.no_plots else [written(p) for p in drawing.save(rec, tmp)]
-        pngs += save_figures(figs, tmp, recipe.DPI)
+        pngs += save_figures(figs, tmp, recipe_figures.DPI)
         if extra is not None:
             pngs += extra(tmp)
     path = args.out / "recipe.json"
@@ -404,7 +404,7 @@ def _actuator_job(args, df, t0, extra=None) -> int:
     )
     # the answer, last and prominent: are the targets met to the precision that matters (recipe.json
     # "verdict"), with the optimiser's own outcome beside it; exit 0 exactly when they are
-    v = recipe.design_verdict(df, rec["max_abs_error"], rec["rounded_recipe"])
+    v = recipe_report.design_verdict(df, rec["max_abs_error"], rec["rounded_recipe"])
     print(result_line(v, rec["optimiser"]["message"]), flush=True)
     return 0 if v.targets_met else 1
 

@@ -62,7 +62,7 @@ def run(args) -> int:
     from softjax.core import units
     from softjax.core.errors import DesignFileError
     from softjax.core.optim import Heartbeat
-    from softjax.design import designfile, recipe, tolerance
+    from softjax.design import designfile, recipe_figures, tolerance
     from softjax.design.optimise import evaluate_given
     from softjax.design.run import simulation_of, tolerance_of
     from softjax.design.segments import ElastomerModels
@@ -109,8 +109,8 @@ def run(args) -> int:
     if not args.no_plots:
         with Heartbeat(say, "drawing the tolerance figures", "figures drawn in {s:.1f} s", short="drawing"):
             sim = simulation_of(pb, ev)
-            named = dict(recipe.figures(pb, sim, title=f"{df.name} (fabrication tolerances)",
-                                        bands=tolerance.sample_chains(an)))
+            named = dict(recipe_figures.figures(pb, sim, title=f"{df.name} (fabrication tolerances)",
+                                                bands=tolerance.sample_chains(an)))
             import matplotlib.pyplot as plt
 
             plt.close(named.pop("errors.png"))
@@ -119,7 +119,7 @@ def run(args) -> int:
     with Heartbeat(say, f"writing {1 + len(figs)} file(s) to {args.out}", "written in {s:.1f} s",
                    short="writing"), OutputSet(args.out) as tmp:
         written(write_json(out, tmp / "tolerance.json"))
-        pngs = save_figures(figs, tmp, recipe.DPI)
+        pngs = save_figures(figs, tmp, recipe_figures.DPI)
     for c in block["configurations"]:
         def mc(v):
             return "-" if v is None else format(v, ".3g")

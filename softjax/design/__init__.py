@@ -5,7 +5,10 @@ flag), :mod:`.chain` (the one chain walker: 3-D forward kinematics, plotting pol
 joint measures), :mod:`.problem` (targets, bounds, objectives; variables mapped by
 :mod:`softjax.core.transforms`), :mod:`.optimise` (the optimisers a design file may name, on
 :func:`softjax.core.optim.least_squares`), :mod:`.designfile` (TOML), :mod:`.targets` (forward
-simulation, target generation), :mod:`.recipe` (recipe.json content, plots), :mod:`.run`
+simulation, target generation), :mod:`.fabrication` (the fabrication rounding of a design and the
+rounded recipe's check, typed results), :mod:`.recipe_report` (the recipe.json document built from
+them), :mod:`.recipe_figures` (the configurations and errors figures; :mod:`.recipe` re-exports the
+names of these three for notebooks and older callers), :mod:`.run`
 (:func:`design_file`: load a file and design it; the library entry point behind ``softjax design``).
 The chapter-3 pipe crawler, built on this package's design-file reading and optimisers, is
 :mod:`softjax.crawler`.

@@ -28,6 +28,7 @@ Chord distances between joints are reported by :func:`forward` as well. Every ch
 here is a walk of :func:`walk` (the one walker): :func:`forward` (the segments), :func:`polyline` (the
 segments with sub-divided arcs, for plots), :func:`skeleton` (the stick figure of a set of measures) and
 :func:`measured_line` (a set of target measures drawn the way they are defined: arcs along the line).
+The joints and links are named by :func:`joint_names` and :func:`link_names`.
 """
 
 from __future__ import annotations
@@ -62,6 +63,18 @@ def link_matrix(actuator: Actuator) -> np.ndarray:
     r[joints[-1] + 1 :] = 1.0
     rows.append(r)
     return np.array(rows)
+
+
+def joint_names(actuator: Actuator) -> list[str]:
+    """Names of the joints (the bending segments' names, upper case: MCP, PIP, DIP)."""
+    return [actuator.segments[i].name.upper() for i in actuator.joints]
+
+
+def link_names(actuator: Actuator) -> list[str]:
+    """Names of the links, from joint to joint: ``base–MCP``, ``MCP–PIP``, ..., ``DIP–tip``."""
+    j = joint_names(actuator)
+    ends = (["base"] if actuator.first_link == "base" else []) + j + ["tip"]
+    return [f"{a}–{b}" for a, b in zip(ends[:-1], ends[1:])]
 
 
 def twist_matrix(actuator: Actuator) -> np.ndarray:

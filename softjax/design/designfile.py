@@ -22,7 +22,7 @@ past them is almost always a unit mistake):
   ``length_mm`` within its length bounds, any ``length_mm`` in (0, 1000] mm; ``published_alpha_deg`` in
   [-90, 90] deg, ``published_length_mm`` in (0, 1000] mm; ``elastomer`` a neo-Hookean library name
   (default: ``[materials] elastomer``); ``bending_mu_kpa`` (bending segments only) in (0, 1e5] kPa;
-* ``[fabrication]`` (the recipe's rounding and mandrel, softjax.design.recipe): ``length_step_mm`` in
+* ``[fabrication]`` (the recipe's rounding and mandrel, softjax.design.fabrication): ``length_step_mm`` in
   (0, 10] mm, ``angle_step_deg`` in (0, 10] deg, ``base_allowance_mm`` and ``tip_allowance_mm`` in
   [0, 1000] mm;
 * ``[targets]`` and ``[target_sets.NAME]``: ``link_lengths_mm`` in (0, 1000] mm, ``bend_angles_deg`` and
@@ -44,7 +44,7 @@ past them is almost always a unit mistake):
   ``"samples"`` or ``"stochastic"``, ``robust_samples`` in [1, 1e4], ``robust_seed``; the
   ``"stochastic"`` mode's ``robust_batch`` in [1, 1e4] samples per step, ``robust_steps`` in [1, 1e5],
   ``robust_learning_rate`` in (0, 1] (unconstrained units) and ``robust_schedule`` ``"cosine"``,
-  ``"exponential"`` or ``"constant"`` (softjax.design.stochastic).
+  ``"exponential"`` or ``"constant"`` (softjax.design.tolerance.stochastic).
 """
 
 from __future__ import annotations
@@ -56,9 +56,9 @@ import numpy as np
 
 from softjax.core import defaults
 from softjax.core.errors import DesignFileError
+from softjax.design.fabrication import Fabrication
 from softjax.design.optimise import METHODS
 from softjax.design.problem import BENDING_LENGTH_RULES, Bounds, Problem, Targets, Weights, with_length_rule
-from softjax.design.recipe import Fabrication
 from softjax.design.segments import FOLLOW, KINDS, Actuator, Materials, SegmentSpec
 from softjax.io.toml import (  # noqa: F401  (re-exported: the CLI and older callers import them here)
     UNIT_TOKENS,

@@ -1,8 +1,8 @@
 """The fabrication drawing of a recipe: the mandrel with its segments, to scale (mm).
 
 :func:`figure` draws a side view of the actuator as it is built, from recipe.json's dictionary
-(:func:`softjax.design.recipe.build`): the fabrication-rounded segment lengths laid end to end along
-the mandrel from the base allowance, the segment boundaries with their start positions dimensioned
+(:func:`softjax.design.recipe_report.build`): the fabrication-rounded segment lengths laid end to end
+along the mandrel from the base allowance, the segment boundaries with their start positions dimensioned
 in mm, the segment lengths, and over each segment its fibres at the actual angle (docs/physics.md
 section 2.1: a fibre at alpha from the hoop direction is a helix of pitch ``2 pi R tan|alpha|`` on the
 fibre layer's radius R; the drawing shows the front half of every wound fibre, the rounded count per
@@ -70,7 +70,7 @@ def figure(rec: dict):
     Parameters
     ----------
     rec : dict
-        recipe.json's dictionary (:func:`softjax.design.recipe.build`): its ``geometry``,
+        recipe.json's dictionary (:func:`softjax.design.recipe_report.build`): its ``geometry``,
         ``mandrel``, ``segments`` (``rounded`` values drawn) and ``rounded_recipe``.
 
     Returns

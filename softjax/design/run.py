@@ -147,7 +147,7 @@ def evaluate_rounded(pb, ev, fab=None):
     """The fabrication-rounded recipe of a design, re-evaluated by the forward model. Eager.
 
     The fibre angles are rounded to ``fab.angle_step_deg``, every initial length (extending ones
-    included) to ``fab.length_step_mm`` (:func:`softjax.design.recipe.fabricated`), and the models
+    included) to ``fab.length_step_mm`` (:func:`softjax.design.fabrication.fabricated`), and the models
     use whole fibre counts ``round(fibre_density sin|alpha|)`` of the rounded angles; the pressures
     are the design's. No length is projected: the recipe is evaluated as it would be built.
 
@@ -157,7 +157,7 @@ def evaluate_rounded(pb, ev, fab=None):
         The design problem.
     ev : Evaluation
         The exact design (internal units).
-    fab : softjax.design.recipe.Fabrication, optional
+    fab : softjax.design.fabrication.Fabrication, optional
         The rounding (default: 0.5 mm, 1 deg).
 
     Returns
@@ -171,8 +171,8 @@ def evaluate_rounded(pb, ev, fab=None):
     import numpy as np
 
     from softjax.core import units
+    from softjax.design.fabrication import fabricated
     from softjax.design.optimise import evaluate_given
-    from softjax.design.recipe import fabricated
     from softjax.design.segments import ElastomerModels
 
     fx = fabricated(pb, ev, fab)
@@ -184,8 +184,8 @@ def evaluate_rounded(pb, ev, fab=None):
         pb.actuator, materials=dataclasses.replace(pb.actuator.materials, whole_fibres=True)
     )
     pr = dataclasses.replace(pb, actuator=act, models=models)
-    alpha = np.asarray(units.deg_to_rad(fx["alpha_rounded_deg"]))
-    ev_r = evaluate_given(pb, alpha, fx["length_rounded_mm"], np.asarray(ev.pressures), whole=True)
+    alpha = np.asarray(units.deg_to_rad(fx.alpha_rounded_deg))
+    ev_r = evaluate_given(pb, alpha, fx.length_rounded_mm, np.asarray(ev.pressures), whole=True)
     return pr, ev_r, simulation_of(pr, ev_r)
 
 

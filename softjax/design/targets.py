@@ -2,6 +2,7 @@
 
 The design files' targets are generated with :func:`simulate` from the published designs of
 docs/physics.md section 5 (the recorded finger trajectories are not public): that is their provenance.
+:func:`max_errors` is a simulation's largest distance from its targets.
 """
 
 from __future__ import annotations
@@ -111,6 +112,23 @@ def simulate(models, actuator: Actuator, alpha_deg, length_mm, pressures_kpa) ->
         units.kpa_to_mpa(pressures_kpa),
     )
     return as_simulation(m.links, m.bends, m.twists, ell, psi, th, ok, pose, pressures_kpa)
+
+
+def max_errors(problem, sim, configurations=None) -> dict:
+    """Largest |achieved - target| over the given configurations (default all): ``link_mm``,
+    ``bend_deg`` (and ``twist_deg`` when twists are targets); each None when no configuration is given."""
+    t = problem.targets
+    cs = list(range(t.n)) if configurations is None else list(configurations)
+    twist = t.twists_deg is not None
+    if not cs:
+        return {"link_mm": None, "bend_deg": None, **({"twist_deg": None} if twist else {})}
+    mx = {
+        "link_mm": float(np.max(np.abs(sim.links_mm[cs] - np.asarray(t.links_mm)[cs]))),
+        "bend_deg": float(np.max(np.abs(sim.bends_deg[cs] - np.asarray(t.bends_deg)[cs]))),
+    }
+    if twist:
+        mx["twist_deg"] = float(np.max(np.abs(sim.twists_deg[cs] - np.asarray(t.twists_deg)[cs])))
+    return mx
 
 
 def published(actuator: Actuator):

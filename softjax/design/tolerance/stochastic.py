@@ -27,8 +27,8 @@ the same design to the last bit. It records the batch loss (an unbiased estimate
 at that step's iterate), the gradient and the step size of every step.
 
 The final design's expected squared error is then estimated on ``tol.samples`` *independent* samples
-(another key) by the Monte Carlo program of :func:`softjax.design.tolerance.monte_carlo` (mean over the
-feasible samples, with its standard error), and its outcome is judged on the loss record
+(another key) by the Monte Carlo program of :func:`softjax.design.tolerance.propagation.monte_carlo`
+(mean over the feasible samples, with its standard error), and its outcome is judged on the loss record
 (:func:`plateau`): ``"converged"`` when the batch loss over the last :data:`PLATEAU_TAIL` of the steps
 shows no significant downward trend, ``"iteration_limit"`` when it still falls.
 """
@@ -44,9 +44,13 @@ import jax.numpy as jnp
 import numpy as np
 import optax
 
+from softjax.core.cache import Program, memo, memoised
 from softjax.core.optim import Heartbeat, OptResult
 from softjax.core.transforms import to_bounded
-from softjax.design.tolerance import ROBUST_SCHEDULES, RobustProblem, Tolerances, components, monte_carlo
+from softjax.design.optimise import compiled, evaluate_designs
+from softjax.design.tolerance.propagation import monte_carlo
+from softjax.design.tolerance.robust import RobustProblem
+from softjax.design.tolerance.spec import ROBUST_SCHEDULES, Tolerances, components
 
 SCHEDULES = ROBUST_SCHEDULES
 """Step-size schedules over the steps: ``"cosine"`` (optax.cosine_decay_schedule) and
@@ -139,7 +143,7 @@ def schedule(kind: str, learning_rate, steps: int):
 def draw(key, mean, spread, uniform, n: int):
     """``n`` perturbation vectors (n, d), user units, from the random ``key``: mean + spread z with z
     standard normal, or mean + spread w with w uniform in [-1, 1] where ``uniform`` (the distributions
-    of :func:`softjax.design.tolerance.sample`, drawn by ``jax.random``). Pure JAX."""
+    of :func:`softjax.design.tolerance.spec.sample`, drawn by ``jax.random``). Pure JAX."""
     kz, kw = jax.random.split(key)
     d = jnp.shape(mean)[0]
     z = jax.random.normal(kz, (n, d), dtype=jnp.float64)
@@ -213,9 +217,6 @@ def _compiled(rp: RobustProblem, steps: int, kind: str, values: dict):
     :class:`softjax.core.cache.Program` keyed by the robust problem's structure, the steps and the
     schedule (kept on disk), compiled once per process; returns (callable of values, compile seconds
     spent here)."""
-    from softjax.core.cache import Program, memo, memoised
-    from softjax.design.optimise import compiled
-
     key = ("robust_stochastic", rp.structure(), int(steps), kind, AVERAGE_TAIL, CLIP_NORM, FINAL_RATE)
     name = ("robust_stochastic", int(steps), kind)
     done = memoised((rp, name))
@@ -267,8 +268,6 @@ def robust_design(problem, U0, tol: Tolerances, verbose=None, batch: int | None 
     -------
     StochasticResult
     """
-    from softjax.design.optimise import evaluate_designs
-
     rp = RobustProblem.of(problem, tol, "stochastic", batch, seed)
     steps, kind = int(tol.robust_steps), str(tol.robust_schedule)
     sd = int(tol.robust_seed if seed is None else seed)
@@ -350,7 +349,7 @@ def robust_design(problem, U0, tol: Tolerances, verbose=None, batch: int | None 
 
 def report(res: StochasticResult) -> dict:
     """JSON-ready details of a stochastic design for recipe.json's ``robust_comparison.robust_objective``
-    (:func:`softjax.design.tolerance.compare`'s ``details``).
+    (:func:`softjax.design.tolerance.reporting.compare`'s ``details``).
 
     Returns
     -------
