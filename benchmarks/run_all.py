@@ -10,7 +10,8 @@ Rows (each from the benchmark module named, see its docstring for what exactly i
 3. bending kappa(P) 91 x 81 vs batched NumPy Newton with the analytic dM/dkappa (benchmarks/bending.py);
 4. index-finger design optimisation, after compilation and including it, vs SciPy least_squares with
    finite differences; and the cost of the design gradient over one forward evaluation (benchmarks/design.py);
-5. textile 50 x 60 hoop states vs a per-state Newton baseline (benchmarks/textile.py; no batched one yet);
+5. textile 50 x 60 hoop states (the untwisted system, ``Options(twist=False)``, as the textile map solves
+   it) vs plain NumPy vectorised over all states at once (benchmarks/_numpy_textile.py, benchmarks/textile.py)
 
 The per-state loops of the earlier baselines are still timed and printed in the notes.
 
