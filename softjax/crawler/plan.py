@@ -26,6 +26,7 @@ from softjax import tube
 from softjax.core import units
 from softjax.core.cache import memo
 from softjax.core.errors import DesignFileError
+from softjax.core.problem import LeastSquaresObjective
 from softjax.core.transforms import Var, to_bounded, to_unconstrained
 from softjax.crawler.gait import cycle, cycles_for, grip_margin
 from softjax.crawler.grip import ROLES, GripSetup, holding_force, mechanics, segment_params
@@ -170,7 +171,7 @@ def evaluate(c: Crawler, alpha=None, pressure=None, setup=None, gait: Gait | Non
     }
 
 
-class GaitProblem:
+class GaitProblem(LeastSquaresObjective):
     """Residuals of the gait design in the LM's duck-typed form (``variables``, ``residuals_of_x``).
 
     x = (alpha_anchor rad (both anchors), alpha_extender rad, P_extender MPa, alpha_rotator rad).
@@ -213,9 +214,6 @@ class GaitProblem:
                        jax.nn.relu(m.ro_ext - (self.setup.R - self.c.clearance_mm)) / 0.01,
                        (m.twist_rot - self.target) / float(units.deg_to_rad(1.0))])
         return jnp.where(m.ok, r, 1e3 * (1.0 + 0.0 * r))
-
-    def residuals(self, u):
-        return self.residuals_of_x(to_bounded(self.variables, u))
 
     def x0(self):
         a, P = np.asarray(self.alpha0), np.asarray(self.P0)

@@ -39,6 +39,7 @@ from softjax.core import defaults, units
 from softjax.core.cache import memo
 from softjax.core.errors import DesignFileError
 from softjax.core.optim import describe
+from softjax.core.problem import LeastSquaresObjective
 from softjax.core.transforms import Var, random_starts, to_bounded, to_unconstrained
 from softjax.design.designfile import check_keys, read_toml
 from softjax.design.optimise import levenberg_marquardt, residual_jacobian
@@ -279,7 +280,7 @@ def _gait(path, g) -> Gait:
     return Gait(**{k: conv.get(k, float)(v) for k, v in g.items()})
 
 
-class SegmentProblem:
+class SegmentProblem(LeastSquaresObjective):
     """Residuals of one crawler segment in unconstrained variables (duck-types Problem for the LM)."""
 
     def __init__(self, crawler: Crawler, seg: CrawlerSegment):
@@ -321,9 +322,6 @@ class SegmentProblem:
         t = tube.touch_state(p, 0.5 * self.c.pipe_diameter_mm, y0=st, p0=P)
         ok = t.ok & (t.pressure > 0) & (t.lambda_z > 0.2)
         return t, jnp.stack([t.lambda_z, t.ri, t.tau, t.pressure]), ok
-
-    def residuals(self, u):
-        return self.residuals_of_x(to_bounded(self.variables, u))
 
     def residuals_of_x(self, x):
         """Residuals at the bounded design x (alpha rad[, wall mm])."""

@@ -38,6 +38,7 @@ from softjax.core.optim import (
     minimize_bounded,
     residual_and_jacobian,
 )
+from softjax.core.problem import LeastSquaresProblem, StructuredProblem
 from softjax.core.transforms import to_bounded
 
 OptimiseResult = OptResult
@@ -150,14 +151,18 @@ class ResidualJacobian:
 
     Parameters
     ----------
-    problem : Problem
-        Anything with ``variables`` and ``residuals_of_x(x) -> r`` (m,) (a design
-        :class:`~.problem.Problem`, a pipe-crawler segment problem).
+    problem : softjax.core.problem.LeastSquaresProblem
+        A design :class:`~.problem.Problem` (its :class:`DesignProgram`), a
+        :class:`~softjax.core.problem.StructuredProblem` (one program per structure, kept on disk: the
+        robust design, the crawler's gait) or any other least-squares problem (its residuals jitted).
     """
 
     def __init__(self, problem):
         from softjax.core.cache import Program
 
+        if not isinstance(problem, LeastSquaresProblem):
+            raise TypeError(f"{type(problem).__name__} is not a least-squares problem: it needs "
+                            "'variables' and 'residuals_of_x(x)' (softjax.core.problem.LeastSquaresProblem)")
         V = problem.variables
         self.variables = V
         if _is_design_problem(problem):
@@ -165,7 +170,7 @@ class ResidualJacobian:
             self.values = problem.values()
             self.problem = problem
             self._of_x = None
-        elif callable(getattr(problem, "residuals_given", None)):
+        elif isinstance(problem, StructuredProblem):
             # structure (static) and values (traced) like a design problem: one program per
             # structure, kept on disk, so a later process loads it instead of tracing it again
             self.design = None

@@ -38,7 +38,8 @@ import jax.numpy as jnp
 import numpy as np
 
 from softjax.core import units
-from softjax.core.transforms import Var, to_bounded, to_unconstrained
+from softjax.core.problem import LeastSquaresObjective
+from softjax.core.transforms import Var, to_unconstrained
 from softjax.design.chain import link_matrix, measures, twist_matrix
 from softjax.design.segments import Actuator, Response, base_moduli, linearised, lines, moduli, responses
 
@@ -116,26 +117,6 @@ class Weights:
     link_mm: float = 1.0
     bend_deg: float = 1.0
     twist_deg: float = 1.0
-
-
-class LeastSquaresObjective:
-    """What the optimisers call on a design problem, from its ``residuals_of_x(x)`` and ``variables``:
-    the residuals and the objective sum r^2 at unconstrained ``u`` (through the bound transforms of
-    :mod:`softjax.core.transforms`) or at the bounded design ``x``. Shared by :class:`Problem` and
-    :class:`softjax.design.tolerance.RobustProblem`."""
-
-    def residuals(self, u):
-        """Residual vector (m,) of the objective at unconstrained ``u`` (n,). Pure JAX."""
-        return self.residuals_of_x(to_bounded(self.variables, u))
-
-    def value_of_x(self, x):
-        """Objective sum r^2 at the bounded design ``x`` (n,). Pure JAX."""
-        r = self.residuals_of_x(x)
-        return jnp.sum(r * r)
-
-    def value(self, u):
-        """Objective sum r^2 at unconstrained ``u`` (n,). Pure JAX."""
-        return self.value_of_x(to_bounded(self.variables, u))
 
 
 @dataclass(frozen=True)

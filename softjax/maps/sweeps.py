@@ -52,7 +52,7 @@ import jax.numpy as jnp
 import numpy as np
 from jax.sharding import Mesh, NamedSharding, PartitionSpec
 
-from softjax.core.cache import compilation_cache
+from softjax.core.cache import compilation_cache, memo, memoised
 
 __all__ = [
     "Progress",
@@ -247,18 +247,16 @@ def _make_progress(progress, label) -> Progress | None:
 # the chunked, sharded primitive
 # --------------------------------------------------------------------------------------------
 
-_COMPILED: dict = {}
-
-
 def _compiled(fn, mesh: Mesh):
-    key = (fn, tuple(d.id for d in mesh.devices.flat))
-    f = _COMPILED.get(key)
-    if f is None:
+    """The jitted, sharded chunk function of ``fn`` on ``mesh``, built once per (fn, devices) in the one
+    table of compiled programs (:func:`softjax.core.cache.memo`)."""
+
+    def build():
         batch = NamedSharding(mesh, PartitionSpec("batch"))
         repl = NamedSharding(mesh, PartitionSpec())
-        f = jax.jit(jax.vmap(fn, in_axes=(0, None)), in_shardings=(batch, repl), out_shardings=batch)
-        _COMPILED[key] = f
-    return f
+        return jax.jit(jax.vmap(fn, in_axes=(0, None)), in_shardings=(batch, repl), out_shardings=batch)
+
+    return memo(("maps.sweeps.chunk_function", fn, tuple(d.id for d in mesh.devices.flat)), build)
 
 
 def _put(host: np.ndarray, sharding: NamedSharding):
@@ -289,9 +287,6 @@ def auto_chunk(n: int, weight: int = 1, mesh: Mesh | None = None) -> int:
     cap_states = CPU_CHUNK if platform == "cpu" else DEFAULT_CHUNK
     cap = max(1, cap_states // max(int(weight), 1))
     return max(1, min(cap, -(-int(n) // MIN_CHUNKS)))
-
-
-_SEEN: set = set()  # (fn, devices, chunk avals) compiled (or loaded) in this process
 
 
 def batch_map(fn: Callable, batch, shared=None, *, chunk_size: int | None = None, mesh: Mesh | None = None,
@@ -336,13 +331,14 @@ def batch_map(fn: Callable, batch, shared=None, *, chunk_size: int | None = None
             idx = np.minimum(idx, n - 1)  # pad with copies of the last element (valid input)
             chunk = jax.tree_util.tree_unflatten(treedef, [_put(v[idx], bsh) for v in leaves])
             if k == 0 and prog is not None:
-                key = (fn, tuple(d.id for d in mesh.devices.flat),
+                # (fn, devices, chunk avals) compiled (or loaded) in this process: the memo table
+                key = ("maps.sweeps.compiled_chunk", fn, tuple(d.id for d in mesh.devices.flat),
                        tuple((v.shape[1:], str(v.dtype)) for v in leaves), c)
-                if key not in _SEEN:
+                if not memoised(key):
                     what = f"the chunk function ({c * weight} states per chunk, {n_chunks} chunks)"
                     with prog.compiling(what):
-                        f.lower(chunk, shared_dev).compile()  # fills f's cache: the call below reuses it
-                    _SEEN.add(key)
+                        # fills f's cache (the call below reuses it); the table keeps only the mark
+                        memo(key, lambda ch=chunk: f.lower(ch, shared_dev).compile() is not None)
             phase = prog.chunk(k + 1, n_chunks, start * weight + 1, stop * weight, n * weight) \
                 if prog is not None else contextlib.nullcontext()
             with phase:

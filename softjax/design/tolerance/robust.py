@@ -17,9 +17,10 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from softjax.core.problem import LeastSquaresObjective
 from softjax.core.transforms import to_bounded
 from softjax.design.optimise import evaluate_designs, optimise
-from softjax.design.problem import PENALTY, LeastSquaresObjective
+from softjax.design.problem import PENALTY
 from softjax.design.tolerance.propagation import MonteCarlo, Spread, measures_of, monte_carlo, spread
 from softjax.design.tolerance.spec import ROBUST_MODES, Tolerances, components, sample
 
