@@ -276,3 +276,20 @@ def test_overview_side_view_has_the_thumbs_target_band(twist):
     fig = gp.plot_overview(SimpleNamespace(thumb=plain, twist_thumb=None, **base))
     assert not [ln for ln in fig.axes[1].get_lines() if ln.get_gid() == "thumb target"]  # no plain target
     plt.close(fig)
+
+
+def test_the_thumb_always_solves_with_the_twist(setup):
+    """The glove's fingers use the untwisted textile system (their knits lie on the axes); the thumb's
+    knits lie at angles, so its rates are the twisting solve's whatever options the caller passes: the
+    same numbers with twist=False, every state ok, and a twist that flips with the wale angle."""
+    _, d, _, model = setup
+    assert d.opts.twist is False  # the fingers' fast system
+    wale = jnp.array([10.0 * D, -10.0 * D])
+    om, tr, ok = (np.asarray(a) for a in jax.jit(lambda w: th.rates(w, model, d.opts))(wale))
+    om2, tr2, ok2 = (np.asarray(a) for a in jax.jit(
+        lambda w: th.rates(w, model, d.opts._replace(twist=True)))(wale))
+    assert ok.all() and ok2.all()
+    np.testing.assert_array_equal(om, om2)
+    np.testing.assert_array_equal(tr, tr2)
+    assert abs(tr[0]) > 0 and tr[0] == pytest.approx(-tr[1], rel=1e-9)  # theta -> -theta flips the twist
+    assert om[0] == pytest.approx(om[1], rel=1e-9)  # and keeps the bend

@@ -694,14 +694,17 @@ def unknown_of_curvature(params: BendingParams, kappa):
     jax.Array
         ``u`` (dimensionless): ``-log(1 - kappa / kappa_0)`` for ``kappa >= 0``; NaN beyond the bounds.
     """
-    return (-jnp.log1p(-jnp.maximum(kappa, 0.0) / max_curvature(params))
-            + jnp.log1p(jnp.minimum(kappa, 0.0) / _reverse_curvature(params)))
+    return _u_of_kappa(max_curvature(params), _reverse_curvature(params), kappa)
+
+
+def _u_of_kappa(kappa_0, kappa_rev, kappa):
+    """The inverse of :func:`kappa_of_u` from the two bounds (rad/mm)."""
+    return -jnp.log1p(-jnp.maximum(kappa, 0.0) / kappa_0) + jnp.log1p(jnp.minimum(kappa, 0.0) / kappa_rev)
 
 
 def unknown_of_section_curvature(sec: Section, kappa):
     """:func:`unknown_of_curvature` from a :class:`Section`'s bounds (no parameters needed)."""
-    return (-jnp.log1p(-jnp.maximum(kappa, 0.0) / sec.kappa_0)
-            + jnp.log1p(jnp.minimum(kappa, 0.0) / sec.kappa_rev))
+    return _u_of_kappa(sec.kappa_0, sec.kappa_rev, kappa)
 
 
 def residual(y, args, opts: Options = OPTIONS):

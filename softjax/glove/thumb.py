@@ -83,10 +83,17 @@ class ThumbShape(NamedTuple):
     ok: jax.Array
 
 
+NOT_OK_PENALTY = 1.0e3
+"""Residual of every entry while a segment's textile state is not ok (larger than any ok residual)."""
+
+
 def rates(wale, model: ThumbModel, opts: tx.Options = tx.Options()):
     """(omega, twist rate, ok), each (n,): the bend and the twist per unit reference length (rad/mm) of
     segments whose top knit's wale lies at ``wale`` (n,) rad; vmapped textile solves, differentiable
-    (implicitly) in ``wale`` and ``model``."""
+    (implicitly) in ``wale`` and ``model``. The knits lie at angles, so the textile is always solved
+    with its twist (``opts.twist`` set True whatever the caller's options say: the fingers' untwisted
+    system would flag every such state)."""
+    opts = opts._replace(twist=True)
 
     def one(w):
         p = model.base._replace(top_wale=w)
@@ -155,8 +162,10 @@ def residual(x, targets, weights, model: ThumbModel, opts: tx.Options = tx.Optio
     links_t, bends_t, twists_t = (jnp.asarray(a, float) for a in targets)
     s = shape(x[:n], x[n:], links_t, model, opts)
     w = jnp.asarray(weights, float)
-    return jnp.concatenate([w[0] * (s.links - links_t), w[1] * (s.bends / RAD_PER_DEG - bends_t),
-                            w[2] * (s.twists / RAD_PER_DEG - twists_t)])
+    r = jnp.concatenate([w[0] * (s.links - links_t), w[1] * (s.bends / RAD_PER_DEG - bends_t),
+                         w[2] * (s.twists / RAD_PER_DEG - twists_t)])
+    # a segment without an ok textile state is no answer: its residuals are the penalty, never numbers
+    return jnp.where(jnp.all(s.ok), r, NOT_OK_PENALTY * (1.0 + 0.0 * r))
 
 
 def objective(x, targets, weights, model: ThumbModel, opts: tx.Options = tx.Options()):
@@ -282,7 +291,6 @@ def design_twist_thumb(targets, base: tx.Params, op, opts: tx.Options = tx.Optio
     -------
     TwistThumbDesign
     """
-    opts = opts._replace(twist=True)  # the thumb's knits lie at angles: the twisting solve, always
     model = model_for(base, op)
     n = len(targets.bends_deg)
     (wlo, whi), (llo, lhi) = targets.wale_range_deg, targets.length_range_mm
@@ -300,5 +308,11 @@ def design_twist_thumb(targets, base: tx.Params, op, opts: tx.Options = tx.Optio
     x = np.asarray(_box(jnp.asarray(res.u[b]), jnp.asarray(lo), jnp.asarray(hi)))
     twisting = evaluate(x[:n] / RAD_PER_DEG, x[n:], targets, model, opts)
     plain = evaluate(np.zeros(n), L0, targets, model, opts)
+    for name, e in (("twisting", twisting), ("plain", plain)):
+        walls = ", ".join(f"{w:+.1f}" for w in e.wale_deg)
+        if not e.ok:
+            raise ValueError(f"thumb: the {name} thumb's textile states are not all ok at the glove's "
+                             f"operating point (width {op.width_mm:.3f} mm, {op.pressure_kpa:.0f} kPa; "
+                             f"wale angles {walls} deg): no thumb design there")
     return TwistThumbDesign(targets, op, twisting, plain, str(res.status[b]), bool(res.converged[b]),
                             float(res.value[b]), int(res.iterations), wall)

@@ -243,19 +243,6 @@ def describe(model, params, opts=None, swept=()) -> list:
     return lines
 
 
-_WALES = ("wale", "top_wale", "bottom_wale")
-
-
-def _fast_options(m, name, params, opts, axes):
-    """The textile's untwisted system (``Options(twist=False)``, about a third less work per state) where
-    it gives the same states: no wale angle swept and both knits' stiff directions and wales on the axes
-    in ``params`` (concrete here, checked by :func:`softjax.textile.untwisted_layout`). Any other model
-    or layout: ``opts`` as given."""
-    if name != "textile" or not opts.twist or any(a in _WALES for a in axes):
-        return opts
-    return opts._replace(twist=False) if bool(m.untwisted_layout(params)) else opts
-
-
 def sweep_map(model, x, y=None, *, params=None, opts=None, pressure_kpa: float | None = None, outputs=None,
               chunk_size: int | None = None, mesh=None, progress=None,
               warm_start: bool = True) -> sweeps.SweepResult:
@@ -296,7 +283,9 @@ def sweep_map(model, x, y=None, *, params=None, opts=None, pressure_kpa: float |
     opts = m.Options() if opts is None else opts
     if not isinstance(opts, m.Options):
         raise ValueError(f"opts must be a softjax.{name}.Options, got {type(opts).__name__}")
-    opts = _fast_options(m, name, params, opts, (x[0], None if y is None else y[0]))
+    hook = getattr(m, "map_options", None)  # a model's faster options that give the same states
+    if hook is not None:
+        opts = hook(params, opts, tuple(a for a in (x[0], None if y is None else y[0]) if a))
     keep = tuple(m.OUTPUTS) if outputs is None else tuple(outputs)
     for k in keep:
         if k not in m.OUTPUTS:

@@ -104,7 +104,7 @@ from softjax.textile.model import (
 __all__ = [
     # the model contract
     "Options", "Params", "State", "Result", "make_params", "validate_params", "solve", "ramp",
-    "limit_pressure", "state", "OUTPUTS", "SWEEPABLE",
+    "limit_pressure", "state", "OUTPUTS", "SWEEPABLE", "map_options",
     # textile-specific API
     "TextileParams", "TextileState", "TextileResult", "WidthState", "volume_path", "solve_width",
     "critical_pressure_kpa", "bend_per_length", "REFERENCE", "V_PATH", "N_BISECT", "N_QUAD", "DEFINITIONS",
@@ -876,6 +876,16 @@ def _get_wale(p):
     """The common wale angle, deg (the mean of the two knits' when they differ)."""
     both = np.asarray(p.top_wale, float) + np.asarray(p.bottom_wale, float)
     return float(units.rad_to_deg(0.5 * both))
+
+
+def map_options(params: TextileParams, opts: Options, swept=()) -> Options:
+    """The options a map of ``params`` solves with (:func:`softjax.maps.sweep_map` calls it): the
+    untwisted system (``opts._replace(twist=False)``, the same states, about a third less work) when
+    no wale angle is swept (``swept``: the axis names) and both knits lie on the axes in ``params``
+    (:func:`untwisted_layout`, evaluated on the concrete parameters); else ``opts`` as given."""
+    if not opts.twist or any(a in ("wale", "top_wale", "bottom_wale") for a in swept):
+        return opts
+    return opts._replace(twist=False) if bool(untwisted_layout(params)) else opts
 
 
 SWEEPABLE = {
