@@ -117,7 +117,7 @@ nav:
       - softjax.core: api/core.md
       - softjax.materials: api/materials.md
       - softjax.maps: api/maps.md
-      - softjax.design: api/design.md
+      - softjax.actuator: api/actuator.md
       - softjax.glove: api/glove.md
       - softjax.crawler: api/crawler.md
       - softjax.motion: api/motion.md

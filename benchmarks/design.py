@@ -42,16 +42,16 @@ from _common import print_table, row  # noqa: E402
 
 # ------------------------------------------------------------------ NumPy port of the objective
 class ObjectivePort:
-    """The "links" residuals of softjax.design.problem for one Problem, in NumPy, warm-started solves."""
+    """The "links" residuals of softjax.actuator.problem for one Problem, in NumPy, warm-started solves."""
 
     def __init__(self, pb):
         from bending import NumpyBend
 
-        from softjax.design.chain import link_matrix
+        from softjax.actuator.chain import link_matrix
 
         self.pb, self.act = pb, pb.actuator
         self.A = link_matrix(self.act)
-        m = pb.models  # softjax.design.segments.ElastomerModels: the same parameters as softjax uses
+        m = pb.models  # softjax.actuator.segments.ElastomerModels: the same parameters as softjax uses
         self.tube2 = npt.NumpyTube.of(m.tube_params)
         self.tube1 = npt.NumpyTube.of(m.twist_params)
         self.bend = NumpyBend(m.bend_params, 0.1)
@@ -125,8 +125,8 @@ class ObjectivePort:
 
 
 def _problem():
-    from softjax.design import designfile
-    from softjax.design.segments import ElastomerModels
+    from softjax.actuator import designfile
+    from softjax.actuator.segments import ElastomerModels
 
     df = designfile.load(ROOT / "designs" / "index_finger.toml")
     pb = df.problem(ElastomerModels(df.actuator.materials))
@@ -140,7 +140,7 @@ def gradient_row(pb=None, repeat=20, verbose=True):
     import jax
     import jax.numpy as jnp
 
-    from softjax.design.optimise import residual_jacobian
+    from softjax.actuator.optimise import residual_jacobian
 
     if pb is None:
         pb, _ = _problem()
@@ -183,7 +183,7 @@ def design_rows(quick=False, verbose=True):
     """[optimisation row, incl.-compile row, gradient row] (dicts, see benchmarks/_common.py)."""
     import jax.numpy as jnp
 
-    from softjax.design.optimise import levenberg_marquardt, residual_jacobian
+    from softjax.actuator.optimise import levenberg_marquardt, residual_jacobian
 
     max_iter, max_nfev = 100, 3000  # both run to convergence (quick only repeats the timings less)
     pb, u0 = _problem()

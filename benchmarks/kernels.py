@@ -97,9 +97,9 @@ def main():
     # the design program of the main job (index finger, 4 starts): residuals, Jacobian and evaluation
     import numpy as np
 
-    from softjax.design.designfile import load
-    from softjax.design.optimise import DesignProgram
-    from softjax.design.segments import ElastomerModels
+    from softjax.actuator.designfile import load
+    from softjax.actuator.optimise import DesignProgram
+    from softjax.actuator.segments import ElastomerModels
 
     df = load(Path(__file__).resolve().parents[1] / "designs" / "index_finger.toml")
     pb = df.problem(ElastomerModels(df.actuator.materials), "default", None, None)

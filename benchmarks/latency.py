@@ -9,7 +9,7 @@ call with new values of the same shapes, empty vs warm:
     tube.limit        tube.limit_pressure(params) (internal units, as the library exposes it), then alpha 35
     bending.state     bending.state(bending.make_params(alpha_deg=(5, -5)), 50 kPa), then +-7 deg, 40 kPa
     textile.state     textile.state(textile.make_params(), 20 kPa), then 25 kPa
-    design_file       softjax.design.design_file("designs/index_finger.toml"), then again (same file)
+    design_file       softjax.actuator.design_file("designs/index_finger.toml"), then again (same file)
     design_file.new   the same first call, then a design of the same shape with new values (the file's
                       ``grasp`` target set: same layout and number of configurations, other targets)
     CLI design        wall time of ``softjax design designs/index_finger.toml --out <tmp>`` (whole process)
@@ -65,10 +65,10 @@ elif case == "textile.state":
     first = lambda: textile.state(textile.make_params(), pressure_kpa=20.0)
     again = lambda: textile.state(textile.make_params(), pressure_kpa=25.0)
 elif case == "design_file":
-    from softjax.design import design_file
+    from softjax.actuator import design_file
     first = again = lambda: design_file(sys.argv[2])[3].status
 elif case == "design_file.new":
-    from softjax.design import design_file
+    from softjax.actuator import design_file
     first = lambda: design_file(sys.argv[2])[3].status
     again = lambda: design_file(sys.argv[2], targets="grasp")[3].status
 else:

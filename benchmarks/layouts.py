@@ -1,6 +1,6 @@
 """Automatic layouts: the number of candidates, the time per candidate designed in the search's batches
 against one at a time through the per-layout path, and the total time of the index finger's search with
-a budget of 8 segments (softjax/design/layout_search.py).
+a budget of 8 segments (softjax/actuator/layout/search.py).
 
 * candidates: enumerated (structures x material choices), pruned by the exact lower bounds, fitted
   (screened), designed (multi-start);
@@ -40,9 +40,9 @@ def one_at_a_time(df, models, cand, screen_iter, max_iter, starts, seed):
     import jax
     import jax.numpy as jnp
 
+    from softjax.actuator.layout.search import candidate_problem
+    from softjax.actuator.optimise import ResidualJacobian, levenberg_marquardt
     from softjax.core.transforms import random_starts
-    from softjax.design.layout_search import candidate_problem
-    from softjax.design.optimise import ResidualJacobian, levenberg_marquardt
 
     pb = candidate_problem(df, cand, models)
     u0 = pb.u_from_x(pb.x0_source())
@@ -68,9 +68,9 @@ def main(argv=None) -> int:
     ap.add_argument("--one-at-a-time", type=int, default=2, help="candidates designed one at a time")
     a = ap.parse_args(argv)
 
-    from softjax.design import designfile
-    from softjax.design.layout_search import search
-    from softjax.design.segments import ElastomerModels
+    from softjax.actuator import designfile
+    from softjax.actuator.layout.search import search
+    from softjax.actuator.segments import ElastomerModels
 
     df = designfile.load(a.file)
     models = ElastomerModels(df.actuator.materials)

@@ -1,4 +1,4 @@
-"""Tolerance propagation and robust design of the index finger (softjax.design.tolerance).
+"""Tolerance propagation and robust design of the index finger (softjax.actuator.tolerance).
 
 Prints (not a timed test):
 
@@ -6,7 +6,7 @@ Prints (not a timed test):
   its compile time and its wall time after compilation (second call);
 * linearised propagation (jacfwd of every measure with respect to the d tolerances): compile and call;
 * linearised and Monte Carlo 1 sigma at small (0.1 x) and the file's tolerances (largest |MC/lin - 1|);
-* robust vs nominal design cost: the nominal optimisation (``softjax.design.run.design`` with the file's
+* robust vs nominal design cost: the nominal optimisation (``softjax.actuator.run.design`` with the file's
   starts and iteration limit, compile included) and the robust optimisation from its optimum (the
   file's ``robust_mode``, compile included), their ratio (goal <= 20), and the comparison under the same
   fresh 1000 samples.
@@ -30,10 +30,11 @@ jax.config.update("jax_enable_x64", True)
 
 import numpy as np  # noqa: E402
 
+from softjax.actuator import designfile, tolerance  # noqa: E402
+from softjax.actuator.segments import ElastomerModels  # noqa: E402
+from softjax.actuator.targets import published  # noqa: E402
 from softjax.core import units  # noqa: E402
-from softjax.design import designfile, tolerance  # noqa: E402
-from softjax.design.segments import ElastomerModels  # noqa: E402
-from softjax.design.targets import published  # noqa: E402
+from softjax.reports import tolerance as tolerance_report  # noqa: E402
 
 FILE = Path(__file__).resolve().parents[1] / "designs" / "index_finger.toml"
 
@@ -77,7 +78,7 @@ def main(argv=None) -> int:
               f"{np.mean(an.mc.feasible):.3f}")
     if args.quick:
         return 0
-    from softjax.design.run import design, robust
+    from softjax.actuator.run import design, robust
 
     t0 = time.perf_counter()
     pb_n, ev_n, sim_n, res_n = design(df, pb.models, verbose=None)
@@ -88,7 +89,7 @@ def main(argv=None) -> int:
     print(f"nominal design ({len(res_n.value)} starts, compile included): {t_nom:.1f} s; robust design "
           f"({df.robust_mode}, from the nominal optimum, compile included): {t_rob:.1f} s; ratio "
           f"{t_rob / t_nom:.2f} (goal <= 20)")
-    c = tolerance.compare(pb_n, ev_n, ev_r, tol, robust=rp)
+    c = tolerance_report.compare(pb_n, ev_n, ev_r, tol, robust=rp)
     a, b = c["nominal"], c["robust"]
     print(f"under the same 1000 fresh samples: expected squared error nominal {a['expected_sq_error']:.2f}, "
           f"robust {b['expected_sq_error']:.2f} (ratio {c['expected_sq_error_ratio']:.3f}); nominal error "

@@ -11,13 +11,19 @@ The package is laid out as the pipeline it runs:
 * :mod:`softjax.materials` -- strain-energy laws, kinematics and stresses (``jax.grad`` of energies);
 * :mod:`softjax.tube`, :mod:`softjax.bending`, :mod:`softjax.textile` -- the three models, each
   implementing the same contract;
-* :mod:`softjax.maps` -- batched design-space sweeps; :mod:`softjax.design` -- multi-segment
-  elastomer actuators; :mod:`softjax.glove` -- the textile glove;
-* :mod:`softjax.io`, :mod:`softjax.plots`, :mod:`softjax.cli` -- files, figures, command line.
+* :mod:`softjax.maps` -- batched design-space sweeps;
+* :mod:`softjax.actuator` -- multi-segment elastomer actuators (tolerance, layouts);
+  :mod:`softjax.glove` -- the textile glove; :mod:`softjax.crawler` -- the pipe crawler;
+  :mod:`softjax.motion` -- recordings to targets; :mod:`softjax.fe` -- finite-element cross-checks;
+* :mod:`softjax.reports` -- the JSON documents; :mod:`softjax.plots` -- every figure;
+* :mod:`softjax.io`, :mod:`softjax.cli` -- files, command line.
+
+``softjax.design`` is the former name of :mod:`softjax.actuator`, kept for users.
 """
 
 from softjax import (
     _config,  # noqa: F401  (enables float64 before anything else)
+    actuator,
     bending,
     core,
     design,
@@ -37,6 +43,7 @@ __all__ = [
     "ConvergenceError",
     "DesignFileError",
     "LimitPointError",
+    "actuator",
     "bending",
     "core",
     "design",

@@ -7,7 +7,7 @@ that falls with alpha; kappa(P) grows with P and falls with alpha.
 
 import jax.numpy as jnp
 
-from softjax.design.segments import Response
+from softjax.actuator.segments import Response
 
 
 class MockModels:

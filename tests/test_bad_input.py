@@ -12,9 +12,9 @@ from pathlib import Path
 import pytest
 
 from softjax import bending, textile, tube
+from softjax.actuator import designfile
 from softjax.core.errors import DesignFileError
 from softjax.crawler import segments as crawler_file
-from softjax.design import designfile
 from softjax.glove import file as glove_file
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -88,9 +88,9 @@ DESIGN_CASES = [
      "targets.pressures_kpa", "must be a list of numbers kPa, got 20"),
     ("pressures-count", INDEX, "pressures_kpa = [20, 40, 60, 80]", "pressures_kpa = [20, 40, 60]",
      "targets.pressures_kpa", "has 3 entries for 4 configurations"),
-    ("schema", INDEX, 'schema = "softjax.design/1"', 'schema = "totally-not-softjax"', "schema",
-     "'totally-not-softjax' is not a supported version; supported: 'softjax.design/1'"),
-    ("schema-number", INDEX, 'schema = "softjax.design/1"', "schema = 1", "schema", "must be a string"),
+    ("schema", INDEX, 'schema = "softjax.actuator/1"', 'schema = "totally-not-softjax"', "schema",
+     "'totally-not-softjax' is not a supported version; supported: 'softjax.actuator/1'"),
+    ("schema-number", INDEX, 'schema = "softjax.actuator/1"', "schema = 1", "schema", "must be a string"),
     ("weight-negative", INDEX, "link_weight_per_mm = 1.0", "link_weight_per_mm = -1.0",
      "objective.link_weight_per_mm", "= -1 per mm is outside the allowed range [0, 1e+06] per mm"),
     ("weight-nan", INDEX, "bend_weight_per_deg = 1.0", "bend_weight_per_deg = nan",
@@ -241,7 +241,7 @@ GLOVE_CASES = [
      "got inf"),
     ("schema", 'schema = "softjax.glove/1"', 'schema = "totally-not-softjax"', "schema",
      "supported: 'softjax.glove/1'"),
-    ("schema-design", 'schema = "softjax.glove/1"', 'schema = "softjax.design/1"', "schema",
+    ("schema-design", 'schema = "softjax.glove/1"', 'schema = "softjax.actuator/1"', "schema",
      "not a supported version"),
 ]
 
@@ -487,7 +487,7 @@ def cli_tmp(tmp_path, monkeypatch):
     (tmp_path / "afile").write_text("not a folder")
     (tmp_path / "adir").mkdir()
     (tmp_path / "adir" / "notes.txt").write_text("keep")
-    latin1 = 'schema = "softjax.design/1"\nname = "caf\xe9"\n'.encode("latin-1")
+    latin1 = 'schema = "softjax.actuator/1"\nname = "caf\xe9"\n'.encode("latin-1")
     (tmp_path / "latin1.toml").write_bytes(latin1)
     return tmp_path
 

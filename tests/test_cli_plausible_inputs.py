@@ -13,8 +13,8 @@ import numpy as np
 import pytest
 
 from softjax import cli
+from softjax.actuator.designfile import MATERIALS, TOLERANCES
 from softjax.cli import map as map_cli
-from softjax.design.designfile import MATERIALS, TOLERANCES
 from softjax.maps import MODELS, sweep_map
 
 INDEX = str(Path(__file__).resolve().parents[1] / "designs" / "index_finger.toml")
@@ -220,7 +220,7 @@ def test_design_refuses_counts_past_the_design_file_caps(cli_tmp, capsys, argv, 
 
 
 def test_design_caps_are_the_design_files():
-    from softjax.design.designfile import OPTIMISER
+    from softjax.actuator.designfile import OPTIMISER
 
     p = cli.build_parser()
     st, it = int(OPTIMISER["starts"].hi), int(OPTIMISER["max_iter"].hi)

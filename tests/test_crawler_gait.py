@@ -125,7 +125,7 @@ def test_gradients_vs_central_differences():
     """d(distance per cycle)/d(anchor angle, extender angle, extender pressure, rotator angle): the exact
     Jacobian of the gait design (forward mode through the implicit solves) against central differences of
     the same compiled residuals (r0 = 1 / d)."""
-    from softjax.design.optimise import residual_jacobian
+    from softjax.actuator.optimise import residual_jacobian
 
     gp = cp.gait_problem(C)
     fun = residual_jacobian(gp)

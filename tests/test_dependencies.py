@@ -101,11 +101,11 @@ def test_the_checker_flags_an_extra_dependency():
 
 
 def test_the_checker_flags_a_dependency_whose_only_import_is_removed(tmp_path):
-    # optax is imported by softjax.design.tolerance.stochastic alone: without that module it is unused
+    # optax is imported by softjax.actuator.tolerance.stochastic alone: without that module it is unused
     copy = tmp_path / "softjax"
     shutil.copytree(PACKAGE, copy, ignore=shutil.ignore_patterns("__pycache__"))
     users = [p for p in sorted(copy.rglob("*.py")) if "optax" in imports_of(p)]
-    assert [p.relative_to(copy).as_posix() for p in users] == ["design/tolerance/stochastic.py"]
+    assert [p.relative_to(copy).as_posix() for p in users] == ["actuator/tolerance/stochastic.py"]
     users[0].unlink()
     assert unused(PYPROJECT.read_text(encoding="utf-8"), copy) == ["optax"]
 

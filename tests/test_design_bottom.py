@@ -5,10 +5,10 @@ from pathlib import Path
 import jax.numpy as jnp
 import numpy as np
 
+from softjax.actuator import designfile
+from softjax.actuator.optimise import levenberg_marquardt, residual_jacobian
+from softjax.actuator.segments import ElastomerModels, Response
 from softjax.core.transforms import to_bounded
-from softjax.design import designfile
-from softjax.design.optimise import levenberg_marquardt, residual_jacobian
-from softjax.design.segments import ElastomerModels, Response
 
 ROOT = Path(__file__).resolve().parents[1]
 

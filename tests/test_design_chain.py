@@ -4,8 +4,8 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from softjax.design.chain import forward, link_matrix, measures, polyline, skeleton, twist_matrix, walk
-from softjax.design.segments import Actuator, SegmentSpec
+from softjax.actuator.chain import forward, link_matrix, measures, polyline, skeleton, twist_matrix, walk
+from softjax.actuator.segments import Actuator, SegmentSpec
 
 S = SegmentSpec
 INDEX = Actuator(

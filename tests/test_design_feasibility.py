@@ -15,10 +15,10 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
+from softjax.actuator import designfile
+from softjax.actuator.problem import PENALTY, Problem
+from softjax.actuator.segments import ElastomerModels
 from softjax.core import units
-from softjax.design import designfile
-from softjax.design.problem import PENALTY, Problem
-from softjax.design.segments import ElastomerModels
 
 ROOT = Path(__file__).resolve().parents[1]
 

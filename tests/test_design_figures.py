@@ -14,9 +14,13 @@ import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 from _design_mock import MockModels  # noqa: E402
 
-from softjax.design import chain, recipe_figures, targets  # noqa: E402
-from softjax.design.problem import Targets  # noqa: E402
-from softjax.design.segments import Actuator, SegmentSpec  # noqa: E402
+from softjax.actuator import (
+    chain,  # noqa: E402
+    targets,
+)
+from softjax.actuator.problem import Targets  # noqa: E402
+from softjax.actuator.segments import Actuator, SegmentSpec  # noqa: E402
+from softjax.plots import recipe as recipe_figures
 
 S = SegmentSpec
 INDEX = Actuator((

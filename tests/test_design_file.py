@@ -6,8 +6,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from softjax.actuator import designfile
 from softjax.core.errors import DesignFileError
-from softjax.design import designfile
 
 ROOT = Path(__file__).resolve().parents[1]
 INDEX = ROOT / "designs" / "index_finger.toml"
@@ -129,8 +129,8 @@ def test_toml_parser_is_tomllib_or_tomli_by_python_version():
     expected = "tomllib" if sys.version_info >= (3, 11) else "tomli"
     assert _toml.tomllib.__name__ == designfile.tomllib.__name__ == expected
     # the defaults of the materials are the thesis values of softjax.core.defaults
+    from softjax.actuator.segments import Materials
     from softjax.core import defaults
-    from softjax.design.segments import Materials
 
     m = Materials()
     assert (m.Ri_mm, m.wall_mm, m.fibre_layer_mm, m.fibre_density, m.bending_mu_kpa, m.phi_bar_deg) == (

@@ -11,10 +11,10 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
+from softjax.actuator import designfile
+from softjax.actuator.optimise import METHODS, levenberg_marquardt, optimise, residual_jacobian
+from softjax.actuator.segments import ElastomerModels
 from softjax.core.transforms import random_starts, to_bounded
-from softjax.design import designfile
-from softjax.design.optimise import METHODS, levenberg_marquardt, optimise, residual_jacobian
-from softjax.design.segments import ElastomerModels
 
 ROOT = Path(__file__).resolve().parents[1]
 

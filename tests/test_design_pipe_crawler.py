@@ -13,12 +13,12 @@ import numpy as np
 import pytest
 
 from softjax import tube
+from softjax.actuator import designfile
 from softjax.cli.design import main
 from softjax.core.errors import DesignFileError
-from softjax.crawler import figure as pcf
-from softjax.crawler import report as pcr
 from softjax.crawler import segments as pc
-from softjax.design import designfile
+from softjax.plots import crawler as pcf
+from softjax.reports import crawler as pcr
 
 ROOT = Path(__file__).resolve().parents[1]
 FILE = ROOT / "designs" / "pipe_crawler.toml"

@@ -6,11 +6,11 @@ import numpy as np
 import pytest
 from _design_mock import MockModels
 
+from softjax.actuator.chain import measures
+from softjax.actuator.optimise import optimise
+from softjax.actuator.problem import PENALTY, Problem, Targets
+from softjax.actuator.segments import Actuator, SegmentSpec, lines, responses
 from softjax.core.transforms import random_starts, to_bounded
-from softjax.design.chain import measures
-from softjax.design.optimise import optimise
-from softjax.design.problem import PENALTY, Problem, Targets
-from softjax.design.segments import Actuator, SegmentSpec, lines, responses
 
 S = SegmentSpec
 M = MockModels()

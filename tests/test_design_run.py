@@ -6,16 +6,17 @@ import numpy as np
 import pytest
 
 import softjax
+from softjax.actuator import designfile
 from softjax.core.errors import DesignFileError
 from softjax.core.optim import STOP_REASONS
-from softjax.design import designfile, recipe_report
 from softjax.io.jsonio import write_json
+from softjax.reports import recipe as recipe_report
 
 FILE = "designs/index_finger.toml"
 
 
 def test_design_file_from_the_source_guess_matches_targets(tmp_path):
-    pb, ev, sim, res = softjax.design.design_file(FILE, starts=1, max_iter=40)
+    pb, ev, sim, res = softjax.actuator.design_file(FILE, starts=1, max_iter=40)
     t = pb.targets
     assert sim.links_mm.shape == np.asarray(t.links_mm).shape
     np.testing.assert_allclose(sim.links_mm, t.links_mm, atol=0.5)  # mm
@@ -36,4 +37,4 @@ def test_design_file_from_the_source_guess_matches_targets(tmp_path):
 
 def test_design_file_rejects_a_missing_file(tmp_path):
     with pytest.raises((DesignFileError, FileNotFoundError)):
-        softjax.design.design_file(tmp_path / "none.toml")
+        softjax.actuator.design_file(tmp_path / "none.toml")

@@ -8,9 +8,9 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from softjax.design import designfile
-from softjax.design.problem import source_residuals
-from softjax.design.segments import ElastomerModels
+from softjax.actuator import designfile
+from softjax.actuator.problem import source_residuals
+from softjax.actuator.segments import ElastomerModels
 
 ROOT = Path(__file__).resolve().parents[1]
 

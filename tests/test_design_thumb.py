@@ -6,11 +6,11 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
+from softjax.actuator import designfile
+from softjax.actuator.optimise import levenberg_marquardt, residual_jacobian
+from softjax.actuator.problem import PENALTY
+from softjax.actuator.segments import ElastomerModels
 from softjax.core.transforms import random_starts, to_bounded
-from softjax.design import designfile
-from softjax.design.optimise import levenberg_marquardt, residual_jacobian
-from softjax.design.problem import PENALTY
-from softjax.design.segments import ElastomerModels
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pytest
 
-from softjax.design.verdict import result_line, verdict
+from softjax.actuator.verdict import result_line, verdict
 
 ROOT = Path(__file__).resolve().parents[1]
 INDEX = ROOT / "designs" / "index_finger.toml"

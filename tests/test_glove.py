@@ -200,7 +200,7 @@ def test_figures_name_every_number_with_its_unit(design):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from softjax.glove import plot as gp
+    from softjax.plots import glove as gp
 
     fig = gp.plot_finger(design.fingers[0])
     ax = fig.axes[0]

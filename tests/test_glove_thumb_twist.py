@@ -141,7 +141,7 @@ def test_the_glove_chain_without_twist_is_the_design_chain():
     # helix piece of pure twist)
     import numpy as np
 
-    from softjax.design.chain import walk
+    from softjax.actuator.chain import walk
     from softjax.glove.chain import compose
 
     kinds = ("straight", "bending", "straight", "bending", "straight", "bending")
@@ -168,10 +168,10 @@ def _line(ax, gid):
 
 
 def _target_reference(tt):
-    """The target chain computed independently: the elastomer designs' measured line (softjax.design.chain,
+    """The target chain computed independently: the elastomer designs' measured line (softjax.actuator.chain,
     another walker) of the thumb targets with the plain thumb's bending lengths."""
-    from softjax.design.chain import measured_line
-    from softjax.design.segments import Actuator, SegmentSpec
+    from softjax.actuator.chain import measured_line
+    from softjax.actuator.segments import Actuator, SegmentSpec
 
     t, n = tt.targets, len(tt.targets.bends_deg)
     segs = [s for j in t.joint_names for s in (SegmentSpec("bending", j), SegmentSpec("extending", "s"))]
@@ -256,8 +256,8 @@ def test_thumb_figure_without_twist_is_the_plain_arc(twist):
 def test_overview_side_view_has_the_thumbs_target_band(twist):
     import matplotlib.pyplot as plt
 
-    from softjax.glove import plot as gp
     from softjax.glove.designer import ThumbDesign
+    from softjax.plots import glove as gp
     from softjax.plots import use_agg
 
     use_agg()

@@ -18,6 +18,7 @@ import pytest
 
 from softjax import cli, glove
 from softjax.glove import file as glove_file
+from softjax.reports import glove as glove_report
 
 FILE = "designs/glove.toml"
 DEG = math.pi / 180.0
@@ -183,7 +184,7 @@ def test_source_rule_max_bending_lengths_and_layout(spec, design):
 
 
 def test_glove_json_curve_figure_and_cli(tmp_path, spec, design):
-    r = glove_file.result_dict(design)
+    r = glove_report.build(design)
     c = r["width_curve"]
     assert r["requirement_set"] == "source" and "B.5" in r["requirement_provenance"]
     assert r["requirements"]["bend_per_length_deg_per_mm"] == REQ
@@ -197,7 +198,7 @@ def test_glove_json_curve_figure_and_cli(tmp_path, spec, design):
     assert [j["max_bending_length_mm"] for j in r["fingers"][0]["joints"]] == [28.0, 28.0, 22.0]
     json.dumps(r, allow_nan=False)  # strict JSON
     # the figure: units on the axes, not-ok samples masked (not drawn as data)
-    from softjax.glove import plot as glove_plot
+    from softjax.plots import glove as glove_plot
     from softjax.plots import use_agg
 
     use_agg()

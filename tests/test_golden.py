@@ -92,8 +92,8 @@ def test_maps_cells_and_masks():
 
 
 def test_design_residuals_at_the_source_start():
-    from softjax.design.designfile import load
-    from softjax.design.segments import ElastomerModels
+    from softjax.actuator.designfile import load
+    from softjax.actuator.segments import ElastomerModels
 
     df = load("designs/index_finger.toml")
     pb = df.problem(ElastomerModels(df.actuator.materials), "default", None, None)

@@ -32,11 +32,15 @@ def test_the_layering_contracts_are_kept():
 
 
 @pytest.mark.parametrize("module,wrong,broken", [
-    ("core/units.py", "from softjax.design import run", "softjax.core.units -> softjax.design.run"),
+    ("core/units.py", "from softjax.actuator import run", "softjax.core.units -> softjax.actuator.run"),
     ("tube/__init__.py", "from softjax import textile", "softjax.tube -> softjax.textile"),
     ("maps/standard.py", "from softjax.tube import model", "softjax.maps.standard -> softjax.tube.model"),
-    ("design/chain.py", "import jaxopt", "softjax.design.chain -> jaxopt"),
-], ids=["core-imports-design", "model-imports-model", "maps-reaches-into-tube", "jaxopt-outside-optim"])
+    ("actuator/chain.py", "import jaxopt", "softjax.actuator.chain -> jaxopt"),
+    ("actuator/run.py", "from softjax.plots import recipe", "softjax.actuator.run -> softjax.plots.recipe"),
+    ("crawler/plan.py", "from softjax.reports import crawler", "softjax.crawler.plan -> softjax.reports.crawler"),
+    ("reports/recipe.py", "from softjax.plots import recipe", "softjax.reports.recipe -> softjax.plots.recipe"),
+], ids=["core-imports-actuator", "model-imports-model", "maps-reaches-into-tube", "jaxopt-outside-optim",
+        "numerics-draws-a-figure", "numerics-builds-a-document", "document-draws-a-figure"])
 def test_a_deliberately_wrong_import_breaks_a_contract(tmp_path, module, wrong, broken):
     shutil.copytree(ROOT / "softjax", tmp_path / "softjax", ignore=shutil.ignore_patterns("__pycache__"))
     shutil.copy(ROOT / "pyproject.toml", tmp_path / "pyproject.toml")

@@ -144,7 +144,7 @@ def test_the_private_name_rule_catches_a_violation(tmp_path):
     fake_root = tmp_path / "softjax"
     (fake_root / "design").mkdir(parents=True)
     bad = fake_root / "design" / "bad.py"
-    bad.write_text("from softjax.design.optimise import _res_and_jac\n")
+    bad.write_text("from softjax.actuator.optimise import _res_and_jac\n")
     global ROOT
     old, ROOT = ROOT, fake_root
     try:

@@ -250,7 +250,7 @@ def test_write_then_read_round_trip(tmp_path):
 
 # ------------------------------------------------------------------------- the design-file table
 def test_target_table_loads_into_the_design_file_unchanged(shipped, tmp_path):
-    from softjax.design import designfile
+    from softjax.actuator import designfile
 
     model, rec, mt = shipped
     design = DESIGNS / ("thumb.toml" if model.name == "thumb" else "index_finger.toml")

@@ -13,10 +13,10 @@ import numpy as np
 import pytest
 
 import softjax.cli
+from softjax.actuator import designfile
+from softjax.actuator.problem import PENALTY, Problem, Weights
+from softjax.actuator.segments import ElastomerModels
 from softjax.core.optim import CRITERIA, STATUSES, least_squares
-from softjax.design import designfile
-from softjax.design.problem import PENALTY, Problem, Weights
-from softjax.design.segments import ElastomerModels
 
 ROOT = Path(__file__).resolve().parents[1]
 FILE = ROOT / "designs" / "index_finger.toml"
@@ -254,9 +254,9 @@ def test_targets_a_design_can_reach_are_met_and_reported_converged(index):
     """Targets generated from a design of the same layout (the glove's use: the index finger's own
     simulated motion) are met to 1 micrometre and 0.001 degree; the run is converged by that test,
     not left to the optimiser's arithmetic (iteration limit at |grad| ~ 1e-6)."""
+    from softjax.actuator.optimise import evaluate_designs, optimise
+    from softjax.actuator.problem import TARGET_DEG, TARGET_MM, Targets
     from softjax.core.transforms import to_bounded
-    from softjax.design.optimise import evaluate_designs, optimise
-    from softjax.design.problem import TARGET_DEG, TARGET_MM, Targets
 
     df, models = index
     pb = df.problem(models)

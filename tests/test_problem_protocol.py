@@ -8,13 +8,13 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
+from softjax.actuator.optimise import ResidualJacobian
+from softjax.actuator.problem import Problem
+from softjax.actuator.tolerance import RobustProblem
 from softjax.core.problem import LeastSquaresObjective, LeastSquaresProblem, StructuredProblem
 from softjax.core.transforms import Var, to_bounded, to_unconstrained
 from softjax.crawler.plan import GaitProblem
 from softjax.crawler.segments import SegmentProblem
-from softjax.design.optimise import ResidualJacobian
-from softjax.design.problem import Problem
-from softjax.design.tolerance import RobustProblem
 
 ROOT = Path(__file__).resolve().parents[1]
 

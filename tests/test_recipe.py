@@ -13,12 +13,10 @@ import numpy as np
 import pytest
 
 import softjax
-from softjax.core import units
-from softjax.core.errors import DesignFileError
-from softjax.design import designfile, drawing, fabrication, recipe_report
-from softjax.design.problem import Problem, Targets, source_bending_length, with_length_rule
-from softjax.design.run import evaluate_rounded
-from softjax.design.segments import (
+from softjax.actuator import designfile, fabrication
+from softjax.actuator.problem import Problem, Targets, source_bending_length, with_length_rule
+from softjax.actuator.run import evaluate_rounded
+from softjax.actuator.segments import (
     Actuator,
     ElastomerModels,
     Materials,
@@ -27,7 +25,11 @@ from softjax.design.segments import (
     responses,
     segment_modulus_kpa,
 )
+from softjax.core import units
+from softjax.core.errors import DesignFileError
 from softjax.io.jsonio import write_json
+from softjax.plots import drawing
+from softjax.reports import recipe as recipe_report
 
 FILE = "designs/index_finger.toml"
 
@@ -35,7 +37,7 @@ FILE = "designs/index_finger.toml"
 @pytest.fixture(scope="module")
 def finger():
     """A short design of the index finger (one start), its rounded re-evaluation and its recipe."""
-    pb, ev, sim, res = softjax.design.design_file(FILE, starts=1, max_iter=60)
+    pb, ev, sim, res = softjax.actuator.design_file(FILE, starts=1, max_iter=60)
     df = designfile.load(FILE)
     rounded = evaluate_rounded(pb, ev, df.fabrication)
     rec = recipe_report.build(pb, df, ev, sim, res, "default", softjax.__version__, 0.0, rounded=rounded)
@@ -163,8 +165,8 @@ def test_whole_fibre_design_winds_whole_fibres(finger, tmp_path, monkeypatch):
         seen["df"], seen["models"] = df_, models
         return "ran"
 
-    monkeypatch.setattr("softjax.design.run.design", fake_design)
-    assert softjax.design.design_file(FILE, whole_fibres=True) == "ran"
+    monkeypatch.setattr("softjax.actuator.run.design", fake_design)
+    assert softjax.actuator.design_file(FILE, whole_fibres=True) == "ran"
     assert seen["df"].actuator.materials.whole_fibres and seen["models"].materials.whole_fibres
     # the whole-fibre models wind n = round(13 sin|alpha|) fibres per family: density = n / sin|alpha|
     for a_deg in (5.0, 6.01, 39.99, 50.0):
@@ -273,7 +275,7 @@ def test_source_rule_below_the_lower_bound_is_refused():
     models = ElastomerModels()
     act = Actuator((SegmentSpec("extending", "e"), SegmentSpec("bending", "b")))
     t = Targets(((50.0, 20.0),), ((5.0,),))
-    from softjax.design.problem import Bounds
+    from softjax.actuator.problem import Bounds
 
     b = Bounds(bending_length_rule="source")
     rule = source_bending_length(models, act, Targets(((50.0, 20.0),), ((40.0,),)), b)

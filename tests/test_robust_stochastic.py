@@ -1,4 +1,4 @@
-"""The stochastic robust design (softjax.design.tolerance.stochastic, ``robust_mode = "stochastic"``):
+"""The stochastic robust design (softjax.actuator.tolerance.stochastic, ``robust_mode = "stochastic"``):
 reproducible under its seed, at least as good on fresh samples as the fixed-sample (K = 64) design, its
 design-file keys validated.
 
@@ -14,14 +14,15 @@ import jax
 import numpy as np
 import pytest
 
+from softjax.actuator import designfile, tolerance
+from softjax.actuator.optimise import evaluate_designs
+from softjax.actuator.segments import ElastomerModels
+from softjax.actuator.targets import published
+from softjax.actuator.tolerance import stochastic
 from softjax.core import units
 from softjax.core.errors import DesignFileError
 from softjax.core.transforms import to_bounded
-from softjax.design import designfile, tolerance
-from softjax.design.optimise import evaluate_designs
-from softjax.design.segments import ElastomerModels
-from softjax.design.targets import published
-from softjax.design.tolerance import stochastic
+from softjax.reports import tolerance as tolerance_report
 
 INDEX = "designs/index_finger.toml"
 STEPS, BATCH = 60, 16
@@ -90,7 +91,8 @@ def test_robust_comparison_carries_the_stochastic_result(index, runs):
     st = runs[0]
     x0 = np.asarray(to_bounded(pb.variables, u0))
     ev0 = jax.tree_util.tree_map(lambda a: a[0], evaluate_designs(pb, x0[None]))  # the start
-    cmp = tolerance.compare(pb, ev0, st.evaluation, tol, robust=st.problem, details=stochastic.report(st))
+    cmp = tolerance_report.compare(pb, ev0, st.evaluation, tol, robust=st.problem,
+                                   details=stochastic.report(st))
     json.dumps(cmp, allow_nan=False)
     ro = cmp["robust_objective"]
     assert ro["mode"] == "stochastic" and ro["samples"] == BATCH and ro["seed"] == tol.robust_seed

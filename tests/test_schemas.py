@@ -146,10 +146,10 @@ def _layouts_document():
     import numpy as np
 
     from softjax import __version__
+    from softjax.actuator.layout.grammar import Grammar, Layout
+    from softjax.actuator.layout.search import Candidate, SearchResult
     from softjax.core.transforms import Var
-    from softjax.design import layout_report
-    from softjax.design.layout_search import Candidate, SearchResult
-    from softjax.design.layouts import Grammar, Layout
+    from softjax.reports import layout as layout_report
 
     ds = "Dragon Skin 10"
     designed = Candidate(Layout(((0, 1), (0, 1), (0, 0), (0, 1)), (ds, ds, ds)), 0.0, stage="designed",
@@ -165,7 +165,7 @@ def _layouts_document():
 
 
 def test_layouts_json_of_a_search_is_valid(tmp_path):
-    from softjax.design import layout_report
+    from softjax.reports import layout as layout_report
 
     rec = _layouts_document()
     path = layout_report.write_json(rec, tmp_path / "layouts.json")

@@ -1,4 +1,4 @@
-"""Fabrication tolerances (softjax.design.tolerance, docs/physics.md section 5.8).
+"""Fabrication tolerances (softjax.actuator.tolerance, docs/physics.md section 5.8).
 
 The designs are the published ones of the design files at their target pressures (no optimiser run),
 so the fixtures compile the forward chain, its Jacobian and the batched Monte Carlo once per finger.
@@ -15,12 +15,15 @@ import numpy as np
 import pytest
 
 from softjax import cli
+from softjax.actuator import designfile, tolerance
+from softjax.actuator.optimise import residual_jacobian
+from softjax.actuator.segments import ElastomerModels
+from softjax.actuator.targets import published
 from softjax.core import units
 from softjax.core.errors import DesignFileError
-from softjax.design import designfile, recipe, tolerance
-from softjax.design.optimise import residual_jacobian
-from softjax.design.segments import ElastomerModels
-from softjax.design.targets import published
+from softjax.plots import recipe
+from softjax.plots import tolerance as tolerance_plot
+from softjax.reports import tolerance as tolerance_report
 
 INDEX, THUMB = "designs/index_finger.toml", "designs/thumb.toml"
 SMALL = 0.1  # x the file's tolerances: 0.1 deg, 0.1 mm, 0.5 %
@@ -89,7 +92,7 @@ def test_nominal_numbers_unchanged_by_a_unit_modulus_scale(index):
 
 def test_report_is_json_without_nan_and_names_its_sentences(index):
     df, pb, ev, an = index
-    rep = tolerance.report(an)
+    rep = tolerance_report.report(an)
     json.dumps(rep, allow_nan=False)
     assert rep["feasible_fraction"] == 1.0 and rep["samples"] >= 1000
     c = rep["configurations"][-1]
@@ -121,10 +124,10 @@ def test_bands_are_drawn_and_in_the_legend(index):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from softjax.design.run import simulation_of
+    from softjax.actuator.run import simulation_of
 
     df, pb, ev, an = index
-    bands = tolerance.sample_chains(an, n_points=100, n_lines=5)
+    bands = tolerance_plot.sample_chains(an, n_points=100, n_lines=5)
     assert bands[0]["points"].shape == (100, 4, 3)
     figs = dict(recipe.figures(pb, simulation_of(pb, ev), bands=bands))
     tol = {recipe.TOLERANCE_BAND, recipe.TOLERANCE_SAMPLES}
@@ -159,7 +162,7 @@ def robust(index):
 def test_robust_design_lowers_the_monte_carlo_expected_error(index, robust):
     df, pb, ev, _ = index
     rp, res, ev_r, ev_n, _ = robust
-    cmp = tolerance.compare(pb, ev_n, ev_r, df.tolerances, robust=rp)  # fresh samples (seed 0, not 1)
+    cmp = tolerance_report.compare(pb, ev_n, ev_r, df.tolerances, robust=rp)  # fresh samples (seed 0, not 1)
     json.dumps(cmp, allow_nan=False)
     a, b = cmp["nominal"], cmp["robust"]
     assert b["expected_sq_error"] < a["expected_sq_error"]

@@ -1,12 +1,12 @@
 """The robust design modes side by side on the shipped index finger and thumb (docs/physics.md section 5.8).
 
 For each design file (designs/index_finger.toml, designs/thumb.toml, their ``[tolerances]``): the nominal
-design (``softjax.design.run.design``: the file's starts and optimiser), then from its optimum the three
-robust designs of :func:`softjax.design.tolerance.robust_design`:
+design (``softjax.actuator.run.design``: the file's starts and optimiser), then from its optimum the three
+robust designs of :func:`softjax.actuator.tolerance.robust_design`:
 
 * ``linearised``: Levenberg-Marquardt on mean + linearised variance;
 * ``samples``: Levenberg-Marquardt on the average over K = 64 fixed common-random-number samples;
-* ``stochastic``: Adam (optax) on fresh samples every step (:mod:`softjax.design.tolerance.stochastic`,
+* ``stochastic``: Adam (optax) on fresh samples every step (:mod:`softjax.actuator.tolerance.stochastic`,
   the file's ``robust_batch`` / ``robust_steps`` / ``robust_learning_rate`` / ``robust_schedule`` or
   their defaults);
 * ``linearised_inside``: the linearised mode again, from the nominal optimum moved 1 % of each range
@@ -16,7 +16,7 @@ robust designs of :func:`softjax.design.tolerance.robust_design`:
 
 Every design is then evaluated on the SAME ``--samples`` (10,000) fresh samples of the tolerance
 distribution (NumPy PCG64, seed :data:`SEED`: none of them is a sample any robust objective saw), by one
-compiled Monte Carlo call per design (:func:`softjax.design.tolerance.monte_carlo`). Reported per design:
+compiled Monte Carlo call per design (:func:`softjax.actuator.tolerance.monte_carlo`). Reported per design:
 the expected squared error (mean over the feasible samples of the links objective sum r^2, weights 1 per
 mm and 1 per deg, so mm^2 + deg^2) with its standard error, the difference to the stochastic design on
 the same samples (paired, with its standard error), the 90th percentile, the nominal error (sum r^2 at
@@ -49,11 +49,11 @@ import time
 import numpy as np
 
 import softjax  # noqa: F401  (float64)
+from softjax.actuator import designfile, tolerance
+from softjax.actuator.run import design
+from softjax.actuator.segments import ElastomerModels
+from softjax.actuator.tolerance import stochastic
 from softjax.core.transforms import to_bounded
-from softjax.design import designfile, tolerance
-from softjax.design.run import design
-from softjax.design.segments import ElastomerModels
-from softjax.design.tolerance import stochastic
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 FILES = {"index finger": ROOT / "designs" / "index_finger.toml", "thumb": ROOT / "designs" / "thumb.toml"}

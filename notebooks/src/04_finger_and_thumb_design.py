@@ -42,9 +42,11 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 import softjax  # noqa: F401  (enables float64)
-from softjax.design import designfile, recipe, targets
-from softjax.design.run import design as run_design
-from softjax.design.segments import ElastomerModels
+from softjax.actuator import designfile, targets
+from softjax.actuator.run import design as run_design
+from softjax.actuator.segments import ElastomerModels
+from softjax.plots import recipe as recipe_plots
+from softjax.reports import recipe as recipe_report
 
 t_start = time.perf_counter()
 plt.rcParams.update({"figure.dpi": 110})
@@ -66,7 +68,7 @@ for L, B in zip(t.links_mm, t.bends_deg):
 # %% [markdown]
 # ## 2. Design it
 #
-# `softjax.design.run.design` is what `softjax design designs/index_finger.toml` runs: it builds the
+# `softjax.actuator.run.design` is what `softjax design designs/index_finger.toml` runs: it builds the
 # problem from the file, runs the optimiser and evaluates the best design. The file asks for 4 starts and
 # up to 100 iterations; to keep this notebook fast (it runs in CI) we use **one start** (the source's
 # guess) and **30 iterations**, which already recovers the published design here. Run the CLI for the full
@@ -78,7 +80,7 @@ t0 = time.perf_counter()
 pb, ev, sim, res = run_design(index, models, starts=1, max_iter=30, verbose=None)
 print(f"designed in {time.perf_counter() - t0:.1f} s (compilation included); objective "
       f"{float(res.value[res.best]):.3e}")
-rec = recipe.build(pb, index, ev, sim, res, "default", softjax.__version__, 0.0)
+rec = recipe_report.build(pb, index, ev, sim, res, "default", softjax.__version__, 0.0)
 
 
 def print_recipe(rec):
@@ -97,7 +99,7 @@ print_recipe(rec)
 # %% [markdown]
 # ## 3. The configurations
 #
-# `recipe.figures` draws what `softjax design` writes (`configurations_2d.png`, `configurations_3d.png`,
+# `recipe_plots.figures` draws what `softjax design` writes (`configurations_2d.png`, `configurations_3d.png`,
 # `errors.png`). Since the targets were generated from the published design, the exact target shape is
 # that design's line at the target pressures (`targets.simulate`), passed as `reference`: it is drawn as
 # a broad pale band with its joints as open circles, and the designed line as a thin line of the same
@@ -110,7 +112,7 @@ print_recipe(rec)
 def plot_configurations(design_file, models, pb, sim, which="configurations_2d.png"):
     alpha_pub, len_pub = targets.published(design_file.actuator)
     ref = targets.simulate(models, design_file.actuator, alpha_pub, len_pub, pb.targets.pressures_kpa)
-    figs = dict(recipe.figures(pb, sim, reference=ref, title=design_file.name))
+    figs = dict(recipe_plots.figures(pb, sim, reference=ref, title=design_file.name))
     for name, f in figs.items():
         if name != which:
             plt.close(f)
@@ -141,7 +143,7 @@ t0 = time.perf_counter()
 pb_t, ev_t, sim_t, res_t = run_design(thumb, models_t, starts=1, max_iter=40, verbose=None)
 print(f"designed in {time.perf_counter() - t0:.1f} s (compilation included); objective "
       f"{float(res_t.value[res_t.best]):.3e}")
-rec_t = recipe.build(pb_t, thumb, ev_t, sim_t, res_t, "default", softjax.__version__, 0.0)
+rec_t = recipe_report.build(pb_t, thumb, ev_t, sim_t, res_t, "default", softjax.__version__, 0.0)
 print_recipe(rec_t)
 
 # %%

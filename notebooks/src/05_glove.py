@@ -39,7 +39,8 @@ import numpy as np
 
 import softjax  # noqa: F401  (enables float64)
 from softjax import glove
-from softjax.glove import file as glove_file, plot as glove_plot
+from softjax.glove import file as glove_file
+from softjax.plots import glove as glove_plot
 
 t_start = time.perf_counter()
 plt.rcParams.update({"figure.dpi": 100})

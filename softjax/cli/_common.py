@@ -30,7 +30,7 @@ def count(option: str, minimum: int = 1, maximum: int | None = None, maximum_inc
         Smallest allowed value (1: a positive integer).
     maximum : int, optional
         Largest allowed value (None: no upper bound); pass the bound the design file applies to the
-        same key (e.g. ``softjax.design.designfile.TOLERANCES["samples"].hi``), not a copy of it.
+        same key (e.g. ``softjax.actuator.designfile.TOLERANCES["samples"].hi``), not a copy of it.
     maximum_inclusive : bool
         False: ``value < maximum`` (a bound such as ``2**63``).
 

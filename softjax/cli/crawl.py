@@ -77,10 +77,10 @@ def run(args) -> int:
 
     from softjax import __version__, crawler
     from softjax.core.optim import Heartbeat
-    from softjax.crawler import animation as anim
     from softjax.crawler import plan
     from softjax.io.jsonio import write_json
     from softjax.io.outputs import OutputSet
+    from softjax.plots import animation as anim
     from softjax.plots import use_agg
 
     use_agg()

@@ -1,30 +1,30 @@
 """``softjax design FILE --out DIR``: design a multi-segment elastomer actuator from a TOML design file.
 
 The file's ``kind`` key selects the job: ``"actuator"`` (default; designs/index_finger.toml) writes
-DIR/recipe.json (schema ``softjax.recipe/1``, softjax/design/recipe_report.py: the exact and the
+DIR/recipe.json (schema ``softjax.recipe/1``, softjax/reports/recipe.py: the exact and the
 fabrication-rounded recipe, the rounded one re-evaluated by the forward model), the fabrication drawing
-DIR/fabrication.png and DIR/fabrication.svg (softjax/design/drawing.py) and DIR/configurations_3d.png,
-DIR/configurations_2d.png, DIR/errors.png (softjax/design/recipe_figures.py; ``--whole-fibres``:
+DIR/fabrication.png and DIR/fabrication.svg (softjax/plots/drawing.py) and DIR/configurations_3d.png,
+DIR/configurations_2d.png, DIR/errors.png (softjax/plots/recipe.py; ``--whole-fibres``:
 design with whole fibre counts; ``--tolerance``: recipe.json gains ``tolerance`` and the configuration
 figures the fabrication bands; ``--robust``: the robust design, with ``tolerance`` and
 ``robust_comparison``, docs/physics.md section 5.8); ``"pipe_crawler"`` (designs/pipe_crawler.toml)
 designs every crawler segment on its own and writes DIR/recipe.json (schema ``softjax.pipe_crawler/1``,
-softjax/crawler/report.py) and DIR/crawler.png (figure.py). Prints progress on every wait (compiling
+softjax/reports/crawler.py) and DIR/crawler.png (figure.py). Prints progress on every wait (compiling
 the design program, the optimiser's log with a legend of its columns, a line when something changes or
 every 5 s, evaluating the rounded recipe, drawing, writing; each with the elapsed time); ``--quiet``
 silences it. A pipe crawler whose segments miss a requirement is reported (segment, needed, achieved),
 written with ``requirements_met = false``, and the command exits with status 1.
 
 ``--search-layouts [--max-segments N]`` (actuator files): the file's segments are replaced by the layout
-and materials a search chooses (softjax/design/layout_search.py: grammar, exact lower bounds, batched
+and materials a search chooses (softjax/actuator/layout/search.py: grammar, exact lower bounds, batched
 screening and multi-start design, ranking, Pareto front; budget N segments, default 8). DIR also gets
-DIR/layouts.csv and DIR/layouts.json (the ranked table, softjax/design/layout_report.py) and
+DIR/layouts.csv and DIR/layouts.json (the ranked table, softjax/reports/layout.py) and
 DIR/pareto.png; recipe.json and the figures are those of the chosen layout, designed again by the file's
 optimiser. A chosen layout whose search-stage optimisation did not converge is reported.
 
 The last line answers the designer's question: are the targets met to the precision that matters
 (``[objective] tolerance_link_mm`` / ``tolerance_bend_deg``, default the fabrication rounding;
-recipe.json's ``verdict``, :mod:`softjax.design.verdict`), with the optimiser's own outcome beside it
+recipe.json's ``verdict``, :mod:`softjax.actuator.verdict`), with the optimiser's own outcome beside it
 (``RESULT: targets met (every error within 0.5 mm / 1 deg; largest: link 0.004 mm, bend 0.004 deg;
 rounded recipe: ...); optimiser: converged (relative change 6e-11 < 1e-10) after 70 iterations, objective
 1.406e-04``, or ``RESULT: targets NOT met (link 3.845 mm > 0.5 mm; ...); optimiser: NOT CONVERGED
@@ -74,7 +74,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--method", choices=("lm", "lbfgsb"), default=None,
                         help="optimiser (overrides the file): lm (Levenberg-Marquardt) or lbfgsb")
-    from softjax.design.designfile import OPTIMISER  # the design file's ranges of the same keys
+    from softjax.actuator.designfile import OPTIMISER  # the design file's ranges of the same keys
 
     st, it = OPTIMISER["starts"], OPTIMISER["max_iter"]
     parser.add_argument(
@@ -118,8 +118,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args) -> int:
+    from softjax.actuator.designfile import read_toml
     from softjax.core.errors import DesignFileError
-    from softjax.design.designfile import read_toml
     from softjax.plots import use_agg
 
     args.out = check_out(args.out, OWNS)
@@ -145,8 +145,9 @@ def run_crawler(args) -> int:
     t0 = time.perf_counter()
     # imported on use: the actuator jobs do not load the crawler (start-up time)
     from softjax import __version__, crawler
-    from softjax.crawler import figure, report
     from softjax.io.outputs import OutputSet
+    from softjax.plots import crawler as figure
+    from softjax.reports import crawler as report
 
     c = crawler.load(args.file)
     other = [
@@ -218,7 +219,7 @@ def _say(line: str) -> None:
 
 
 def _load_actuator(args):
-    from softjax.design import designfile
+    from softjax.actuator import designfile
 
     df = designfile.load(args.file)
     if getattr(args, "whole_fibres", None):
@@ -234,11 +235,12 @@ def run_layout_search(args) -> int:
     """The layout search, then the chosen layout's actuator job (see module docstring)."""
     t0 = time.perf_counter()
     from softjax import __version__
+    from softjax.actuator.layout.search import layout_design_file, search
+    from softjax.actuator.segments import ElastomerModels
     from softjax.core.errors import DesignFileError
     from softjax.core.optim import Heartbeat
-    from softjax.design import layout_report
-    from softjax.design.layout_search import layout_design_file, search
-    from softjax.design.segments import ElastomerModels
+    from softjax.plots import layout as layout_plot
+    from softjax.reports import layout as layout_report
 
     df = _load_actuator(args)
     if (args.objective or df.objective) != "links":
@@ -280,8 +282,8 @@ def run_layout_search(args) -> int:
         out = [written(layout_report.write_csv(table, tmp / "layouts.csv")),
                written(layout_report.write_json(rec, tmp / "layouts.json"))]
         if not args.no_plots:
-            out += save_figures([("pareto.png", layout_report.figure(res, f"{df.name}: layout search"))], tmp,
-                                layout_report.DPI)
+            out += save_figures([("pareto.png", layout_plot.figure(res, f"{df.name}: layout search"))], tmp,
+                                layout_plot.DPI)
         return out
 
     return _actuator_job(args, layout_design_file(df, top), t0, extra)
@@ -290,13 +292,15 @@ def run_layout_search(args) -> int:
 def _actuator_job(args, df, t0, extra=None) -> int:
     """Design ``df`` and write its output set (``extra(tmp)`` writes further files into it)."""
     from softjax import __version__
+    from softjax.actuator.run import design, evaluate_rounded
+    from softjax.actuator.segments import ElastomerModels
+    from softjax.actuator.verdict import result_line
     from softjax.core.optim import Heartbeat
-    from softjax.design import drawing, recipe_figures, recipe_report
-    from softjax.design.run import design, evaluate_rounded
-    from softjax.design.segments import ElastomerModels
-    from softjax.design.verdict import result_line
     from softjax.io.jsonio import write_json
     from softjax.io.outputs import OutputSet
+    from softjax.plots import drawing
+    from softjax.plots import recipe as recipe_figures
+    from softjax.reports import recipe as recipe_report
 
     models = ElastomerModels(df.actuator.materials)
     say = None if args.quiet else _say
@@ -317,16 +321,18 @@ def _actuator_job(args, df, t0, extra=None) -> int:
     )
     tol_block = comparison = bands = None
     if getattr(args, "robust", False) or getattr(args, "tolerance", False):
-        from softjax.design import tolerance
-        from softjax.design.run import robust, tolerance_of
+        from softjax.actuator import tolerance
+        from softjax.actuator.run import robust, tolerance_of
+        from softjax.plots import tolerance as tolerance_plot
+        from softjax.reports import tolerance as tolerance_report
 
         tol = df.tolerances or tolerance.Tolerances()
         if getattr(args, "robust", False):
             ev_nom, res_nom = ev, res
             details = None
             if df.robust_mode == "stochastic":  # Adam on fresh samples: robust_steps, not --max-iter
-                from softjax.design.run import simulation_of
-                from softjax.design.tolerance import stochastic
+                from softjax.actuator.run import simulation_of
+                from softjax.actuator.tolerance import stochastic
 
                 if say is not None:
                     say("robust design (stochastic) from the nominal optimum")
@@ -335,7 +341,7 @@ def _actuator_job(args, df, t0, extra=None) -> int:
                 sim, details = simulation_of(pb, ev), stochastic.report(st)
             else:
                 rp, ev, sim, res = robust(pb, res, tol, df.robust_mode, args.max_iter, verbose=say)
-            comparison = tolerance.compare(pb, ev_nom, ev, tol, robust=rp, details=details)
+            comparison = tolerance_report.compare(pb, ev_nom, ev, tol, robust=rp, details=details)
             comparison["cost_s"] = {"nominal_optimisation": float(res_nom.wall_s),
                                     "robust_optimisation": float(res.wall_s)}
             a, b = comparison["nominal"], comparison["robust"]
@@ -344,10 +350,10 @@ def _actuator_job(args, df, t0, extra=None) -> int:
                   f"nominal error {b['nominal_sq_error']:.4g} vs {a['nominal_sq_error']:.4g}, feasible "
                   f"{b['feasible_fraction']:.3f} vs {a['feasible_fraction']:.3f}", flush=True)
         an = tolerance_of(pb, ev, tol, verbose=say)
-        tol_block = tolerance.report(an)
+        tol_block = tolerance_report.report(an)
         if not args.no_plots:
-            bands = tolerance.sample_chains(an)
-        print(tolerance.summary_line(tol_block), flush=True)
+            bands = tolerance_plot.sample_chains(an)
+        print(tolerance_report.summary_line(tol_block), flush=True)
     with Heartbeat(say, "evaluating the rounded recipe (whole fibres) at the design pressures",
                    "rounded recipe evaluated in {s:.1f} s", short="evaluating"):
         rounded = evaluate_rounded(pb, ev, df.fabrication)

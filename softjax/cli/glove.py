@@ -60,6 +60,7 @@ def run(args) -> int:
     from softjax.glove import file as glove_file
     from softjax.io import jsonio as _io
     from softjax.io.outputs import OutputSet
+    from softjax.reports import glove as glove_report
 
     t0 = time.perf_counter()
     spec = glove_file.load(args.file, requirements=args.requirements)
@@ -94,10 +95,10 @@ def run(args) -> int:
         for what, e in (("twisting", tt.twisting.errors), ("plain", tt.plain.errors)):
             note(f"    {what:8s} max errors: link {e.link_mm:.2f} mm, bend {e.bend_deg:.2f} deg, "
                  f"twist {e.twist_deg:.2f} deg")
-    result = glove_file.result_dict(design)
+    result = glove_report.build(design)
     figs = []
     if not args.no_plots:
-        from softjax.glove import plot as glove_plot
+        from softjax.plots import glove as glove_plot
         from softjax.plots import use_agg
 
         use_agg()
@@ -117,10 +118,10 @@ def run(args) -> int:
 
 def thumb_figure(design) -> list:
     """``[("thumb.png", figure)]`` of a designed glove: with a twisting thumb its configurations figure
-    (:func:`softjax.glove.plot.plot_twist_thumb`: the twisting thumb's 3-D chain against its target chain
+    (:func:`softjax.plots.glove.plot_twist_thumb`: the twisting thumb's 3-D chain against its target chain
     and the plain bending thumb, side view and view along the base axis), else the plain bending thumb's
-    arc (:func:`softjax.glove.plot.plot_thumb`); ``[]`` without a thumb."""
-    from softjax.glove import plot as glove_plot
+    arc (:func:`softjax.plots.glove.plot_thumb`); ``[]`` without a thumb."""
+    from softjax.plots import glove as glove_plot
 
     if getattr(design, "twist_thumb", None) is not None:
         return [("thumb.png", glove_plot.plot_twist_thumb(design.twist_thumb))]

@@ -244,8 +244,8 @@ def _check_ends(model, args, name, params, axes) -> None:
     import itertools
     import math
 
+    from softjax.actuator.designfile import MATERIALS
     from softjax.core.validation import check_range
-    from softjax.design.designfile import MATERIALS
     from softjax.maps import model_of
 
     make, base = _param_kw(model, args, name)

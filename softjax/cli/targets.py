@@ -131,8 +131,8 @@ def run(args) -> int:
     merged = tf.with_target_set(args.design, table, args.name) if args.design else None
     figs = []
     if not args.no_plots:
-        from softjax.motion.plot import plot_targets
         from softjax.plots import use_agg
+        from softjax.plots.motion import plot_targets
 
         use_agg()
         figs = [("targets.png", plot_targets(mt, f"{args.finger}: targets from {Path(args.recording).name}"))]

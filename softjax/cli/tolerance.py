@@ -7,7 +7,7 @@ and configuration pressures) or, without it, the file's published design (``publ
 ``published_length_mm`` of every segment) at the target set's ``pressures_kpa``.
 
 Writes DIR/tolerance.json (schema ``softjax.tolerance/1``: the block recipe.json's ``tolerance`` holds,
-:func:`softjax.design.tolerance.report`, with the design analysed) and, unless ``--no-plots``,
+:func:`softjax.reports.tolerance.report`, with the design analysed) and, unless ``--no-plots``,
 DIR/tolerance_2d.png and DIR/tolerance_3d.png (the configuration figures with the fabrication bands).
 Prints the 1 sigma of every measure per configuration (linearised and Monte Carlo), the feasible
 fraction and the largest sensitivities as sentences, then, last (also with ``--quiet``), ``RESULT: ...``:
@@ -32,7 +32,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--recipe", default=None,
                         help="recipe.json of the design to analyse (default: the file's published design)")
     parser.add_argument("--targets", default="default", help="target set ('default' or a [target_sets] name)")
-    from softjax.design.designfile import TOLERANCES  # the design file's ranges of the same keys
+    from softjax.actuator.designfile import TOLERANCES  # the design file's ranges of the same keys
 
     n, sd = TOLERANCES["samples"], TOLERANCES["seed"]
     parser.add_argument("--samples", type=count("--samples", int(n.lo), n.hi, n.hi_inc), default=None,
@@ -59,17 +59,20 @@ def run(args) -> int:
     import numpy as np
 
     from softjax import __version__
+    from softjax.actuator import designfile, tolerance
+    from softjax.actuator.optimise import evaluate_given
+    from softjax.actuator.run import simulation_of, tolerance_of
+    from softjax.actuator.segments import ElastomerModels
+    from softjax.actuator.targets import published
     from softjax.core import units
     from softjax.core.errors import DesignFileError
     from softjax.core.optim import Heartbeat
-    from softjax.design import designfile, recipe_figures, tolerance
-    from softjax.design.optimise import evaluate_given
-    from softjax.design.run import simulation_of, tolerance_of
-    from softjax.design.segments import ElastomerModels
-    from softjax.design.targets import published
     from softjax.io.jsonio import write_json
     from softjax.io.outputs import OutputSet
+    from softjax.plots import recipe as recipe_figures
+    from softjax.plots import tolerance as tolerance_plot
     from softjax.plots import use_agg
+    from softjax.reports import tolerance as tolerance_report
 
     use_agg()
     df = designfile.load(args.file)
@@ -98,7 +101,7 @@ def run(args) -> int:
     # the problem's one compiled design program (every initial length given)
     ev = evaluate_given(pb, np.asarray(alpha), np.asarray(l0, float), np.asarray(P))
     an = tolerance_of(pb, ev, tol, verbose=say)
-    block = tolerance.report(an, args.top)
+    block = tolerance_report.report(an, args.top)
     out = {"schema": "softjax.tolerance/1", "softjax_version": __version__, "design_file": str(args.file),
            "name": df.name, "target_set": args.targets, "design": what,
            "design_values": {"segments": [s.name for s in pb.actuator.segments],
@@ -110,7 +113,7 @@ def run(args) -> int:
         with Heartbeat(say, "drawing the tolerance figures", "figures drawn in {s:.1f} s", short="drawing"):
             sim = simulation_of(pb, ev)
             named = dict(recipe_figures.figures(pb, sim, title=f"{df.name} (fabrication tolerances)",
-                                                bands=tolerance.sample_chains(an)))
+                                                bands=tolerance_plot.sample_chains(an)))
             import matplotlib.pyplot as plt
 
             plt.close(named.pop("errors.png"))

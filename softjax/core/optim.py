@@ -3,7 +3,7 @@
 * :func:`least_squares` -- the package's Levenberg-Marquardt: a trust-region LM batched over starting
   points (Moré 1978; Nielsen 1999 radius updates), residuals and Jacobians from one jitted, vmapped
   ``jax.jacfwd`` (exact derivatives, also through the implicit equilibrium solves), a host loop that
-  can report progress per iteration. The design (:mod:`softjax.design`), the pipe crawler and the
+  can report progress per iteration. The design (:mod:`softjax.actuator`), the pipe crawler and the
   model fits (:mod:`softjax.bending.fit`, :mod:`softjax.textile.fit`) all use it.
 * :func:`minimize_bounded` -- L-BFGS-B (jaxopt) on a box, jittable and vmappable.
 

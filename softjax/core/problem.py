@@ -14,10 +14,10 @@ from its numbers, :class:`StructuredProblem`: ``structure()`` (hashable: layout,
 options), ``values()`` (a pytree of arrays: targets, weights, ...) and ``residuals_given(values, x)``,
 pure in both. :class:`LeastSquaresObjective` turns either into the residuals and objective at ``u``.
 
-Implemented by the actuator design (:class:`softjax.design.problem.Problem`), the robust design
-(:class:`softjax.design.tolerance.RobustProblem`), the pipe crawler's segments
+Implemented by the actuator design (:class:`softjax.actuator.problem.Problem`), the robust design
+(:class:`softjax.actuator.tolerance.RobustProblem`), the pipe crawler's segments
 (:class:`softjax.crawler.segments.SegmentProblem`) and its gait (:class:`softjax.crawler.plan.GaitProblem`);
-:class:`softjax.design.optimise.ResidualJacobian` compiles any of them.
+:class:`softjax.actuator.optimise.ResidualJacobian` compiles any of them.
 """
 
 from __future__ import annotations

@@ -3,9 +3,10 @@
 Modules: :mod:`.segments` reads a pipe-crawler file and designs each segment on its own for its role
 (behind ``softjax design``); :mod:`.grip` is the anchoring mechanics of the four-segment worm against
 the pipe wall; :mod:`.gait` turns the pressure schedule into the positions of both ends; :mod:`.plan`
-evaluates and designs the file's gait in user units (behind ``softjax crawl``); :mod:`.report` builds
-the crawler's recipe.json (schema ``softjax.pipe_crawler/1``); :mod:`.figure` draws its PNG;
-:mod:`.animation` draws the gait diagram and the GIF of the worm in its pipe.
+evaluates and designs the file's gait in user units (behind ``softjax crawl``). The crawler's
+recipe.json (schema ``softjax.pipe_crawler/1``) is built by :mod:`softjax.reports.crawler`; its PNG is
+:mod:`softjax.plots.crawler`, the gait diagram and the GIF of the worm in its pipe
+:mod:`softjax.plots.animation`.
 """
 
 from softjax import _config  # noqa: F401  (float64 and the cache, whichever part is imported first)

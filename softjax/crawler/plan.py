@@ -7,7 +7,7 @@ underneath).
   limit pressure (raising softjax errors otherwise);
 * :func:`published_anchor`: the source's anchor (8 mm OD, 1 mm wall, +-70 deg, Elastosil M4601) at
   100 kPa, free, against the source's 14.5 mm;
-* :func:`design_gait`: the gait design: Levenberg-Marquardt (:mod:`softjax.design.optimise`) over the
+* :func:`design_gait`: the gait design: Levenberg-Marquardt (:mod:`softjax.actuator.optimise`) over the
   anchors' common fibre angle, the extender's angle and pressure and the rotator's angle, from the
   file's values: largest distance per cycle with the grip margin
   (:func:`~softjax.crawler.gait.grip_margin` >= the file's ``min_grip_margin``), the extender clear of
@@ -23,6 +23,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from softjax import tube
+from softjax.actuator.optimise import levenberg_marquardt, residual_jacobian
 from softjax.core import units
 from softjax.core.cache import memo
 from softjax.core.errors import DesignFileError
@@ -31,7 +32,6 @@ from softjax.core.transforms import Var, to_bounded, to_unconstrained
 from softjax.crawler.gait import cycle, cycles_for, grip_margin
 from softjax.crawler.grip import ROLES, GripSetup, holding_force, mechanics, segment_params
 from softjax.crawler.segments import Crawler, Gait
-from softjax.design.optimise import levenberg_marquardt, residual_jacobian
 
 __all__ = ["setup_of", "mechanics_program", "evaluate", "published_anchor", "design_gait", "gait_problem",
            "GaitProblem", "SOURCE_OD_MM"]

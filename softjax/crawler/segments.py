@@ -2,7 +2,7 @@
 
 Roles (each segment designed on its own, at its own operating pressure P, by the same exact-gradient
 machinery: residuals through :func:`softjax.tube.solve` / :func:`softjax.tube.touch_state` with implicit
-derivatives, trust-region LM of :mod:`softjax.design.optimise`, variables mapped by
+derivatives, trust-region LM of :mod:`softjax.actuator.optimise`, variables mapped by
 :mod:`softjax.core.transforms`; the tube is used only through the public names of :mod:`softjax.tube`):
 
 * ``anchor``: must press on the pipe wall (inner radius R = D/2) with at least the contact pressure
@@ -35,14 +35,14 @@ import jax.numpy as jnp
 import numpy as np
 
 from softjax import tube
+from softjax.actuator.designfile import check_keys, read_toml
+from softjax.actuator.optimise import levenberg_marquardt, residual_jacobian
 from softjax.core import defaults, units
 from softjax.core.cache import memo
 from softjax.core.errors import DesignFileError
 from softjax.core.optim import describe
 from softjax.core.problem import LeastSquaresObjective
 from softjax.core.transforms import Var, random_starts, to_bounded, to_unconstrained
-from softjax.design.designfile import check_keys, read_toml
-from softjax.design.optimise import levenberg_marquardt, residual_jacobian
 from softjax.io.toml import check_in_range, check_schema
 from softjax.materials import get_material
 

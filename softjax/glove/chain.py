@@ -1,8 +1,8 @@
 """A minimal 3-D chain of textile segments that bend and twist at once (the glove's twisting thumb,
 docs/physics.md section 6.5).
 
-NOTE: softjax.design.chain is the project's 3-D chain (the elastomer designs); softjax.glove and
-softjax.design are on one import layer and may not import each other, so this module composes the chain
+NOTE: softjax.actuator.chain is the project's 3-D chain (the elastomer designs); softjax.glove and
+softjax.actuator are on one import layer and may not import each other, so this module composes the chain
 itself, with the same frame and the same joint measures (docs/physics.md section 5.2): the line is
 carried by a frame R = [t, n, b] (columns), the base frame t = +x, n = +z, b = -y; a bending piece turns
 the tangent towards -n (about b by -psi) and a twist turns the frame about t (right-handed). Should the

@@ -199,7 +199,7 @@ def check_schema(path, d: dict, supported: tuple, required: bool = False):
     d : dict
         The parsed top-level table.
     supported : tuple of str
-        The schema versions the loader reads (e.g. ``("softjax.design/1",)``).
+        The schema versions the loader reads (e.g. ``("softjax.actuator/1",)``).
     required : bool
         Whether a file without ``schema`` is refused.
 

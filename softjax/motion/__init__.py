@@ -3,7 +3,8 @@
 Modules: :mod:`.recording` (the CSV format, reading and checking), :mod:`.measures` (links, bends and
 twist over time, Savitzky-Golay smoothing, selection of configurations equally spaced along the
 motion, the mapping from joints to the actuator's following line), :mod:`.targets_file` (the design
-file's target table), :mod:`.synthetic` (documented synthetic recordings), :mod:`.plot` (the figure).
+file's target table), :mod:`.synthetic` (documented synthetic recordings). The recording's figure is
+:mod:`softjax.plots.motion`.
 """
 
 from softjax import _config  # noqa: F401  (float64 and the cache, whichever part is imported first)

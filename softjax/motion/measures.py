@@ -10,7 +10,7 @@ Measures at every time (docs/physics.md section 5, "Targets from a recording"):
 * **twist** (thumb): one least-squares plane through the thumb's sensors that contains the base axis
   through the first sensor (the source fits planes to the thumb's sensors); the twist is the rotation of
   that plane about the base axis from the untwisted bending plane ``x``-``z`` (right-handed about ``x``,
-  the convention of :func:`softjax.design.chain.walk`). A thumb actuator twists only in its leading
+  the convention of :func:`softjax.actuator.chain.walk`). A thumb actuator twists only in its leading
   twisting segment, so the twist before every joint is this one angle.
 
 **Smoothing**: Savitzky-Golay (:func:`scipy.signal.savgol_filter`, window ``window`` samples, polynomial
@@ -27,7 +27,7 @@ joint-angle space** (bends and, for a thumb, the twist, degrees): the k-th at ``
 arc length, k = 1..N (the open end is the unpressurised actuator and is not a target; the closed end
 is). Every measure and the time are interpolated linearly in arc length at those points.
 
-**Line mapping** (from joints to the actuator's following line, :mod:`softjax.design.chain`): the
+**Line mapping** (from joints to the actuator's following line, :mod:`softjax.actuator.chain`): the
 following line runs parallel to the line through the joints at a signed offset ``d`` (mm, positive on the
 convex side of the bends, i.e. the back of a flexing finger); around a joint of bend beta it is a
 circular arc of radius d and length d beta, centred over the joint, and the bending segment's middle sits

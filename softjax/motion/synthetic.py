@@ -12,7 +12,7 @@ How a recording is made (:func:`synthetic_recording`; the shipped ``designs/*_re
    (10 u^3 - 15 u^4 + 6 u^5): hold open 0.5 s, close in 1.5 s (the distal joints start 0.1 s and 0.2 s
    later, as in a natural grasp), hold closed 0.5 s, open in 1.5 s (same delays), hold open 0.3 s: 4.7 s
    in all, sampled at 100 Hz (471 samples).
-3. **Positions**: the stick figure of those links and angles (:func:`softjax.design.chain.skeleton`, the
+3. **Positions**: the stick figure of those links and angles (:func:`softjax.actuator.chain.skeleton`, the
    same walker the designer uses), base (wrist sensor) at the origin, along +x, bending towards -z.
 4. **Noise**: independent Gaussian noise of 0.2 mm standard deviation on every coordinate (the order of an
    electromagnetic tracker's sample-to-sample jitter; its static accuracy, about 1 mm, is mostly a slowly
@@ -85,7 +85,7 @@ def truth(model: HandModel, t):
 def synthetic_recording(model: HandModel = INDEX, noise_mm: float = NOISE_MM, rate_hz: float = RATE_HZ,
                         seed: int | None = None) -> Recording:
     """The recording of the module docstring (``noise_mm = 0`` gives the exact positions)."""
-    from softjax.design.chain import skeleton
+    from softjax.actuator.chain import skeleton
 
     t = np.arange(0.0, DURATION_S + 1e-9, 1.0 / rate_hz)
     links, bends, twist = truth(model, t)
@@ -119,7 +119,8 @@ def comments(model: HandModel) -> list[str]:
         + (f", twist 0 to {model.twist_closed_deg:g} deg" if model.twist_closed_deg else "") + ";",
         f"minimum-jerk motion: hold {HOLD_S:g} s, close in {MOVE_S:g} s (joint delays "
         f"{', '.join(f'{d:g}' for d in model.delays_s)} s), hold, open, hold; {RATE_HZ:g} Hz;",
-        f"positions from softjax.design.chain.skeleton (wrist sensor at the origin, along +x, bending to -z) "
+        "positions from softjax.actuator.chain.skeleton (wrist sensor at the origin, along +x, bending to "
+        "-z) "
         f"plus Gaussian noise sd {NOISE_MM:g} mm per coordinate (numpy default_rng seed {model.seed}).",
         "Sources of the sizes: see the docstring of softjax.motion.synthetic.",
     ]

@@ -1,10 +1,10 @@
 """Propagation of the tolerances through the forward chain: the perturbed design's measures, the
 linearised propagation and the Monte Carlo propagation, their spread statistics and the sensitivity
 table. Pure JAX numerics (the compiled programs) and NumPy results in typed containers; no timing
-(:mod:`softjax.design.tolerance.analysis` times the calls) and no JSON (:mod:`.reporting`).
+(:mod:`softjax.actuator.tolerance.analysis` times the calls) and no JSON (:mod:`softjax.reports.tolerance`).
 
 docs/physics.md section 5.8; the method is described in the package docstring
-(:mod:`softjax.design.tolerance`).
+(:mod:`softjax.actuator.tolerance`).
 """
 
 from __future__ import annotations
@@ -15,13 +15,13 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from softjax.actuator.chain import joint_names, link_matrix, link_names, measures
+from softjax.actuator.optimise import compiled
+from softjax.actuator.problem import link_residuals, safe_responses
+from softjax.actuator.segments import lines, response_table
+from softjax.actuator.tolerance.spec import Components
 from softjax.core import units
 from softjax.core.cache import Program, memo, memoised
-from softjax.design.chain import joint_names, link_matrix, link_names, measures
-from softjax.design.optimise import compiled
-from softjax.design.problem import link_residuals, safe_responses
-from softjax.design.segments import lines, response_table
-from softjax.design.tolerance.spec import Components
 
 LINEARISED = "tolerance_linearised"
 """Name of the linearised propagation's compiled program."""
@@ -56,7 +56,7 @@ def measures_of(delta, problem, alpha, l0, pressures, table=None) -> Perturbed:
     Parameters
     ----------
     delta : array (d,)
-        Perturbation, user units, in :func:`~softjax.design.tolerance.spec.components` order (deg, mm,
+        Perturbation, user units, in :func:`~softjax.actuator.tolerance.spec.components` order (deg, mm,
         mm, fraction, fraction).
     problem : Problem
         The design problem (layout, models, targets, weights).
@@ -90,7 +90,7 @@ def measures_of(delta, problem, alpha, l0, pressures, table=None) -> Perturbed:
 
 def perturbed(delta, actuator, alpha, l0):
     """The design perturbed by ``delta`` (user units, in
-    :func:`~softjax.design.tolerance.spec.components` order): fibre angles (n_seg,)
+    :func:`~softjax.actuator.tolerance.spec.components` order): fibre angles (n_seg,)
     rad, actuator lengths (n_seg,) mm (winding taken up at the boundaries), windings (n_seg - 1,) mm
     and the relative modulus factors (n_seg,) (elastomer or bending modulus). Pure JAX."""
     n = len(actuator.kinds)
@@ -106,7 +106,7 @@ def perturbed(delta, actuator, alpha, l0):
 
 def perturbed_table(problem, deltas, alpha, pressures, derivatives: bool = True):
     """The responses of the designs perturbed by each of ``deltas`` (S, d), one flat batch of solves
-    (:func:`softjax.design.segments.response_table`, with ``derivatives`` w.r.t. angle, pressure and
+    (:func:`softjax.actuator.segments.response_table`, with ``derivatives`` w.r.t. angle, pressure and
     modulus for a linearisation). Pure JAX."""
     act = problem.actuator
     a, _, _, scale = jax.vmap(lambda d: perturbed(d, act, alpha, jnp.zeros_like(alpha)))(deltas)
@@ -148,11 +148,11 @@ class Linearised(NamedTuple):
 
 def program(problem, name, build, args):
     """``build(problem)`` (a function of ``args``) compiled ahead of time for ``args`` (their shapes),
-    once per problem, name and shapes (:func:`softjax.design.optimise.compiled`); returns (callable of
+    once per problem, name and shapes (:func:`softjax.actuator.optimise.compiled`); returns (callable of
     ``args``, True when this call compiled it, False when it was already compiled in this process).
 
     The program is a :class:`softjax.core.cache.Program` keyed by the problem's structure with its
-    :meth:`~softjax.design.problem.Problem.values` as arguments (``build`` gets the problem carrying
+    :meth:`~softjax.actuator.problem.Problem.values` as arguments (``build`` gets the problem carrying
     them traced), so a later process loads it from disk instead of tracing it again, and problems of
     equal structure share it."""
     shapes = tuple((tuple(np.shape(a)), str(jnp.asarray(a).dtype)) for a in args)
@@ -205,7 +205,7 @@ def linearised(problem, ev, comps: Components) -> Linearised:
     ev : Evaluation or anything with ``alpha`` (rad), ``l0`` (mm), ``pressures`` (MPa)
         The design.
     comps : Components
-        The perturbation's components (:func:`~softjax.design.tolerance.spec.components`).
+        The perturbation's components (:func:`~softjax.actuator.tolerance.spec.components`).
 
     Returns
     -------
@@ -270,7 +270,7 @@ def monte_carlo(problem, ev, deltas) -> MonteCarlo:
     ev : Evaluation or anything with ``alpha``, ``l0``, ``pressures``
         The design (internal units).
     deltas : array (S, d)
-        Perturbations (:func:`~softjax.design.tolerance.spec.sample`), user units.
+        Perturbations (:func:`~softjax.actuator.tolerance.spec.sample`), user units.
 
     Returns
     -------

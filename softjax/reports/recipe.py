@@ -1,10 +1,10 @@
 """recipe.json of a finished design: the document built from the design's typed results.
 
 :func:`build` makes the recipe dictionary from the design, its fabrication rounding
-(:func:`softjax.design.fabrication.fabricated`) and the rounded recipe's check
-(:func:`softjax.design.fabrication.rounded_check`); write it with :func:`softjax.io.jsonio.write_json`
+(:func:`softjax.actuator.fabrication.fabricated`) and the rounded recipe's check
+(:func:`softjax.actuator.fabrication.rounded_check`); write it with :func:`softjax.io.jsonio.write_json`
 (atomic, standard JSON). The prose the document carries (notes, rules, reasons) is this module's
-constants. The figures are drawn by :mod:`softjax.design.recipe_figures`.
+constants. The figures are drawn by :mod:`softjax.plots.recipe`.
 
 recipe.json (schema ``softjax.recipe/1``, user units mm, kPa, degrees; documented in docs/files.md):
 ``softjax_version``, ``design_file``, ``name``, ``target_set``, ``follow``, ``first_link``;
@@ -25,7 +25,7 @@ layer, fibre, fibre density, continuous or whole fibre counts, neutral-axis angl
 ``elastomer`` and model ``modulus_kpa``, ``fibres_per_family``, ``helix_pitch_mm``, where it starts and
 ends on the mandrel (``start_mm``, ``end_mm``: the base allowance plus the initial lengths before it),
 for a bending segment its ``strain_limiting_layer``, and ``rounded``: the same values rounded for
-fabrication (:class:`softjax.design.fabrication.Fabrication`: lengths to ``length_step_mm``, fibre
+fabrication (:class:`softjax.actuator.fabrication.Fabrication`: lengths to ``length_step_mm``, fibre
 angles to ``angle_step_deg``, fibres to whole fibres ``round(fibre_density sin|alpha|)`` of the rounded
 angle; rounded positions are the sums of the rounded lengths, so they add up); ``mandrel`` (allowances
 and total lengths); ``bounds`` (the bounds used, with the source's bending-length rule when chosen);
@@ -34,13 +34,13 @@ whole fibre counts (:func:`rounded_block`): its errors next to the exact recipe'
 state is ``ok``;
 ``verdict`` (:func:`verdict_block`): whether every error is within the precision that matters
 (``[objective] tolerance_link_mm`` / ``tolerance_bend_deg``, by default the fabrication rounding), the
-answer ``softjax design`` gives in its ``RESULT:`` line and exit code (:mod:`softjax.design.verdict`).
+answer ``softjax design`` gives in its ``RESULT:`` line and exit code (:mod:`softjax.actuator.verdict`).
 
 With a tolerance analysis (``softjax design --tolerance`` / ``--robust``; docs/physics.md section 5.8):
-``tolerance`` (:func:`softjax.design.tolerance.report`: the tolerances used, per configuration the 1
+``tolerance`` (:func:`softjax.reports.tolerance.report`: the tolerances used, per configuration the 1
 sigma of every link length, bend and twist angle, linearised and Monte Carlo, with percentiles, the
 feasible fraction of the samples and the sensitivity table) and, with ``--robust``,
-``robust_comparison`` (:func:`softjax.design.tolerance.compare`: nominal against robust design under the
+``robust_comparison`` (:func:`softjax.reports.tolerance.compare`: nominal against robust design under the
 same fresh samples).
 """
 
@@ -48,11 +48,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from softjax.actuator.fabrication import Fabrication, fabricated, helix_pitch_mm, rounded_check
+from softjax.actuator.segments import segment_elastomer, segment_modulus_kpa
+from softjax.actuator.targets import max_errors
+from softjax.actuator.verdict import Verdict, verdict
 from softjax.core import units
-from softjax.design.fabrication import Fabrication, fabricated, helix_pitch_mm, rounded_check
-from softjax.design.segments import segment_elastomer, segment_modulus_kpa
-from softjax.design.targets import max_errors
-from softjax.design.verdict import Verdict, verdict
 from softjax.materials import get_material
 
 #: recipe.json's prose: the rules and notes the document states next to its numbers
@@ -100,7 +100,7 @@ def rounded_block(problem, sim, rounded, fab: Fabrication | None = None) -> dict
     sim : Simulation
         The exact design's simulation (mm, deg, kPa).
     rounded : (Problem, Evaluation, Simulation) or None
-        :func:`softjax.design.run.evaluate_rounded` of the design: the rounded lengths and angles with
+        :func:`softjax.actuator.run.evaluate_rounded` of the design: the rounded lengths and angles with
         whole fibre counts at the same pressures. None: not evaluated (the block says so).
     fab : Fabrication, optional
         The rounding (default :class:`Fabrication`).
@@ -257,14 +257,14 @@ def build(problem, design_file, ev, sim, opt, target_set: str, version: str, tot
     total_s : float
         Wall time of the job so far, s.
     rounded : (Problem, Evaluation, Simulation), optional
-        :func:`softjax.design.run.evaluate_rounded` of the design (``rounded_recipe``; None: the block
+        :func:`softjax.actuator.run.evaluate_rounded` of the design (``rounded_recipe``; None: the block
         says it was not evaluated).
     tolerance : dict, optional
-        :func:`softjax.design.tolerance.report` of the design (``tolerance``: tolerances, 1 sigma of
+        :func:`softjax.reports.tolerance.report` of the design (``tolerance``: tolerances, 1 sigma of
         every measure per configuration, linearised and Monte Carlo, feasible fraction, sensitivity
         table); None: no ``tolerance`` key.
     robust_comparison : dict, optional
-        :func:`softjax.design.tolerance.compare` of the nominal and this (robust) design
+        :func:`softjax.reports.tolerance.compare` of the nominal and this (robust) design
         (``robust_comparison``); None: no such key.
 
     Returns
@@ -414,7 +414,7 @@ def build(problem, design_file, ev, sim, opt, target_set: str, version: str, tot
 
 
 def design_verdict(design_file, max_abs_error: dict, rounded: dict) -> Verdict:
-    """The design's :class:`~softjax.design.verdict.Verdict`: its largest errors against the design file's
+    """The design's :class:`~softjax.actuator.verdict.Verdict`: its largest errors against the design file's
     precision (``[objective] tolerance_link_mm`` / ``tolerance_bend_deg``, by default the fabrication
     rounding), with the rounded recipe's errors (``rounded_recipe`` block) beside."""
     fab = getattr(design_file, "fabrication", None) or Fabrication()

@@ -38,8 +38,8 @@ from typing import NamedTuple
 import jax.numpy as jnp
 import numpy as np
 
+from softjax.actuator.segments import Actuator
 from softjax.core import units
-from softjax.design.segments import Actuator
 
 
 def link_matrix(actuator: Actuator) -> np.ndarray:

@@ -4,7 +4,7 @@ Monte Carlo samples (:func:`comparison`).
 
 docs/physics.md section 5.8. :class:`RobustProblem`'s residuals of K common-random-number samples
 divided by sqrt(K) let the unchanged least-squares optimiser minimise the sample-average squared
-error; the ``"stochastic"`` mode is :mod:`softjax.design.tolerance.stochastic` (Adam on fresh samples).
+error; the ``"stochastic"`` mode is :mod:`softjax.actuator.tolerance.stochastic` (Adam on fresh samples).
 """
 
 from __future__ import annotations
@@ -17,12 +17,12 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from softjax.actuator.optimise import evaluate_designs, optimise
+from softjax.actuator.problem import PENALTY
+from softjax.actuator.tolerance.propagation import MonteCarlo, Spread, measures_of, monte_carlo, spread
+from softjax.actuator.tolerance.spec import ROBUST_MODES, Tolerances, components, sample
 from softjax.core.problem import LeastSquaresObjective
 from softjax.core.transforms import to_bounded
-from softjax.design.optimise import evaluate_designs, optimise
-from softjax.design.problem import PENALTY
-from softjax.design.tolerance.propagation import MonteCarlo, Spread, measures_of, monte_carlo, spread
-from softjax.design.tolerance.spec import ROBUST_MODES, Tolerances, components, sample
 
 ROBUST_FTOL = 1e-8
 """Relative-change tolerance of the Levenberg-Marquardt robust design."""
@@ -43,7 +43,7 @@ class RobustProblem(LeastSquaresObjective):
       it over-fits them (the design variables, pressures included, absorb those particular
       errors); use K well above the number of design variables.
     * ``mode = "stochastic"``: the same residuals for a batch of ``batch`` samples that the caller
-      draws afresh and passes as ``values["deltas"]`` (:mod:`softjax.design.tolerance.stochastic`, which
+      draws afresh and passes as ``values["deltas"]`` (:mod:`softjax.actuator.tolerance.stochastic`, which
       minimises the expectation with Adam instead of a fixed sample average); :meth:`values` holds
       no samples.
 
@@ -102,7 +102,7 @@ class RobustProblem(LeastSquaresObjective):
     def residuals_of_x(self, x):
         """Residual vector at the bounded design x (n,): (m (1 + d),) linearised, (K m,) samples.
         Pure JAX. (``"stochastic"``: at the mean perturbation only, one sample; its batches are
-        drawn by :mod:`softjax.design.tolerance.stochastic`.)"""
+        drawn by :mod:`softjax.actuator.tolerance.stochastic`.)"""
         if self.mode == "stochastic":
             return self.residuals_given({**self.values(), "deltas": np.asarray(self.mean, float)[None]}, x)
         return self.residuals_given(self.values(), x)
@@ -110,14 +110,14 @@ class RobustProblem(LeastSquaresObjective):
     # ---- compiled programs: structure (static) and values (traced), as Problem --------------------
     def structure(self):
         """Hashable key of everything that shapes the compiled robust program: the nominal problem's
-        :meth:`~softjax.design.problem.Problem.structure`, the mode, the number of tolerance
+        :meth:`~softjax.actuator.problem.Problem.structure`, the mode, the number of tolerance
         components and of samples. Robust problems of equal structure share one compiled program
         (kept on disk, :class:`softjax.core.cache.Program`) whatever their :meth:`values`."""
         return (self.problem.structure(), self.mode, len(self.mean), self.K)
 
     def values(self) -> dict:
         """The numbers the compiled program takes as arguments (NumPy pytree): the nominal problem's
-        :meth:`~softjax.design.problem.Problem.values`, the components' mean and standard deviation
+        :meth:`~softjax.actuator.problem.Problem.values`, the components' mean and standard deviation
         (d,) and the samples (K, d), user units (``"stochastic"``: none, (0, d))."""
         d = len(self.mean)
         return {"nominal": self.problem.values(), "mean": np.asarray(self.mean, float),
@@ -163,7 +163,7 @@ def robust_design(problem, U0, tol: Tolerances, max_iter: int = 60, method: str 
 
     ``"linearised"`` and ``"samples"``: the least-squares optimiser ``method`` on the residuals of
     :class:`RobustProblem`; ``"stochastic"``: Adam on fresh samples every step
-    (:func:`softjax.design.tolerance.stochastic.robust_design`, from the first start; ``max_iter`` and
+    (:func:`softjax.actuator.tolerance.stochastic.robust_design`, from the first start; ``max_iter`` and
     ``method`` do not apply: ``tol.robust_steps`` steps).
 
     Parameters
@@ -177,7 +177,7 @@ def robust_design(problem, U0, tol: Tolerances, max_iter: int = 60, method: str 
     max_iter : int
         Iteration limit (not ``"stochastic"``).
     method : str
-        ``"lm"`` or ``"lbfgsb"`` (:func:`softjax.design.optimise.optimise`).
+        ``"lm"`` or ``"lbfgsb"`` (:func:`softjax.actuator.optimise.optimise`).
     verbose : callable, optional
         Progress printer.
     mode : str
@@ -195,7 +195,7 @@ def robust_design(problem, U0, tol: Tolerances, max_iter: int = 60, method: str 
     """
     if mode == "stochastic":
         # optax is imported for this mode only (start-up time); stochastic imports this module
-        from softjax.design.tolerance import stochastic
+        from softjax.actuator.tolerance import stochastic
 
         out = stochastic.robust_design(problem, U0, tol, verbose, K, seed)
         return out.problem, out.opt, out.evaluation

@@ -49,7 +49,7 @@ class DesignProgram:
     """The one compiled program of a design problem's structure: residuals, their Jacobian and the
     full evaluation of a batch of designs, from one set of equilibrium solves.
 
-    ``jax.vmap`` over the rows of ``jax.jacfwd`` of :func:`softjax.design.problem.point` (exact
+    ``jax.vmap`` over the rows of ``jax.jacfwd`` of :func:`softjax.actuator.problem.point` (exact
     derivatives through the implicit equilibrium solves, forward mode), with the problem's numbers
     (targets, weights: ``Problem.values()``) and two switches as traced arguments: ``use_given``
     (every initial length given, no projection) and ``whole`` (whole fibre counts, the
@@ -68,9 +68,9 @@ class DesignProgram:
     """
 
     def __init__(self, problem):
+        from softjax.actuator.problem import point
+        from softjax.actuator.segments import response_table
         from softjax.core.cache import Program
-        from softjax.design.problem import point
-        from softjax.design.segments import response_table
 
         tmpl = problem
 
@@ -96,7 +96,7 @@ class DesignProgram:
     def __call__(self, values, X, l0_given=None, whole=False):
         """``values`` (``Problem.values()``), ``X`` (S, n) bounded designs -> (J (S, m, n) = dr/dx,
         r (S, m), Evaluation with leading axis S). ``l0_given`` (S, n_seg) mm: evaluate the designs
-        with every initial length given (no projection; :func:`softjax.design.problem.evaluate_design`).
+        with every initial length given (no projection; :func:`softjax.actuator.problem.evaluate_design`).
         ``whole``: with whole fibre counts ``round(fibre_density sin|alpha|)`` (the rounded recipe)."""
         X = np.atleast_2d(np.asarray(X, float))
         S = X.shape[0]
@@ -115,7 +115,7 @@ class DesignProgram:
 def values_program(problem):
     """The compiled batched residuals and Jacobian ``(X (S, n), values) -> (J (S, m, n), r (S, m))``
     of a problem with ``structure()``, ``values()`` and ``residuals_given(values, x)`` (a
-    :class:`~softjax.design.tolerance.RobustProblem`): a :class:`softjax.core.cache.Program` keyed by
+    :class:`~softjax.actuator.tolerance.RobustProblem`): a :class:`softjax.core.cache.Program` keyed by
     the structure, so the numbers are arguments and the traced program is kept on disk."""
     from softjax.core.cache import Program
 
@@ -135,7 +135,7 @@ def design_program(problem) -> DesignProgram:
 
 
 def _is_design_problem(problem) -> bool:
-    from softjax.design.problem import Problem
+    from softjax.actuator.problem import Problem
 
     return isinstance(problem, Problem)
 
@@ -424,7 +424,7 @@ def evaluate_designs(problem, X):
 
 def evaluate_given(problem, alpha, l0, pressures, whole: bool = False):
     """The design with every initial length given (no projection), evaluated by the problem's compiled
-    :class:`DesignProgram`: :func:`softjax.design.problem.evaluate_design` with, for ``whole``, whole
+    :class:`DesignProgram`: :func:`softjax.actuator.problem.evaluate_design` with, for ``whole``, whole
     fibre counts. alpha (n_seg,) rad, l0 (n_seg,) mm, pressures (N,) MPa; returns the Evaluation (NumPy)."""
     alpha, l0, P = (np.asarray(a, float) for a in (alpha, l0, pressures))
     x = np.array([alpha[v.segment] if v.kind == "alpha" else l0[v.segment] if v.kind == "length"

@@ -1,5 +1,5 @@
 """recipe.json of a designed pipe crawler (:mod:`softjax.crawler.segments`; its PNG:
-:mod:`softjax.crawler.figure`).
+:mod:`softjax.plots.crawler`).
 
 :func:`build` makes the recipe dictionary, :func:`write_json` writes it atomically.
 

@@ -37,11 +37,11 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from softjax.actuator.chain import link_matrix, measures, twist_matrix
+from softjax.actuator.segments import Actuator, Response, base_moduli, linearised, lines, moduli, responses
 from softjax.core import units
 from softjax.core.problem import LeastSquaresObjective
 from softjax.core.transforms import Var, to_unconstrained
-from softjax.design.chain import link_matrix, measures, twist_matrix
-from softjax.design.segments import Actuator, Response, base_moduli, linearised, lines, moduli, responses
 
 PENALTY = 1.0e3
 
@@ -379,9 +379,9 @@ class Evaluation(NamedTuple):
 def safe_responses(problem: Problem, alpha, P, scale=None, table=None):
     """Responses (N, n_seg) at the pressures P (N,) with non-ok states replaced by the unloaded one,
     and the per-configuration ok (N,). ``scale`` (n_seg,): relative modulus factors
-    (:func:`softjax.design.segments.responses`; None: the moduli as they are). ``table``: this
-    design's row of a :class:`~softjax.design.segments.ResponseTable` built at these angles,
-    pressures and moduli (first derivatives only, :func:`~softjax.design.segments.linearised`)
+    (:func:`softjax.actuator.segments.responses`; None: the moduli as they are). ``table``: this
+    design's row of a :class:`~softjax.actuator.segments.ResponseTable` built at these angles,
+    pressures and moduli (first derivatives only, :func:`~softjax.actuator.segments.linearised`)
     instead of solving here."""
     act, models = problem.actuator, problem.models
     if table is not None:
@@ -441,10 +441,10 @@ def _evaluate_from(problem: Problem, alpha, l0, P, resp, ok_cfg, l0_given=None, 
 def point(problem: Problem, x, l0_given, use_given, table=None):
     """Residuals (m,) of the chosen objective and the :class:`Evaluation` of the bounded design ``x``,
     from one set of equilibrium solves: the function the compiled design program differentiates
-    (softjax.design.optimise.design_program). ``l0_given`` (n_seg,) mm and the bool ``use_given``:
+    (softjax.actuator.optimise.design_program). ``l0_given`` (n_seg,) mm and the bool ``use_given``:
     where true, the evaluation is that of the design with every initial length given (no projection;
     :func:`evaluate_design`, the residuals then are its ``"links"`` residuals). ``table``: the
-    design's responses solved beforehand (a row of :func:`softjax.design.segments.response_table`;
+    design's responses solved beforehand (a row of :func:`softjax.actuator.segments.response_table`;
     first derivatives only), else they are solved here. Pure JAX."""
     alpha, l0, P = problem.split(x)
     resp, ok_cfg = safe_responses(problem, alpha, P, table=table)

@@ -1,5 +1,5 @@
 """The PNG of a designed pipe crawler (:mod:`softjax.crawler.segments`; its recipe.json:
-:mod:`softjax.crawler.report`).
+:mod:`softjax.reports.crawler`).
 
 :func:`figure` draws the crawler and :func:`plot` saves that figure atomically.
 """

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 def design_file(path, targets="default", follow=None, objective=None, method=None, starts=None,
                 max_iter=None, verbose=None, whole_fibres=None):
-    """Load a ``softjax.design/1`` TOML design file and design it (see :func:`design`).
+    """Load a ``softjax.actuator/1`` TOML design file and design it (see :func:`design`).
 
     Parameters
     ----------
@@ -46,8 +46,8 @@ def design_file(path, targets="default", follow=None, objective=None, method=Non
     FileNotFoundError
         No file at ``path``.
     """
-    from softjax.design.designfile import load
-    from softjax.design.segments import ElastomerModels
+    from softjax.actuator.designfile import load
+    from softjax.actuator.segments import ElastomerModels
 
     df = load(path)
     if whole_fibres is not None:
@@ -63,7 +63,7 @@ def design(df, models, targets="default", follow=None, objective=None, method=No
     Parameters
     ----------
     df : DesignFile
-        From :func:`softjax.design.designfile.load`.
+        From :func:`softjax.actuator.designfile.load`.
     models : ElastomerModels
         The physics (or a stand-in with the same methods).
     targets, follow, objective, method, starts, max_iter, verbose
@@ -92,9 +92,9 @@ def design(df, models, targets="default", follow=None, objective=None, method=No
     import jax.numpy as jnp
     import numpy as np
 
+    from softjax.actuator.optimise import evaluate_designs, optimise
     from softjax.core.optim import Heartbeat
     from softjax.core.transforms import random_starts, to_bounded
-    from softjax.design.optimise import evaluate_designs, optimise
 
     pb = df.problem(models, targets, follow, objective)
     n_starts = df.starts if starts is None else starts
@@ -113,7 +113,7 @@ def design(df, models, targets="default", follow=None, objective=None, method=No
 
 
 def simulation_of(pb, ev):
-    """:class:`~softjax.design.targets.Simulation` of an Evaluation (no further equilibrium solves).
+    """:class:`~softjax.actuator.targets.Simulation` of an Evaluation (no further equilibrium solves).
 
     Parameters
     ----------
@@ -129,11 +129,11 @@ def simulation_of(pb, ev):
     """
     import jax
 
+    from softjax.actuator.chain import forward
+    from softjax.actuator.optimise import compiled
+    from softjax.actuator.targets import as_simulation
     from softjax.core import units
     from softjax.core.cache import Program
-    from softjax.design.chain import forward
-    from softjax.design.optimise import compiled
-    from softjax.design.targets import as_simulation
 
     act = pb.actuator
     fwd = compiled(act, "forward", lambda: Program(jax.vmap(lambda e, p, t: forward(act, e, p, t)),
@@ -147,7 +147,7 @@ def evaluate_rounded(pb, ev, fab=None):
     """The fabrication-rounded recipe of a design, re-evaluated by the forward model. Eager.
 
     The fibre angles are rounded to ``fab.angle_step_deg``, every initial length (extending ones
-    included) to ``fab.length_step_mm`` (:func:`softjax.design.fabrication.fabricated`), and the models
+    included) to ``fab.length_step_mm`` (:func:`softjax.actuator.fabrication.fabricated`), and the models
     use whole fibre counts ``round(fibre_density sin|alpha|)`` of the rounded angles; the pressures
     are the design's. No length is projected: the recipe is evaluated as it would be built.
 
@@ -157,7 +157,7 @@ def evaluate_rounded(pb, ev, fab=None):
         The design problem.
     ev : Evaluation
         The exact design (internal units).
-    fab : softjax.design.fabrication.Fabrication, optional
+    fab : softjax.actuator.fabrication.Fabrication, optional
         The rounding (default: 0.5 mm, 1 deg).
 
     Returns
@@ -170,10 +170,10 @@ def evaluate_rounded(pb, ev, fab=None):
 
     import numpy as np
 
+    from softjax.actuator.fabrication import fabricated
+    from softjax.actuator.optimise import evaluate_given
+    from softjax.actuator.segments import ElastomerModels
     from softjax.core import units
-    from softjax.design.fabrication import fabricated
-    from softjax.design.optimise import evaluate_given
-    from softjax.design.segments import ElastomerModels
 
     fx = fabricated(pb, ev, fab)
     models = pb.models
@@ -198,18 +198,18 @@ def tolerance_of(pb, ev, tol=None, verbose=None):
         The design problem.
     ev : Evaluation
         The design (internal units).
-    tol : softjax.design.tolerance.Tolerances, optional
+    tol : softjax.actuator.tolerance.Tolerances, optional
         The tolerances (default: the documented defaults).
     verbose : callable, optional
         Progress printer.
 
     Returns
     -------
-    softjax.design.tolerance.Analysis
-        ``tolerance.report(an)`` is recipe.json's ``tolerance`` block.
+    softjax.actuator.tolerance.Analysis
+        ``softjax.reports.tolerance.report(an)`` is recipe.json's ``tolerance`` block.
     """
+    from softjax.actuator import tolerance
     from softjax.core.optim import Heartbeat
-    from softjax.design import tolerance
 
     tol = tol or tolerance.Tolerances()
     with Heartbeat(verbose, f"tolerances: linearised propagation and Monte Carlo of {tol.samples} samples "
@@ -230,7 +230,7 @@ def robust(pb, res, tol=None, mode="linearised", max_iter=None, method="lm", ver
     tol : Tolerances, optional
         The tolerances (default: the documented defaults).
     mode : str
-        ``"linearised"`` or ``"samples"`` (:class:`softjax.design.tolerance.RobustProblem`).
+        ``"linearised"`` or ``"samples"`` (:class:`softjax.actuator.tolerance.RobustProblem`).
     max_iter : int, optional
         Iteration limit (default 60).
     method : str
@@ -246,7 +246,7 @@ def robust(pb, res, tol=None, mode="linearised", max_iter=None, method="lm", ver
     """
     import numpy as np
 
-    from softjax.design import tolerance
+    from softjax.actuator import tolerance
 
     tol = tol or tolerance.Tolerances()
     if verbose is not None:

@@ -194,7 +194,7 @@ def _eval_pieces(e, n):
 def _target_pieces(targets, lengths_mm):
     """The target chain's pieces: the measures of ``targets`` (links, bends, twists before the joints;
     docs/physics.md section 5.2) built the way they are defined, as the elastomer designs draw them
-    (softjax.design.chain.measured_pieces): each joint an arc of the given bending length and the
+    (softjax.actuator.chain.measured_pieces): each joint an arc of the given bending length and the
     target bend, the straight piece between two joints the link less half of each arc, turning the frame
     by the twist increment between the joints; the twist before the first joint turns the frame at the
     base (first link from the first joint) or at the end of the leading straight (from the base)."""

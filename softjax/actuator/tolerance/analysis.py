@@ -3,7 +3,7 @@ spread statistics, and the seconds each compiled call took, measured here (the c
 numerics.
 
 docs/physics.md section 5.8. :func:`analyse` is what ``softjax tolerance`` and ``softjax design
---tolerance`` run; :func:`softjax.design.tolerance.reporting.report` turns its :class:`Analysis` into
+--tolerance`` run; :func:`softjax.reports.tolerance.report` turns its :class:`Analysis` into
 JSON.
 """
 
@@ -15,8 +15,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from softjax.core import units
-from softjax.design.tolerance.propagation import (
+from softjax.actuator.tolerance.propagation import (
     Linearised,
     MonteCarlo,
     Spread,
@@ -26,7 +25,8 @@ from softjax.design.tolerance.propagation import (
     monte_carlo_program,
     spread,
 )
-from softjax.design.tolerance.spec import Components, Tolerances, components, sample
+from softjax.actuator.tolerance.spec import Components, Tolerances, components, sample
+from softjax.core import units
 
 
 class Timing(NamedTuple):

@@ -1,7 +1,7 @@
 """The figures of a finished design: its configurations and its errors (PNG; user units mm, deg).
 
-:func:`figures` draws the configurations (the design's line, :func:`softjax.design.chain.polyline`, on
-its target drawn the way the measures are defined, :func:`softjax.design.chain.measured_line`; the
+:func:`figures` draws the configurations (the design's line, :func:`softjax.actuator.chain.polyline`, on
+its target drawn the way the measures are defined, :func:`softjax.actuator.chain.measured_line`; the
 geometry is :func:`configuration_lines`) and the errors per named link and joint, in the shared style of
 :mod:`softjax.plots.style`; :func:`plot` saves them, each PNG atomically (complete or absent).
 """
@@ -12,9 +12,9 @@ from pathlib import Path
 
 import numpy as np
 
+from softjax.actuator.chain import joint_names, link_names, measured_line, polyline
+from softjax.actuator.targets import max_errors
 from softjax.core import units
-from softjax.design.chain import joint_names, link_names, measured_line, polyline
-from softjax.design.targets import max_errors
 from softjax.io.outputs import save_figure
 from softjax.plots import style
 
@@ -53,8 +53,8 @@ def configuration_lines(problem, sim, reference=None) -> list[dict]:
         The design at its pressures (mm, degrees, kPa).
     reference : Simulation, optional
         A design that defines the target (e.g. the published design at the target pressures,
-        :func:`softjax.design.targets.simulate`): the target is then its line and joints. Default: the
-        target measures drawn as they are defined (:func:`softjax.design.chain.measured_line`, with the
+        :func:`softjax.actuator.targets.simulate`): the target is then its line and joints. Default: the
+        target measures drawn as they are defined (:func:`softjax.actuator.chain.measured_line`, with the
         design's bending-segment line lengths as arc lengths), so a design with zero error coincides
         with its target.
 
@@ -201,20 +201,20 @@ def figures(problem, sim, reference=None, title: str | None = None, bands=None, 
 
     Parameters
     ----------
-    problem : softjax.design.problem.Problem
+    problem : softjax.actuator.problem.Problem
         The design problem (actuator and targets).
-    sim : softjax.design.targets.Simulation
+    sim : softjax.actuator.targets.Simulation
         The simulation at the optimised pressures (mm, degrees).
     reference : Simulation, optional
         A design that defines the targets (see :func:`configuration_lines`).
     title : str, optional
         Name of the design, for the titles.
     bands : list of dict, optional
-        Fabrication scatter per configuration (:func:`softjax.design.tolerance.sample_chains`:
+        Fabrication scatter per configuration (:func:`softjax.plots.tolerance.sample_chains`:
         ``points`` (s, n_joints + 1, 3) joints and tip of feasible Monte Carlo samples, ``lines`` a few
         sample lines, mm): drawn as faint lines and, in the 2-D views, dashed 1-sigma ellipses.
     rounded : Simulation, optional
-        The fabrication-rounded recipe at the same pressures (:func:`softjax.design.run.evaluate_rounded`):
+        The fabrication-rounded recipe at the same pressures (:func:`softjax.actuator.run.evaluate_rounded`):
         its errors are drawn in ``errors.png`` (black diamonds on the exact design's bars) and named
         in the captions next to the exact design's, since the rounded recipe is what gets built.
 

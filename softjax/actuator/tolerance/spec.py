@@ -2,7 +2,7 @@
 perturbation vector's components and samples, and the design a recipe.json describes.
 
 docs/physics.md section 5.8. The quantities and their order are described in the package docstring
-(:mod:`softjax.design.tolerance`). NumPy only: nothing here is traced.
+(:mod:`softjax.actuator.tolerance`). NumPy only: nothing here is traced.
 """
 
 from __future__ import annotations
@@ -30,10 +30,10 @@ ROBUST_MODES = ("linearised", "samples", "stochastic")
 """Robust objectives: ``"linearised"`` (mean plus variance of the linearisation), ``"samples"``
 (sample average over K common random numbers; both minimised by Levenberg-Marquardt) and
 ``"stochastic"`` (the expected squared error over fresh samples every step, minimised by Adam:
-:mod:`softjax.design.tolerance.stochastic`)."""
+:mod:`softjax.actuator.tolerance.stochastic`)."""
 ROBUST_SCHEDULES = ("cosine", "exponential", "constant")
 """Step-size schedules of the ``"stochastic"`` mode (``robust_schedule``;
-:func:`softjax.design.tolerance.stochastic.schedule`)."""
+:func:`softjax.actuator.tolerance.stochastic.schedule`)."""
 
 
 @dataclass(frozen=True)

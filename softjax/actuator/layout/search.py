@@ -2,16 +2,16 @@
 
 :func:`search` enumerates the layouts of a :class:`~.layouts.Grammar` within a segment budget, prunes
 them by the exact lower bounds of :func:`~.layouts.lower_bound`, designs the rest with the package's
-Levenberg-Marquardt (:func:`softjax.design.optimise.levenberg_marquardt`, multi-start) and ranks them.
+Levenberg-Marquardt (:func:`softjax.actuator.optimise.levenberg_marquardt`, multi-start) and ranks them.
 
 Batching. Candidates that share a *template* -- the same joints, first link and following line, and
 gaps no larger than the template's -- share one compiled program: the template holds every slot any
 of them uses, and a candidate is a 0/1 mask over the slots plus one modulus factor per slot (its
-materials, through the traced ``scale`` of :func:`softjax.design.segments.responses`). An absent slot
+materials, through the traced ``scale`` of :func:`softjax.actuator.segments.responses`). An absent slot
 contributes nothing: its line length and twist are replaced (``jnp.where``) by 0, its states do not
 count for feasibility, its extending length drops out of the link least squares (a zero column), and
 its variables have zero derivative. For the present slots the residuals equal those of the candidate's
-own :class:`~.problem.Problem` (checked in tests/test_layout_search.py). Every (candidate, start) is
+own :class:`~softjax.actuator.problem.Problem` (checked in tests/test_layout_search.py). Every (candidate, start) is
 one row of the optimiser's batch; rows are evaluated in fixed-size chunks with one ``jax.vmap`` (one
 compilation per template and chunk size) and a row whose point did not change is not evaluated again.
 The targets are arguments of the compiled program, so target sets of the same shape reuse it.
@@ -34,14 +34,22 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from softjax.actuator.chain import link_matrix, twist_matrix
+from softjax.actuator.layout.grammar import (
+    BoundData,
+    Grammar,
+    Layout,
+    candidates,
+    kinds_of,
+    lower_bound,
+    structures,
+)
+from softjax.actuator.optimise import levenberg_marquardt
+from softjax.actuator.problem import PENALTY, Problem, safe_responses
+from softjax.actuator.segments import Actuator, SegmentSpec, elastomer_mu_kpa, lines
 from softjax.core import units
 from softjax.core.errors import DesignFileError
 from softjax.core.transforms import random_starts, to_bounded
-from softjax.design.chain import link_matrix, twist_matrix
-from softjax.design.layouts import BoundData, Grammar, Layout, candidates, kinds_of, lower_bound, structures
-from softjax.design.optimise import levenberg_marquardt
-from softjax.design.problem import PENALTY, Problem, safe_responses
-from softjax.design.segments import Actuator, SegmentSpec, elastomer_mu_kpa, lines
 
 CHUNK = 8
 """Rows per compiled call (batches are padded to a multiple)."""
@@ -557,7 +565,7 @@ def layout_actuator(df, layout: Layout, x=None, variables=()) -> Actuator:
 
 def layout_design_file(df, cand: Candidate):
     """The design file ``df`` with the candidate's layout and materials (its design as the starting
-    values): run it through :func:`softjax.design.run.design` for the full recipe."""
+    values): run it through :func:`softjax.actuator.run.design` for the full recipe."""
     act = layout_actuator(df, cand.layout, cand.x, cand.variables)
     bounds = dataclasses.replace(df.bounds, bending_length_rule="bounds")
     return dataclasses.replace(df, actuator=act, bounds=bounds,

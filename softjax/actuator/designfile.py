@@ -10,7 +10,7 @@ between keys. The schema is documented in docs/files.md; designs/index_finger.to
 Allowed ranges (user units; the upper ends are far beyond any actuator these models describe, so a value
 past them is almost always a unit mistake):
 
-* ``schema``: ``"softjax.design/1"`` (optional);
+* ``schema``: ``"softjax.actuator/1"`` (optional);
 * ``[materials]``: ``Ri_mm``, ``wall_mm`` in (0, 100] mm; ``fibre_layer_mm`` in (0, 10] mm;
   ``fibre_density`` in [0, 1000] fibres per family per sin|alpha|; ``bending_mu_kpa`` in (0, 1e5] kPa;
   ``phi_bar_deg`` in (0, 90) deg; ``whole_fibres`` true / false (design with whole fibre counts
@@ -22,7 +22,7 @@ past them is almost always a unit mistake):
   ``length_mm`` within its length bounds, any ``length_mm`` in (0, 1000] mm; ``published_alpha_deg`` in
   [-90, 90] deg, ``published_length_mm`` in (0, 1000] mm; ``elastomer`` a neo-Hookean library name
   (default: ``[materials] elastomer``); ``bending_mu_kpa`` (bending segments only) in (0, 1e5] kPa;
-* ``[fabrication]`` (the recipe's rounding and mandrel, softjax.design.fabrication): ``length_step_mm`` in
+* ``[fabrication]`` (the recipe's rounding and mandrel, softjax.actuator.fabrication): ``length_step_mm`` in
   (0, 10] mm, ``angle_step_deg`` in (0, 10] deg, ``base_allowance_mm`` and ``tip_allowance_mm`` in
   [0, 1000] mm;
 * ``[targets]`` and ``[target_sets.NAME]``: ``link_lengths_mm`` in (0, 1000] mm, ``bend_angles_deg`` and
@@ -31,10 +31,10 @@ past them is almost always a unit mistake):
 * ``[objective]``: weights in [0, 1e6] per mm / per deg, not all zero; the precision that matters,
   ``tolerance_link_mm`` in (0, 100] mm and ``tolerance_bend_deg`` in (0, 90] deg (bends and twists;
   default: the ``[fabrication]`` rounding), below which a design's errors meet its targets
-  (:mod:`softjax.design.verdict`);
+  (:mod:`softjax.actuator.verdict`);
 * ``[optimiser]``: ``starts`` in [1, 1000], ``max_iter`` in [1, 1e6], ``seed`` in [0, 2**63);
-* ``[tolerances]`` (softjax.design.tolerance, docs/physics.md section 5.8; every key optional, the
-  defaults of :class:`softjax.design.tolerance.Tolerances`): per quantity either a standard deviation
+* ``[tolerances]`` (softjax.actuator.tolerance, docs/physics.md section 5.8; every key optional, the
+  defaults of :class:`softjax.actuator.tolerance.Tolerances`): per quantity either a standard deviation
   (``*_sd_*``, normal) or a half width (``*_bound_*``, uniform), not both: ``alpha_sd_deg`` /
   ``alpha_bound_deg`` in [0, 10] deg and ``length_sd_mm`` / ``length_bound_mm`` in [0, 20] mm, a number
   for every segment or a list of one per segment; ``winding_sd_mm`` / ``winding_bound_mm`` in [0, 20] mm,
@@ -44,7 +44,7 @@ past them is almost always a unit mistake):
   ``"samples"`` or ``"stochastic"``, ``robust_samples`` in [1, 1e4], ``robust_seed``; the
   ``"stochastic"`` mode's ``robust_batch`` in [1, 1e4] samples per step, ``robust_steps`` in [1, 1e5],
   ``robust_learning_rate`` in (0, 1] (unconstrained units) and ``robust_schedule`` ``"cosine"``,
-  ``"exponential"`` or ``"constant"`` (softjax.design.tolerance.stochastic).
+  ``"exponential"`` or ``"constant"`` (softjax.actuator.tolerance.stochastic).
 """
 
 from __future__ import annotations
@@ -54,12 +54,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from softjax.actuator.fabrication import Fabrication
+from softjax.actuator.optimise import METHODS
+from softjax.actuator.problem import BENDING_LENGTH_RULES, Bounds, Problem, Targets, Weights, with_length_rule
+from softjax.actuator.segments import FOLLOW, KINDS, Actuator, Materials, SegmentSpec
 from softjax.core import defaults
 from softjax.core.errors import DesignFileError
-from softjax.design.fabrication import Fabrication
-from softjax.design.optimise import METHODS
-from softjax.design.problem import BENDING_LENGTH_RULES, Bounds, Problem, Targets, Weights, with_length_rule
-from softjax.design.segments import FOLLOW, KINDS, Actuator, Materials, SegmentSpec
 from softjax.io.toml import (  # noqa: F401  (re-exported: the CLI and older callers import them here)
     UNIT_TOKENS,
     Key,
@@ -71,7 +71,7 @@ from softjax.io.toml import (  # noqa: F401  (re-exported: the CLI and older cal
     tomllib,
 )
 
-SCHEMAS = ("softjax.design/1",)
+SCHEMAS = ("softjax.actuator/1",)
 """The design-file schema versions this loader reads."""
 LMAX = defaults.MAX_LENGTH_MM
 INF = math.inf
@@ -162,7 +162,7 @@ OBJECTIVE = {
     "link_weight_per_mm": Key("num", False, 0.0, 1e6, "per mm"),
     "bend_weight_per_deg": Key("num", False, 0.0, 1e6, "per deg"),
     "twist_weight_per_deg": Key("num", False, 0.0, 1e6, "per deg"),
-    # the precision that matters (softjax.design.verdict): default the [fabrication] rounding
+    # the precision that matters (softjax.actuator.verdict): default the [fabrication] rounding
     "tolerance_link_mm": Key("num", False, 0.0, 100.0, "mm", lo_inc=False),
     "tolerance_bend_deg": Key("num", False, 0.0, 90.0, "deg", lo_inc=False),
 }
@@ -209,7 +209,8 @@ class DesignFile:
     ) -> Problem:
         """The :class:`Problem` for target set ``targets`` with ``models`` (see segments.py); with
         ``[bounds] bending_length_rule = "source"`` the source's bending-length rule applied
-        (:func:`softjax.design.problem.with_length_rule`; its failure is a DesignFileError naming the key)."""
+        (:func:`softjax.actuator.problem.with_length_rule`; its failure is a DesignFileError naming the
+        key)."""
         if targets not in self.targets:
             raise DesignFileError(
                 f"{self.path}: no target set {targets!r}; available: {', '.join(self.targets)}"
@@ -269,7 +270,7 @@ def load(path) -> DesignFile:
     Parameters
     ----------
     path : str or os.PathLike
-        The design file (TOML, schema ``"softjax.design/1"``; ranges in the module docstring).
+        The design file (TOML, schema ``"softjax.actuator/1"``; ranges in the module docstring).
 
     Returns
     -------
@@ -415,7 +416,7 @@ def load(path) -> DesignFile:
 
 def _tolerances(path, t, act: Actuator):
     """(Tolerances or None, robust mode) of the ``[tolerances]`` table (None: no table)."""
-    from softjax.design.tolerance import ROBUST_MODES, ROBUST_SCHEDULES, Tolerances
+    from softjax.actuator.tolerance import ROBUST_MODES, ROBUST_SCHEDULES, Tolerances
 
     if t is None:
         return None, "linearised"

@@ -27,7 +27,7 @@ the same design to the last bit. It records the batch loss (an unbiased estimate
 at that step's iterate), the gradient and the step size of every step.
 
 The final design's expected squared error is then estimated on ``tol.samples`` *independent* samples
-(another key) by the Monte Carlo program of :func:`softjax.design.tolerance.propagation.monte_carlo`
+(another key) by the Monte Carlo program of :func:`softjax.actuator.tolerance.propagation.monte_carlo`
 (mean over the feasible samples, with its standard error), and its outcome is judged on the loss record
 (:func:`plateau`): ``"converged"`` when the batch loss over the last :data:`PLATEAU_TAIL` of the steps
 shows no significant downward trend, ``"iteration_limit"`` when it still falls.
@@ -44,13 +44,13 @@ import jax.numpy as jnp
 import numpy as np
 import optax
 
+from softjax.actuator.optimise import compiled, evaluate_designs
+from softjax.actuator.tolerance.propagation import monte_carlo
+from softjax.actuator.tolerance.robust import RobustProblem
+from softjax.actuator.tolerance.spec import ROBUST_SCHEDULES, Tolerances, components
 from softjax.core.cache import Program, memo, memoised
 from softjax.core.optim import Heartbeat, OptResult
 from softjax.core.transforms import to_bounded
-from softjax.design.optimise import compiled, evaluate_designs
-from softjax.design.tolerance.propagation import monte_carlo
-from softjax.design.tolerance.robust import RobustProblem
-from softjax.design.tolerance.spec import ROBUST_SCHEDULES, Tolerances, components
 
 SCHEDULES = ROBUST_SCHEDULES
 """Step-size schedules over the steps: ``"cosine"`` (optax.cosine_decay_schedule) and
@@ -143,7 +143,7 @@ def schedule(kind: str, learning_rate, steps: int):
 def draw(key, mean, spread, uniform, n: int):
     """``n`` perturbation vectors (n, d), user units, from the random ``key``: mean + spread z with z
     standard normal, or mean + spread w with w uniform in [-1, 1] where ``uniform`` (the distributions
-    of :func:`softjax.design.tolerance.spec.sample`, drawn by ``jax.random``). Pure JAX."""
+    of :func:`softjax.actuator.tolerance.spec.sample`, drawn by ``jax.random``). Pure JAX."""
     kz, kw = jax.random.split(key)
     d = jnp.shape(mean)[0]
     z = jax.random.normal(kz, (n, d), dtype=jnp.float64)
@@ -349,7 +349,7 @@ def robust_design(problem, U0, tol: Tolerances, verbose=None, batch: int | None 
 
 def report(res: StochasticResult) -> dict:
     """JSON-ready details of a stochastic design for recipe.json's ``robust_comparison.robust_objective``
-    (:func:`softjax.design.tolerance.reporting.compare`'s ``details``).
+    (:func:`softjax.reports.tolerance.compare`'s ``details``).
 
     Returns
     -------

@@ -1,5 +1,5 @@
 """Figure geometry of a tolerance analysis: the joints, tips and polylines of the feasible Monte Carlo
-samples (:func:`sample_chains`), the bands that :func:`softjax.design.recipe_figures.figures` draws
+samples (:func:`sample_chains`), the bands that :func:`softjax.plots.recipe.figures` draws
 around a design's configurations.
 
 docs/physics.md section 5.8. Eager, mm.
@@ -11,8 +11,8 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from softjax.design.chain import arc_offset, measured_line, measured_pieces, walk
-from softjax.design.tolerance.analysis import Analysis
+from softjax.actuator.chain import arc_offset, measured_line, measured_pieces, walk
+from softjax.actuator.tolerance.analysis import Analysis
 
 
 def sample_chains(an: Analysis, n_points: int = 400, n_lines: int = 30) -> list[dict]:
@@ -20,7 +20,7 @@ def sample_chains(an: Analysis, n_points: int = 400, n_lines: int = 30) -> list[
     mm).
 
     Each sample's measures (links, bends, twists) are drawn the way they are defined
-    (:func:`softjax.design.chain.measured_pieces`) with the nominal design's bending-segment line
+    (:func:`softjax.actuator.chain.measured_pieces`) with the nominal design's bending-segment line
     lengths as arc lengths: the chain of the sample's measures, on the same scale as the design's line.
 
     Parameters

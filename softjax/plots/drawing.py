@@ -1,7 +1,7 @@
 """The fabrication drawing of a recipe: the mandrel with its segments, to scale (mm).
 
 :func:`figure` draws a side view of the actuator as it is built, from recipe.json's dictionary
-(:func:`softjax.design.recipe_report.build`): the fabrication-rounded segment lengths laid end to end
+(:func:`softjax.reports.recipe.build`): the fabrication-rounded segment lengths laid end to end
 along the mandrel from the base allowance, the segment boundaries with their start positions dimensioned
 in mm, the segment lengths, and over each segment its fibres at the actual angle (docs/physics.md
 section 2.1: a fibre at alpha from the hoop direction is a helix of pitch ``2 pi R tan|alpha|`` on the
@@ -10,7 +10,7 @@ family, the +alpha and -alpha families in two colours). Bending segments show th
 half (the wall below the axis, phi in (-90, 90) deg, section 3.1) and the neutral axis at
 ``Ri cos(phi_bar)`` below the axis. Labels give the rounded values with the exact ones in brackets.
 
-Style as the glove's cutting pattern (softjax.glove.plot): equal aspect, mm axes, a light grid.
+Style as the glove's cutting pattern (softjax.plots.glove): equal aspect, mm axes, a light grid.
 Call :func:`softjax.plots.use_agg` (or ``matplotlib.use("Agg")``) in scripts and tests first.
 :func:`save` writes ``fabrication.png`` and ``fabrication.svg`` atomically.
 """
@@ -70,7 +70,7 @@ def figure(rec: dict):
     Parameters
     ----------
     rec : dict
-        recipe.json's dictionary (:func:`softjax.design.recipe_report.build`): its ``geometry``,
+        recipe.json's dictionary (:func:`softjax.reports.recipe.build`): its ``geometry``,
         ``mandrel``, ``segments`` (``rounded`` values drawn) and ``rounded_recipe``.
 
     Returns

@@ -274,7 +274,7 @@ class ElastomerModels:
 
     def __eq__(self, other):
         # equal configuration, equal models: problems built twice from one file compare equal, so
-        # their compiled programs are reused (softjax.design.optimise.design_program)
+        # their compiled programs are reused (softjax.actuator.optimise.design_program)
         return isinstance(other, ElastomerModels) and self._key() == other._key()
 
     def __hash__(self):
@@ -399,7 +399,7 @@ def responses(models, actuator: Actuator, alpha, pressure, scale=None) -> Respon
     compiled program small); per-segment moduli (:func:`moduli`) are vmapped with the angles.
     ``scale`` (n_seg,), optional: relative factors multiplying every segment's modulus
     (:func:`base_moduli`; traced, so sampled material spreads need no recompilation,
-    softjax.design.tolerance). None (default): the moduli as they are, by the unchanged code path."""
+    softjax.actuator.tolerance). None (default): the moduli as they are, by the unchanged code path."""
     kinds = actuator.kinds
     mu = moduli(models, actuator)
     if scale is not None:

@@ -20,7 +20,7 @@ width, standard deviation half width / sqrt(3)). The perturbation vector delta (
 that order (:func:`components`). :func:`measures_of` maps delta to every link length (mm), bend and
 twist angle (deg) at every configuration at the design's pressures, with the ``ok`` flags, through the
 same forward chain as the design (responses with traced modulus factors,
-:func:`softjax.design.segments.responses`), so:
+:func:`softjax.actuator.segments.responses`), so:
 
 * linearised propagation (:func:`linearised`): J = d(measures)/d(delta) by forward-mode
   differentiation at the mean of delta (exact implicit derivatives of the equilibrium solves),
@@ -37,7 +37,7 @@ same forward chain as the design (responses with traced modulus factors,
 Modules, one concept each:
 
 * :mod:`.spec`: the specification: :class:`Tolerances` (read from the design file's ``[tolerances]``
-  by :mod:`softjax.design.designfile`), the perturbation vector's :func:`components` and
+  by :mod:`softjax.actuator.designfile`), the perturbation vector's :func:`components` and
   :func:`sample`, and :func:`design_of_recipe` (the design a recipe.json describes);
 * :mod:`.propagation`: the perturbed design's measures (:func:`measures_of`), the linearised and Monte
   Carlo propagations as compiled JAX programs, their spread statistics and the sensitivity table,
@@ -48,14 +48,14 @@ Modules, one concept each:
   and the two designs under the same fresh samples (:func:`comparison`);
 * :mod:`.stochastic`: the ``"stochastic"`` robust design, Adam on fresh samples (the only module that
   imports optax; not imported by this package until that mode runs);
-* :mod:`.reporting`: the JSON blocks (:func:`report`, :func:`compare`) and the English sentences and
-  summary line, built from the typed results;
-* :mod:`.geometry`: the figures' scatter of the Monte Carlo samples (:func:`sample_chains`).
+
+The JSON blocks and English sentences built from these typed results are
+:mod:`softjax.reports.tolerance` (``report``, ``compare``, ``sentence``, ``summary_line``); the
+figures' scatter of the Monte Carlo samples is :mod:`softjax.plots.tolerance` (``sample_chains``).
 """
 
-from softjax.design.tolerance.analysis import Analysis, Timing, analyse
-from softjax.design.tolerance.geometry import sample_chains
-from softjax.design.tolerance.propagation import (
+from softjax.actuator.tolerance.analysis import Analysis, Timing, analyse
+from softjax.actuator.tolerance.propagation import (
     Contribution,
     Linearised,
     MonteCarlo,
@@ -77,9 +77,14 @@ from softjax.design.tolerance.propagation import (
     sensitivity,
     spread,
 )
-from softjax.design.tolerance.reporting import compare, report, sentence, summary_line
-from softjax.design.tolerance.robust import ROBUST_FTOL, Comparison, RobustProblem, comparison, robust_design
-from softjax.design.tolerance.spec import (
+from softjax.actuator.tolerance.robust import (
+    ROBUST_FTOL,
+    Comparison,
+    RobustProblem,
+    comparison,
+    robust_design,
+)
+from softjax.actuator.tolerance.spec import (
     DISTRIBUTIONS,
     QUANTITIES,
     ROBUST_MODES,
@@ -133,11 +138,4 @@ __all__ = [
     "RobustProblem",
     "comparison",
     "robust_design",
-    # reporting
-    "compare",
-    "report",
-    "sentence",
-    "summary_line",
-    # geometry
-    "sample_chains",
 ]

@@ -6,8 +6,8 @@ rounded values of a design (:class:`Fabricated`: lengths to ``length_step_mm``, 
 ``angle_step_deg``, fibres to whole fibres ``round(fibre_density sin|alpha|)`` of the rounded angle;
 rounded positions on the mandrel are the sums of the rounded lengths, so they add up), and
 :func:`rounded_check` what the rounded design, re-evaluated by the forward model
-(:func:`softjax.design.run.evaluate_rounded`), achieves next to the exact one (:class:`RoundedCheck`).
-The recipe.json blocks built from these are :mod:`softjax.design.recipe_report`'s.
+(:func:`softjax.actuator.run.evaluate_rounded`), achieves next to the exact one (:class:`RoundedCheck`).
+The recipe.json blocks built from these are :mod:`softjax.reports.recipe`'s.
 """
 
 from __future__ import annotations
@@ -17,8 +17,8 @@ from typing import NamedTuple
 
 import numpy as np
 
+from softjax.actuator.targets import max_errors
 from softjax.core import units
-from softjax.design.targets import max_errors
 
 
 @dataclass(frozen=True)
@@ -177,7 +177,7 @@ class RoundedCheck(NamedTuple):
     configurations : tuple of int
         The configurations where every state is ok in both designs: the errors below are over these.
     exact, rounded : dict
-        :func:`softjax.design.targets.max_errors` of the exact design and of the rounded recipe.
+        :func:`softjax.actuator.targets.max_errors` of the exact design and of the rounded recipe.
     change : dict
         ``rounded - exact`` per quantity (None where either is None).
     """
@@ -202,7 +202,7 @@ def rounded_check(problem, sim, rounded) -> RoundedCheck:
     sim : Simulation
         The exact design's simulation (mm, deg, kPa).
     rounded : (Problem, Evaluation, Simulation)
-        :func:`softjax.design.run.evaluate_rounded` of the design: the rounded lengths and angles with
+        :func:`softjax.actuator.run.evaluate_rounded` of the design: the rounded lengths and angles with
         whole fibre counts at the same pressures.
 
     Returns

@@ -13,9 +13,9 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from softjax.actuator.chain import Pose, forward, measures
+from softjax.actuator.segments import Actuator, lines, responses
 from softjax.core import units
-from softjax.design.chain import Pose, forward, measures
-from softjax.design.segments import Actuator, lines, responses
 
 
 class Simulation(NamedTuple):
@@ -60,7 +60,7 @@ def as_simulation(links, bends, twists, ell, psi, theta, feasible, pose, pressur
     feasible : array (N, n_seg) of bool
         The segments' ``ok`` flags.
     pose : Pose
-        Batched :func:`softjax.design.chain.forward` result, mm.
+        Batched :func:`softjax.actuator.chain.forward` result, mm.
     pressures_kpa : array (N,)
         The pressures, kPa.
 

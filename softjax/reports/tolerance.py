@@ -2,7 +2,7 @@
 block and tolerance.json's core (:func:`report`), recipe.json's ``robust_comparison``
 (:func:`compare`), the sensitivity sentences (:func:`sentence`) and the one-line summary
 (:func:`summary_line`). Built only from the typed results of :mod:`.analysis`, :mod:`.propagation`
-and :mod:`.robust` (:func:`compare` runs :func:`~softjax.design.tolerance.robust.comparison`, then
+and :mod:`.robust` (:func:`compare` runs :func:`~softjax.actuator.tolerance.robust.comparison`, then
 writes it down): nothing here computes a propagation.
 
 docs/physics.md section 5.8; the documents are described in docs/files.md.
@@ -12,10 +12,16 @@ from __future__ import annotations
 
 import numpy as np
 
-from softjax.design.tolerance.analysis import Analysis
-from softjax.design.tolerance.propagation import MonteCarlo, Spread, output_names, sensitivity, twist_left_out
-from softjax.design.tolerance.robust import RobustProblem, comparison
-from softjax.design.tolerance.spec import Tolerances
+from softjax.actuator.tolerance.analysis import Analysis
+from softjax.actuator.tolerance.propagation import (
+    MonteCarlo,
+    Spread,
+    output_names,
+    sensitivity,
+    twist_left_out,
+)
+from softjax.actuator.tolerance.robust import RobustProblem, comparison
+from softjax.actuator.tolerance.spec import Tolerances
 
 
 def number(v) -> float | None:
@@ -56,8 +62,8 @@ def report(an: Analysis, top: int = 3) -> dict:
         unit, nominal, sd_linearised, sd_monte_carlo, mean_monte_carlo, p16, p84, p2_5, p97_5,
         sd_ratio (MC / linearised)}], covariance_linearised (k x k)}], ``expected_sq_error`` (feasible
         samples' mean of sum r^2 of the links objective), ``rms_error``, ``sensitivity`` (rows of
-        :func:`~softjax.design.tolerance.propagation.sensitivity` with their ``sentence``), ``timing_s``
-        {linearised, monte_carlo, compile} (:class:`~softjax.design.tolerance.analysis.Timing`).
+        :func:`~softjax.actuator.tolerance.propagation.sensitivity` with their ``sentence``), ``timing_s``
+        {linearised, monte_carlo, compile} (:class:`~softjax.actuator.tolerance.analysis.Timing`).
     """
     pb, lin, st, comps = an.problem, an.linear, an.stats, an.components
     P = an.pressures_kpa
@@ -132,7 +138,7 @@ def compare(problem, nominal_ev, robust_ev, tol: Tolerances, samples: int | None
             seed: int | None = None, robust: RobustProblem | None = None,
             details: dict | None = None) -> dict:
     """The nominal and the robust design under the same fresh Monte Carlo samples
-    (:func:`~softjax.design.tolerance.robust.comparison`), as JSON. Eager.
+    (:func:`~softjax.actuator.tolerance.robust.comparison`), as JSON. Eager.
 
     Parameters
     ----------
@@ -148,7 +154,7 @@ def compare(problem, nominal_ev, robust_ev, tol: Tolerances, samples: int | None
         The robust problem (its K and seed are reported).
     details : dict, optional
         More about the robust optimisation, merged into ``robust_objective`` (the ``"stochastic"``
-        mode's :func:`softjax.design.tolerance.stochastic.report`: its settings, loss per step and the
+        mode's :func:`softjax.actuator.tolerance.stochastic.report`: its settings, loss per step and the
         independent-sample estimate).
 
     Returns
