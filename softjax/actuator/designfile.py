@@ -49,6 +49,7 @@ past them is almost always a unit mistake):
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 
@@ -58,6 +59,7 @@ from softjax.actuator.fabrication import Fabrication
 from softjax.actuator.optimise import METHODS
 from softjax.actuator.problem import BENDING_LENGTH_RULES, Bounds, Problem, Targets, Weights, with_length_rule
 from softjax.actuator.segments import FOLLOW, KINDS, Actuator, Materials, SegmentSpec
+from softjax.actuator.tolerance import ROBUST_MODES, ROBUST_SCHEDULES, Tolerances
 from softjax.core import defaults
 from softjax.core.errors import DesignFileError
 from softjax.io.toml import (  # noqa: F401  (re-exported: the CLI and older callers import them here)
@@ -70,6 +72,7 @@ from softjax.io.toml import (  # noqa: F401  (re-exported: the CLI and older cal
     read_toml,
     tomllib,
 )
+from softjax.materials import LIBRARY, get_material
 
 SCHEMAS = ("softjax.actuator/1",)
 """The design-file schema versions this loader reads."""
@@ -199,7 +202,6 @@ class DesignFile:
 
     def with_whole_fibres(self, whole: bool = True) -> DesignFile:
         """This file with ``[materials] whole_fibres = whole`` (design with whole fibre counts)."""
-        import dataclasses
 
         mats = dataclasses.replace(self.actuator.materials, whole_fibres=bool(whole))
         return dataclasses.replace(self, actuator=dataclasses.replace(self.actuator, materials=mats))
@@ -416,7 +418,6 @@ def load(path) -> DesignFile:
 
 def _tolerances(path, t, act: Actuator):
     """(Tolerances or None, robust mode) of the ``[tolerances]`` table (None: no table)."""
-    from softjax.actuator.tolerance import ROBUST_MODES, ROBUST_SCHEDULES, Tolerances
 
     if t is None:
         return None, "linearised"
@@ -471,7 +472,6 @@ def _tolerances(path, t, act: Actuator):
 def _check_material(path, key: str, name, law: str) -> str:
     """The library's spelling of material ``name``, or a DesignFileError naming file, key, value and
     the allowed names (materials of ``law``)."""
-    from softjax.materials import LIBRARY, get_material
 
     allowed = ", ".join(m.name for m in LIBRARY.values() if m.law == law)
     try:

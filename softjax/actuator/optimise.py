@@ -29,7 +29,9 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from softjax.core.cache import memo
+from softjax.actuator.problem import Problem, point
+from softjax.actuator.segments import response_table
+from softjax.core.cache import Program, memo
 from softjax.core.optim import (
     Heartbeat,
     OptResult,
@@ -39,7 +41,7 @@ from softjax.core.optim import (
     residual_and_jacobian,
 )
 from softjax.core.problem import LeastSquaresProblem, StructuredProblem
-from softjax.core.transforms import to_bounded
+from softjax.core.transforms import to_bounded, to_unconstrained, unit_scaling
 
 OptimiseResult = OptResult
 """The result of every design optimiser (alias of :class:`softjax.core.optim.OptResult`)."""
@@ -68,9 +70,6 @@ class DesignProgram:
     """
 
     def __init__(self, problem):
-        from softjax.actuator.problem import point
-        from softjax.actuator.segments import response_table
-        from softjax.core.cache import Program
 
         tmpl = problem
 
@@ -117,7 +116,6 @@ def values_program(problem):
     of a problem with ``structure()``, ``values()`` and ``residuals_given(values, x)`` (a
     :class:`~softjax.actuator.tolerance.RobustProblem`): a :class:`softjax.core.cache.Program` keyed by
     the structure, so the numbers are arguments and the traced program is kept on disk."""
-    from softjax.core.cache import Program
 
     def f(x, values):
         r = problem.residuals_given(values, x)
@@ -135,7 +133,6 @@ def design_program(problem) -> DesignProgram:
 
 
 def _is_design_problem(problem) -> bool:
-    from softjax.actuator.problem import Problem
 
     return isinstance(problem, Problem)
 
@@ -158,7 +155,6 @@ class ResidualJacobian:
     """
 
     def __init__(self, problem):
-        from softjax.core.cache import Program
 
         if not isinstance(problem, LeastSquaresProblem):
             raise TypeError(f"{type(problem).__name__} is not a least-squares problem: it needs "
@@ -309,7 +305,6 @@ def lbfgsb(problem, U0, max_iter: int = 500, tol: float = 1e-9, verbose: Callabl
         ``"iteration_limit"``, or ``"infeasible"`` (penalised configurations at the optimum);
         ``relative_change`` the relative decrease of the objective at its last improvement.
     """
-    from softjax.core.transforms import to_unconstrained, unit_scaling
 
     t0 = time.perf_counter()
     fun = fun or residual_jacobian(problem)

@@ -30,6 +30,9 @@ pressure. Derivatives are taken in forward mode (``jax.jacfwd``: 10-20 variables
 
 from __future__ import annotations
 
+import copy
+import dataclasses
+import math
 from dataclasses import dataclass, field
 from typing import NamedTuple
 
@@ -260,8 +263,6 @@ class Problem(LeastSquaresObjective):
         where ``whole`` (a Python or traced boolean scalar) is true, whole fibre counts
         (``models.with_whole``; stand-in models without it ignore ``whole``).
         Not validated and not hashable: for use inside compiled programs only."""
-        import copy
-        import dataclasses
 
         p = copy.copy(self)
         t = dataclasses.replace(self.targets, links_mm=values["links"], bends_deg=values["bends"],
@@ -553,7 +554,6 @@ def source_bending_length(models, actuator: Actuator, targets: Targets, bounds: 
         A segment whose state at the pressure limit is not ``ok`` (no bend per length to divide by),
         or a rule length not above the lower bending-length bound.
     """
-    import math
 
     psi_max = float(np.max(np.abs(np.asarray(targets.bends_deg, float))))
     p_hi = float(bounds.pressure_kpa[1])
@@ -593,7 +593,6 @@ def with_length_rule(problem: Problem) -> Problem:
     (``bending_length_rule = "source"``): every bending segment without its own length bounds gets
     ``(bending_length_mm[0], LengthRule.max_length_mm)`` and its starting length clipped into them.
     Otherwise ``problem`` unchanged. Eager."""
-    import dataclasses
 
     if problem.bounds.bending_length_rule != "source" or problem.length_rule is not None:
         return problem

@@ -8,6 +8,21 @@ a design (whole fibre counts) with the forward model.
 
 from __future__ import annotations
 
+import dataclasses
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from softjax.actuator import tolerance
+from softjax.actuator.chain import forward
+from softjax.actuator.optimise import compiled, evaluate_designs, evaluate_given, optimise
+from softjax.actuator.segments import ElastomerModels
+from softjax.core import units
+from softjax.core.cache import Program
+from softjax.core.optim import Heartbeat
+from softjax.core.transforms import random_starts, to_bounded
+
 
 def design_file(path, targets="default", follow=None, objective=None, method=None, starts=None,
                 max_iter=None, verbose=None, whole_fibres=None):
@@ -46,8 +61,7 @@ def design_file(path, targets="default", follow=None, objective=None, method=Non
     FileNotFoundError
         No file at ``path``.
     """
-    from softjax.actuator.designfile import load
-    from softjax.actuator.segments import ElastomerModels
+    from softjax.actuator.designfile import load  # on use: not loaded by `import softjax` (start-up time)
 
     df = load(path)
     if whole_fibres is not None:
@@ -88,13 +102,7 @@ def design(df, models, targets="default", follow=None, objective=None, method=No
     ValueError
         Objective weights that are negative, not finite, or all zero (an identically zero objective).
     """
-    import jax
-    import jax.numpy as jnp
-    import numpy as np
 
-    from softjax.actuator.optimise import evaluate_designs, optimise
-    from softjax.core.optim import Heartbeat
-    from softjax.core.transforms import random_starts, to_bounded
 
     pb = df.problem(models, targets, follow, objective)
     n_starts = df.starts if starts is None else starts
@@ -127,13 +135,9 @@ def simulation_of(pb, ev):
     Simulation
         User units (mm, degrees, kPa).
     """
-    import jax
 
-    from softjax.actuator.chain import forward
-    from softjax.actuator.optimise import compiled
+    # on use: not loaded by `import softjax` (start-up time)
     from softjax.actuator.targets import as_simulation
-    from softjax.core import units
-    from softjax.core.cache import Program
 
     act = pb.actuator
     fwd = compiled(act, "forward", lambda: Program(jax.vmap(lambda e, p, t: forward(act, e, p, t)),
@@ -166,14 +170,10 @@ def evaluate_rounded(pb, ev, fab=None):
         The problem with whole-fibre models, the rounded design's Evaluation (NumPy, internal units;
         ``feasible`` the ``ok`` of every state) and its Simulation (mm, degrees, kPa).
     """
-    import dataclasses
 
-    import numpy as np
 
+    # on use: not loaded by `import softjax` (start-up time)
     from softjax.actuator.fabrication import fabricated
-    from softjax.actuator.optimise import evaluate_given
-    from softjax.actuator.segments import ElastomerModels
-    from softjax.core import units
 
     fx = fabricated(pb, ev, fab)
     models = pb.models
@@ -208,8 +208,6 @@ def tolerance_of(pb, ev, tol=None, verbose=None):
     softjax.actuator.tolerance.Analysis
         ``softjax.reports.tolerance.report(an)`` is recipe.json's ``tolerance`` block.
     """
-    from softjax.actuator import tolerance
-    from softjax.core.optim import Heartbeat
 
     tol = tol or tolerance.Tolerances()
     with Heartbeat(verbose, f"tolerances: linearised propagation and Monte Carlo of {tol.samples} samples "
@@ -244,9 +242,7 @@ def robust(pb, res, tol=None, mode="linearised", max_iter=None, method="lm", ver
         The robust problem, the robust design's nominal evaluation (delta = 0) and simulation (mm,
         degrees, kPa), and the optimiser's result (objective: the robust one).
     """
-    import numpy as np
 
-    from softjax.actuator import tolerance
 
     tol = tol or tolerance.Tolerances()
     if verbose is not None:

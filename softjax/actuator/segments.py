@@ -37,6 +37,7 @@ may pass any object with the same three methods (``respond``, ``line_length``, `
 
 from __future__ import annotations
 
+import copy
 from dataclasses import dataclass, field
 from typing import NamedTuple
 
@@ -44,7 +45,9 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from softjax import bending, tube
 from softjax.core import defaults, units
+from softjax.materials import get_material
 
 KINDS = ("extending", "twisting", "bending", "expanding")
 TUBE_KINDS = ("extending", "twisting", "expanding")
@@ -121,7 +124,6 @@ def elastomer_mu_kpa(name: str) -> float:
     ValueError
         An unknown name or a material that is not a neo-Hookean elastomer (listing the allowed ones).
     """
-    from softjax.materials import get_material
 
     return float(units.mpa_to_kpa(get_material(name, law="neo-hookean").params.mu))
 
@@ -247,7 +249,6 @@ class ElastomerModels:
     """
 
     def __init__(self, materials: Materials = Materials(), tube_opts=None, bending_opts=None):
-        from softjax import bending, tube  # imported here: the chain and its tests do not need them
 
         self._tube, self._bending = tube, bending
         self.tube_opts = tube.Options() if tube_opts is None else tube_opts
@@ -290,7 +291,6 @@ class ElastomerModels:
         continuous design and its fabrication-rounded recipe). With ``materials.whole_fibres`` the
         counts are whole whatever ``whole``. Used inside compiled programs; the copy compares and
         hashes as the original (``whole`` is a value, not configuration)."""
-        import copy
 
         m = copy.copy(self)
         m.whole = whole

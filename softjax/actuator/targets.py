@@ -16,6 +16,7 @@ import numpy as np
 from softjax.actuator.chain import Pose, forward, measures
 from softjax.actuator.segments import Actuator, lines, responses
 from softjax.core import units
+from softjax.core.cache import memo
 
 
 class Simulation(NamedTuple):
@@ -101,7 +102,6 @@ def simulate(models, actuator: Actuator, alpha_deg, length_mm, pressures_kpa) ->
     Simulation
         User units (mm, degrees, kPa).
     """
-    from softjax.core.cache import memo
 
     # one jitted program per (models, actuator), reused by every later call (memo)
     f = memo(("simulate", models, actuator),

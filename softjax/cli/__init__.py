@@ -87,10 +87,12 @@ def main(argv: list[str] | None = None, *, handle_interrupt: bool | None = None)
         parser.print_help()
         return 2
     if handle_interrupt:
+        # on use: `softjax --help` imports every command module (start-up time)
         from softjax.io.outputs import install_interrupt_handler
 
         install_interrupt_handler(f"softjax {args.command}: interrupted (Ctrl-C); outputs left as they were")
     if args.no_cache:
+        # on use: `softjax --help` imports every command module (start-up time)
         from softjax.core.cache import compilation_cache
 
         compilation_cache(None)

@@ -126,6 +126,7 @@ def check_out(path, owns=("*",)) -> Path:
         Naming ``--out``: an existing file, an unwritable place
         (:func:`softjax.io.outputs.check_output_folder`), or a folder holding other things.
     """
+    # on use: `softjax --help` imports every command module (start-up time)
     import fnmatch
 
     from softjax.io.outputs import check_output_folder
@@ -156,6 +157,7 @@ def written(path) -> Path:
 
 def save_figures(figs, folder, dpi: int) -> list[Path]:
     """Save ``[(name, figure), ...]`` atomically into ``folder`` and close them; returns the paths."""
+    # on use: `softjax --help` imports every command module (start-up time)
     import matplotlib.pyplot as plt
 
     from softjax.io.outputs import save_figure

@@ -51,6 +51,7 @@ def _why(states, i, p, limit) -> str:
 
 
 def _props(kind):
+    # on use: `softjax --help` imports every command module (start-up time)
     from softjax.plots import style
 
     return {k: v for k, v in style.MASKS[kind].items() if k != "label"}
@@ -60,6 +61,7 @@ def _figure(p_kpa, lam, tau, ok, limit, args, angles):
     """Stretch and twist against pressure over the whole requested range 0..--pmax: the region past
     the limit pressure (no equilibrium on the loaded branch) is a shaded, labelled band up to --pmax
     with the limit marked; other states that are not ok are hatched grey spans."""
+    # on use: `softjax --help` imports every command module (start-up time)
     import matplotlib.pyplot as plt
     from matplotlib.lines import Line2D
     from matplotlib.patches import Patch
@@ -109,12 +111,14 @@ def run(args) -> int:
     """Run the demo (parsed ``args`` from :func:`add_arguments`); returns the exit code 0 (the last line
     printed is the ``RESULT:`` line)."""
     out = check_out(args.out, ("tube_demo.png",))
+    # on use: `softjax --help` imports every command module (start-up time)
     import jax
     import jax.numpy as jnp
     import matplotlib
 
     matplotlib.use("Agg")
 
+    # on use: `softjax --help` imports every command module (start-up time)
     from softjax import tube
     from softjax.core import units
     from softjax.core.validation import check_positive
@@ -141,6 +145,7 @@ def run(args) -> int:
                   f"{float(states.ro[i]) / Ro:7.4f} {float(units.rad_to_deg(states.tau[i])):13.5f}  ok")
         else:
             print(f"{p:9.2f} {'-':>9} {'-':>9} {'-':>7} {'-':>13}  {_why(states, i, p, limit)}")
+    # on use: `softjax --help` imports every command module (start-up time)
     from softjax.fe import validity
 
     p_ok = p_kpa[ok]
@@ -151,6 +156,7 @@ def run(args) -> int:
     lam = np.where(ok, np.asarray(states.lambda_z), np.nan)
     tau = np.where(ok, np.asarray(units.rad_to_deg(states.tau)), np.nan)
     fig = _figure(p_kpa, lam, tau, ok, limit, args, angles)
+    # on use: `softjax --help` imports every command module (start-up time)
     from softjax.io.outputs import OutputSet
 
     with OutputSet(out) as tmp:
@@ -163,6 +169,7 @@ def run(args) -> int:
 def _result(p_kpa, ok, states, Ro, limit, searched) -> str:
     """The one ``RESULT:`` line: the state at the highest ok pressure step (the table's numbers, at the
     table's precision), the limit pressure and how many steps are ok."""
+    # on use: `softjax --help` imports every command module (start-up time)
     from softjax.core import units
 
     lim = (f"limit pressure {limit:.4g} kPa" if limit is not None

@@ -55,6 +55,7 @@ def run(args) -> int:
     """Design the glove and write DIR (parsed ``args`` from :func:`add_arguments`); returns 0."""
     out = check_out(args.out, ("glove.json", "*.png"))
     check_input_file(args.file, "glove file")
+    # on use: `softjax --help` imports every command module (start-up time)
     from softjax import glove
     from softjax.core.optim import Heartbeat
     from softjax.glove import file as glove_file
@@ -98,6 +99,7 @@ def run(args) -> int:
     result = glove_report.build(design)
     figs = []
     if not args.no_plots:
+        # on use: `softjax --help` imports every command module (start-up time)
         from softjax.plots import glove as glove_plot
         from softjax.plots import use_agg
 
@@ -121,6 +123,7 @@ def thumb_figure(design) -> list:
     (:func:`softjax.plots.glove.plot_twist_thumb`: the twisting thumb's 3-D chain against its target chain
     and the plain bending thumb, side view and view along the base axis), else the plain bending thumb's
     arc (:func:`softjax.plots.glove.plot_thumb`); ``[]`` without a thumb."""
+    # on use: `softjax --help` imports every command module (start-up time)
     from softjax.plots import glove as glove_plot
 
     if getattr(design, "twist_thumb", None) is not None:

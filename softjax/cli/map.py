@@ -158,6 +158,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def _axis(spec, default, option):
+    # on use: `softjax --help` imports every command module (start-up time)
     from softjax.core.defaults import MAX_AXIS_POINTS
 
     lo, hi, n = spec if spec is not None else default
@@ -173,6 +174,7 @@ def _axis(spec, default, option):
 
 def _param_kw(model, args, map_name):
     """(the model's make_params, its keywords) for the map's base parameters."""
+    # on use: `softjax --help` imports every command module (start-up time)
     from softjax import bending, textile, tube
 
     if model == "tube":
@@ -186,6 +188,7 @@ def _param_kw(model, args, map_name):
             kw["mu_kpa"] = args.mu
         kw.update({k: getattr(args, k) for k in ("Ri", "Ro") if getattr(args, k) is not None})
         return bending.make_params, kw
+    # on use: `softjax --help` imports every command module (start-up time)
     from softjax.maps import GLOVE_WIDTH_MM
 
     kw = {k: getattr(args, k) for k in ("width", "length", "thickness") if getattr(args, k) is not None}
@@ -241,6 +244,7 @@ def _check_ends(model, args, name, params, axes) -> None:
     """Build the model's params at both ends of each swept range (and at the corners of a grid of two
     parameters) through the model's own make_params, so that a range the model refuses is an error
     naming --x / --y, the parameter and the value, not a map of masked cells."""
+    # on use: `softjax --help` imports every command module (start-up time)
     import itertools
     import math
 
@@ -304,6 +308,7 @@ def _stem(args) -> str:
 def run(args) -> int:
     """Compute and write the map (parsed ``args`` from :func:`add_arguments`); returns 0 (the last line
     printed is the ``RESULT:`` line)."""
+    # on use: `softjax --help` imports every command module (start-up time)
     from softjax.io.outputs import OutputSet
 
     name = args.map
@@ -323,6 +328,7 @@ def run(args) -> int:
         model = MODEL_OF[name]
         xp, xd, yp, yd = DEFAULT_AXES[name]
         xv, yv = _axis(args.x, xd, "--x"), _axis(args.y, yd, "--y")
+    # on use: `softjax --help` imports every command module (start-up time)
     from softjax.core.defaults import MAX_MAP_STATES
 
     if xv.size * (1 if yv is None else yv.size) > MAX_MAP_STATES:
@@ -344,6 +350,7 @@ def run(args) -> int:
         progress = sweeps.Progress(f"map {name}", after_s=0.0, every_s=5.0)
     kw = dict(params=params, chunk_size=args.chunk, progress=progress)
     if model == "textile":
+        # on use: `softjax --help` imports every command module (start-up time)
         from softjax import textile
 
         kw["opts"] = textile.Options(definition=args.definition or "hoop")
@@ -356,6 +363,7 @@ def run(args) -> int:
         note(f"softjax map {name}: drawing the figure and writing {out}", file=sys.stderr)
     fig = plots.plot_map(res, args.output, highlight=tuple(args.highlight) if args.highlight else None,
                          title=args.title)
+    # on use: `softjax --help` imports every command module (start-up time)
     import matplotlib.pyplot as plt
 
     try:
@@ -377,6 +385,7 @@ def run(args) -> int:
 
 def _span(name, values, unit) -> str:
     """``alpha 0..90 deg`` (or ``pressure 40 kPa`` for a single value) of an axis."""
+    # on use: `softjax --help` imports every command module (start-up time)
     import numpy as np
 
     v = np.asarray(values, float).ravel()
@@ -388,6 +397,7 @@ def _span(name, values, unit) -> str:
 def _result(res, output) -> str:
     """The one ``RESULT:`` line: the range of the plotted output over the ok cells (those coloured in
     the figure; 4 significant digits), the axes, and how many cells are masked and why."""
+    # on use: `softjax --help` imports every command module (start-up time)
     import numpy as np
 
     name = output or res.meta.get("primary") or next(iter(res.outputs))

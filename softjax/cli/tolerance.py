@@ -53,6 +53,7 @@ def run(args) -> int:
     check_input_file(args.file, "design file")
     if args.recipe is not None:
         check_input_file(args.recipe, "recipe")
+    # on use: `softjax --help` imports every command module (start-up time)
     import dataclasses
     import json
 
@@ -114,6 +115,7 @@ def run(args) -> int:
             sim = simulation_of(pb, ev)
             named = dict(recipe_figures.figures(pb, sim, title=f"{df.name} (fabrication tolerances)",
                                                 bands=tolerance_plot.sample_chains(an)))
+            # on use: `softjax --help` imports every command module (start-up time)
             import matplotlib.pyplot as plt
 
             plt.close(named.pop("errors.png"))

@@ -29,11 +29,14 @@ of each program compiles it again, or loads it from this cache).
 
 from __future__ import annotations
 
+import hashlib
+import importlib
 import os
 import time
 import warnings
 
 import jax
+from jax import export
 
 MIN_COMPILE_SECONDS = 0.05  # cache every executable that took longer than this to compile
 MAX_BYTES = 4 * 1024**3  # 4 GiB; a bound turns on JAX's file lock around every read and write
@@ -162,7 +165,6 @@ _SOURCE_HASH: list = []
 def source_hash() -> str:
     """SHA-256 of every ``.py`` file of the installed softjax package (names and contents): a traced
     program on disk is only reused by the code that traced it. Computed once per process (~10 ms)."""
-    import hashlib
 
     if not _SOURCE_HASH:
         root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -222,13 +224,12 @@ class Program:
         return tree, tuple((getattr(a, "shape", ()), getattr(a, "dtype", type(a))) for a in leaves)
 
     def _path(self, sig):
-        import hashlib
 
         folder = jax.config.jax_compilation_cache_dir if jax.config.jax_enable_compilation_cache else None
         text = repr(self.key)
         if not folder or " at 0x" in text:
             return None
-        import jaxlib
+        import jaxlib  # on use: only for a persistent program's key
 
         shapes = repr([(tuple(a), str(b)) for a, b in sig[1]])
         ident = "|".join([self.name, text, str(sig[0]), shapes, jax.__version__, jaxlib.__version__,
@@ -237,7 +238,6 @@ class Program:
                             f"{self.name}-{hashlib.sha256(ident.encode()).hexdigest()[:40]}.exported")
 
     def _build(self, args, sig):
-        from jax import export
 
         path = self._path(sig)
         if path is None:
@@ -323,7 +323,6 @@ def _namedtuples(tree) -> set:
 
 
 def _import_class(name: str):
-    import importlib
 
     module, qualname = name.split(":")
     obj = importlib.import_module(module)
@@ -335,7 +334,6 @@ def _import_class(name: str):
 def _register_namedtuple(cls) -> None:
     """Make a NamedTuple serialisable by :mod:`jax.export` (once per process), named by its module and
     qualified name so that a later process finds the same class."""
-    from jax import export
 
     if cls in _REGISTERED:
         return

@@ -30,7 +30,7 @@ def _jaxopt():
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", DeprecationWarning)
         warnings.simplefilter("ignore", FutureWarning)
-        import jaxopt
+        import jaxopt  # on use: jaxopt (unmaintained) loads only when its solver runs
     return jaxopt
 
 class Heartbeat:

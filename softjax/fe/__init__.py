@@ -22,11 +22,11 @@ __all__ = ["validity", "STUDY", "solve_ramp", "FEOptions", "FETubeResult", "thic
 
 def __getattr__(name):
     if name in _TUBE:
-        from softjax.fe import tube_fe
+        from softjax.fe import tube_fe  # on use: the FE modules need the optional `fe` extra (FElupe)
 
         return getattr(tube_fe, name)
     if name in _TEXTILE:
-        from softjax.fe import textile_fe
+        from softjax.fe import textile_fe  # on use: the FE modules need the optional `fe` extra (FElupe)
 
         return getattr(textile_fe, name)
     raise AttributeError(f"module 'softjax.fe' has no attribute {name!r}")

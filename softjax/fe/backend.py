@@ -12,7 +12,7 @@ def felupe():
     """``(felupe, felupe.constitution.jax)``, or a ModuleNotFoundError that says how to install them."""
     try:
         import felupe as fem  # optional extra: imported only when an FE model is built
-        import felupe.constitution.jax as fjax
+        import felupe.constitution.jax as fjax  # optional extra (`fe`)
     except ModuleNotFoundError as exc:  # pragma: no cover - depends on the environment
         raise ModuleNotFoundError(
             "softjax.fe needs FElupe with its automatic-differentiation extra: "

@@ -77,6 +77,7 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
+import jax.numpy as jnp
 import numpy as np
 
 from softjax import textile
@@ -376,7 +377,6 @@ def _umat(fjax):
     """FElupe JAX material (built and jit-compiled once per process); its per-point parameters
     (C10, k1, k2, M) are constant state variables, shape (6, q, c)."""
     if not _UMAT:
-        import jax.numpy as jnp
 
         def hgo_c(C, statevars):
             c10, k1, k2 = statevars[0], statevars[1], statevars[2]
@@ -482,7 +482,7 @@ def _check(params, pressures, opts: TextileFEOptions):
 def _linear_solve(A, b):
     """Sparse LU (SuperLU, COLAMD ordering) of one Newton step; refuses a non-finite system (a diverged
     iteration) instead of handing NaN to BLAS."""
-    from scipy.sparse.linalg import splu
+    from scipy.sparse.linalg import splu  # on use: scipy only for the FE solve
 
     b = np.asarray(b, float).ravel()
     if not (np.all(np.isfinite(A.data)) and np.all(np.isfinite(b))):
@@ -544,7 +544,7 @@ class _Model:
             v = v.toarray().ravel()
             r[:v.size] += v
         if matrix:
-            from scipy.sparse import csr_matrix
+            from scipy.sparse import csr_matrix  # on use: scipy only for the FE solve
 
             K = csr_matrix((n, n))
             for item in self.items:

@@ -38,6 +38,7 @@ import copy
 import math
 from typing import NamedTuple
 
+import jax.numpy as jnp
 import numpy as np
 
 from softjax import tube
@@ -184,7 +185,6 @@ def _with(umat, **kwargs):
 
 
 def _energies():
-    import jax.numpy as jnp
 
     def wall(C, mu):
         J = jnp.sqrt(jnp.linalg.det(C))

@@ -64,6 +64,7 @@ from softjax import textile as tx
 from softjax.core import units
 from softjax.core.contract import raise_for
 from softjax.core.errors import ConvergenceError, SoftjaxError
+from softjax.core.optim import Heartbeat
 from softjax.core.roots import bracketed_root
 from softjax.glove.layout import Layout, layout
 
@@ -674,7 +675,6 @@ def design_glove(spec, shared_width: bool | None = None,
     ``progress``: a callable taking one line (e.g. ``print``) for progress on every wait (compiling the
     textile solves, sampling the width curve, refining its maximum, each finger's width), with the
     elapsed time; None: silent. It changes nothing computed (the same solves in the same order)."""
-    from softjax.core.optim import Heartbeat
 
     d = designer or designer_for(spec)
     t_start = time.perf_counter()
@@ -696,7 +696,6 @@ def design_glove(spec, shared_width: bool | None = None,
 
 
 def _design_glove(spec, shared_width, d, progress, t_start) -> GloveDesign:
-    from softjax.core.optim import Heartbeat
 
     shared = spec.shared_width if shared_width is None else bool(shared_width)
     rule = getattr(spec, "bending_length_rule", "fixed")
@@ -745,6 +744,7 @@ def _design_glove(spec, shared_width, d, progress, t_start) -> GloveDesign:
     twist = None
     targets = getattr(spec, "thumb_targets", None)
     if targets is not None:
+        # on use: only a glove with a twisting thumb needs it
         from softjax.glove.thumb import design_twist_thumb
 
         op = op_shared if shared else d.point(d.w_lo)

@@ -42,10 +42,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from pathlib import Path
 
 from softjax.core import defaults
 from softjax.core.errors import DesignFileError
-from softjax.io.toml import Key, check_keys, check_schema, read_toml
+from softjax.io.toml import Key, check_keys, check_schema, check_type, read_toml
+from softjax.materials import get_material
 
 SCHEMAS = ("softjax.glove/1",)
 """The glove-file schema versions this loader reads."""
@@ -267,7 +269,6 @@ def load(path, requirements: str = "default") -> GloveSpec:
     check_keys(path, "textiles", tex, TEXTILES)
     for k in ("top", "bottom"):
         if k in tex:
-            from softjax.materials import get_material
             try:
                 get_material(tex[k], law="hgo")
             except ValueError as exc:
@@ -370,7 +371,6 @@ def _thumb_targets(path, t) -> ThumbTargets | None:
 
 def _target_file(path, t):
     """(links, bends, twists, joint names or None, source) of the last configuration of a target file."""
-    from pathlib import Path
 
     tp = Path(t["targets"])
     if not tp.is_absolute():
@@ -394,7 +394,6 @@ def _target_file(path, t):
         table, key = sets[name], f"target_sets.{name}"
     if not isinstance(table, dict):
         raise DesignFileError(f"{tp}: '{key}' must be a table")
-    from softjax.io.toml import check_type
 
     for k, spec in TARGET_MATRICES.items():
         if k not in table:

@@ -22,6 +22,8 @@ import threading
 import time
 from pathlib import Path
 
+import numpy as np
+
 _LIVE: set[Path] = set()  # temporary folders of unfinished output sets (removed on interrupt)
 
 
@@ -82,7 +84,6 @@ def save_figure(fig, path, **kw) -> Path:
 
 def save_npz(path, **arrays) -> Path:
     """Atomically write a compressed NumPy archive."""
-    import numpy as np
 
     return atomic_write(path, lambda fh: np.savez_compressed(fh, **arrays), "wb")
 

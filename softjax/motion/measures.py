@@ -211,7 +211,7 @@ def to_line(links_mm, bends_deg, first_link: str, offset_mm: float):
 
 def smooth(points_mm, window=DEFAULT_WINDOW, order=DEFAULT_ORDER):
     """Savitzky-Golay smoothing of positions (T, S, 3) along time (``mode="interp"`` at the ends)."""
-    from scipy.signal import savgol_filter
+    from scipy.signal import savgol_filter  # on use: scipy only for the smoothing (start-up time)
 
     p = np.asarray(points_mm, float)
     _check_smoothing(len(p), window, order)

@@ -429,7 +429,7 @@ def write_csv(rec: Recording, path, comments=()) -> Path:
 
     Positions to 0.001 mm, times to 1e-6 s. Returns the path.
     """
-    from softjax.io.outputs import write_text
+    from softjax.io.outputs import write_text  # on use: only when writing a recording
 
     lines = [f"# {c}" if c else "#" for c in comments] + [",".join(HEADER)]
     for k, t in enumerate(rec.time_s):

@@ -30,6 +30,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from softjax.actuator.chain import skeleton
 from softjax.motion.recording import FINGER_SENSORS, THUMB_SENSORS, Recording, write_csv
 
 __all__ = ["HandModel", "INDEX", "THUMB", "MODELS", "truth", "synthetic_recording", "main"]
@@ -85,7 +86,6 @@ def truth(model: HandModel, t):
 def synthetic_recording(model: HandModel = INDEX, noise_mm: float = NOISE_MM, rate_hz: float = RATE_HZ,
                         seed: int | None = None) -> Recording:
     """The recording of the module docstring (``noise_mm = 0`` gives the exact positions)."""
-    from softjax.actuator.chain import skeleton
 
     t = np.arange(0.0, DURATION_S + 1e-9, 1.0 / rate_hz)
     links, bends, twist = truth(model, t)

@@ -79,8 +79,8 @@ def figure(rec: dict):
         Side view to scale, mm, laid out already (:func:`softjax.plots.style.tight_once`). The caller
         saves and closes it (:func:`save` does both).
     """
-    import matplotlib.pyplot as plt
-    from matplotlib.patches import Rectangle
+    import matplotlib.pyplot as plt  # on use: matplotlib costs ~0.5 s of start-up
+    from matplotlib.patches import Rectangle  # on use: matplotlib costs ~0.5 s of start-up
 
     g, man, segs = rec["geometry"], rec["mandrel"], rec["segments"]
     Ri, Ro = g["inner_radius_mm"], g["outer_radius_mm"]
@@ -208,10 +208,10 @@ def save(rec: dict, out) -> list[Path]:
         fabrication.png and fabrication.svg, both cropped to the drawing (as ``bbox_inches="tight"``,
         with one bounding box measured once for both files).
     """
-    import matplotlib as mpl
-    import matplotlib.pyplot as plt
+    import matplotlib as mpl  # on use: matplotlib costs ~0.5 s of start-up
+    import matplotlib.pyplot as plt  # on use: matplotlib costs ~0.5 s of start-up
 
-    from softjax.io.outputs import save_figure
+    from softjax.io.outputs import save_figure  # on use: not loaded by `import softjax`
 
     fig = figure(rec)
     try:

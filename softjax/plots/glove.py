@@ -26,7 +26,7 @@ from typing import NamedTuple
 import numpy as np
 
 from softjax.core import units
-from softjax.glove.layout import SIGN, actuator_curve, skeleton_points
+from softjax.glove.layout import SIGN, Segment, actuator_curve, skeleton_points
 from softjax.plots import style
 
 C_STRAIGHT, C_BEND, C_SKEL = style.PALETTE["blue"], style.PALETTE["orange"], "#9a9a9a"
@@ -67,7 +67,7 @@ def _style(ax, title):
 
 def _plot_finger(finger):
     """Figure of one :class:`softjax.glove.FingerDesign`."""
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # on use: matplotlib costs ~0.5 s of start-up
 
     lay, op, spec = finger.layout, finger.op, finger.spec
     fig, ax = plt.subplots(figsize=(7.5, 6.0))
@@ -107,9 +107,8 @@ def _plot_finger(finger):
 
 def _plot_thumb(thumb):
     """Figure of the :class:`softjax.glove.ThumbDesign` (a single arc)."""
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # on use: matplotlib costs ~0.5 s of start-up
 
-    from softjax.glove.layout import Segment
 
     seg = Segment("bending", "thumb", thumb.length_mm, thumb.bend_deg, ())
     fig, ax = plt.subplots(figsize=(5.5, 4.5))
@@ -129,7 +128,6 @@ def _plot_thumb(thumb):
 
 def _twist_segments(tt):
     """The twisting thumb's pieces for the sheet: (layout Segments, wale angle deg per segment)."""
-    from softjax.glove.layout import Segment
 
     e, names = tt.twisting, tt.targets.joint_names
     n = len(names)
@@ -163,7 +161,7 @@ def _walk(pieces, n_sub):
     in the frame at its start), every bending piece split into ``n_sub`` (even) equal sub-pieces for the
     drawing: the same helix, exp(xi) = exp(xi / n_sub)^n_sub, so one :func:`piece` per piece. Returns
     (points (m, 3), the bending pieces' middles (n, 3)), mm."""
-    from softjax.glove.chain import BASE_FRAME, piece
+    from softjax.glove.chain import BASE_FRAME, piece  # on use: not loaded by `import softjax`
 
     p, R = np.zeros(3), np.array(BASE_FRAME)
     pts, mids = [p], []
@@ -246,7 +244,7 @@ C_TWIST, C_PLAIN = style.PALETTE["vermillion"], style.PALETTE["blue"]
 
 def _plot_twist_thumb(tt):
     """Figure of a :class:`softjax.glove.thumb.TwistThumbDesign` (module docstring)."""
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # on use: matplotlib costs ~0.5 s of start-up
 
     ch = twist_thumb_chains(tt)
     tg, tw, pl, op = tt.targets, tt.twisting, tt.plain, tt.op
@@ -341,8 +339,8 @@ def _hatch(ax, x, y0, length, width, wale_deg, patch):
 
 def _plot_overview(design):
     """Flat cutting pattern (left) and side views at the operating pressure (right) of the whole glove."""
-    import matplotlib.pyplot as plt
-    from matplotlib.patches import Rectangle
+    import matplotlib.pyplot as plt  # on use: matplotlib costs ~0.5 s of start-up
+    from matplotlib.patches import Rectangle  # on use: matplotlib costs ~0.5 s of start-up
 
     items = [(f.name, f.layout.segments, f.op, None) for f in design.fingers]
     tt = getattr(design, "twist_thumb", None)
@@ -350,7 +348,6 @@ def _plot_overview(design):
         segs, wales = _twist_segments(tt)
         items.append(("thumb", segs, tt.op, wales))
     elif design.thumb is not None:
-        from softjax.glove.layout import Segment
 
         t = design.thumb
         items.append(("thumb", (Segment("bending", "thumb", t.length_mm, t.bend_deg, ()),), t.op, None))
@@ -440,7 +437,7 @@ def _not_ok_spans(widths, ok):
 def _plot_width_curve(design):
     """Figure of the width search of a :class:`softjax.glove.GloveDesign`: omega(W, P_op(W)) (left) and the
     pressures (right) over the width range."""
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # on use: matplotlib costs ~0.5 s of start-up
 
     c = design.curve
     W = np.array([s.width_mm for s in c])

@@ -59,7 +59,7 @@ _UNIT_TEXT = {"deg": "°", "deg/mm": "°/mm", "mm^3": "mm³", "": "-", "-": "-"}
 
 def use_agg():
     """Select the non-interactive Agg backend (for scripts, tests and the CLI)."""
-    import matplotlib
+    import matplotlib  # on use: matplotlib costs ~0.5 s of start-up
 
     matplotlib.use("Agg", force=True)
 
@@ -108,7 +108,7 @@ def _masks(result, data):
 
 def _norm(name, data, valid):
     """Colour normalisation and colour map from the cells that hold an answer only."""
-    import matplotlib.colors as mcolors
+    import matplotlib.colors as mcolors  # on use: matplotlib costs ~0.5 s of start-up
 
     vals = data[valid]
     if vals.size == 0:
@@ -131,8 +131,8 @@ def _runs(col):
 
 def _mask_artist(ax, xe, ye, m, kind, zorder=1.5):
     """One PatchCollection of rectangles (runs along y, per x column) covering the cells of ``m``."""
-    from matplotlib.collections import PatchCollection
-    from matplotlib.patches import Rectangle
+    from matplotlib.collections import PatchCollection  # on use: matplotlib costs ~0.5 s of start-up
+    from matplotlib.patches import Rectangle  # on use: matplotlib costs ~0.5 s of start-up
 
     rects = [Rectangle((xe[i], ye[a]), xe[i + 1] - xe[i], ye[b] - ye[a])
              for i in range(m.shape[0]) for a, b in _runs(m[i])]
@@ -145,7 +145,7 @@ def _mask_artist(ax, xe, ye, m, kind, zorder=1.5):
 
 
 def _mask_handle(kind, n):
-    from matplotlib.patches import Patch
+    from matplotlib.patches import Patch  # on use: matplotlib costs ~0.5 s of start-up
 
     props = dict(style.MASKS[kind])
     text = _LEGEND_TEXT.get(kind, props.pop("label"))
@@ -154,7 +154,7 @@ def _mask_handle(kind, n):
 
 
 def _halo(width=2.2):
-    from matplotlib import patheffects
+    from matplotlib import patheffects  # on use: matplotlib costs ~0.5 s of start-up
 
     return [patheffects.withStroke(linewidth=width, foreground="white", alpha=0.85)]
 
@@ -170,7 +170,7 @@ def plot_map(result: SweepResult, output: str | None = None, *, ax=None, highlig
     into an existing Axes (its figure is returned; legend and caption then go inside, in the corners
     with the fewest answered cells). 1-D results (one axis of length 1) become line plots.
     """
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # on use: matplotlib costs ~0.5 s of start-up
 
     name = output or result.meta.get("primary") or next(iter(result.outputs))
     if name not in result.outputs:
@@ -199,7 +199,7 @@ def plot_map(result: SweepResult, output: str | None = None, *, ax=None, highlig
 
 
 def _draw_map(result, name, data, ax, fig, notes, highlight, title, contours, cmap, caption, max_labels):
-    from matplotlib.lines import Line2D
+    from matplotlib.lines import Line2D  # on use: matplotlib costs ~0.5 s of start-up
 
     x, y = result.x, result.y
     xe, ye = _edges(x), _edges(y)
@@ -255,7 +255,7 @@ def _draw_map(result, name, data, ax, fig, notes, highlight, title, contours, cm
 
 def _sample_ticks(axis, values):
     """Ticks at the sampled values when there are few (so 12.5 reads 12.5), labelled with %g."""
-    import matplotlib.ticker as mticker
+    import matplotlib.ticker as mticker  # on use: matplotlib costs ~0.5 s of start-up
 
     values = np.asarray(values, float)
     if 2 <= values.size <= 9:
@@ -328,7 +328,7 @@ def _ink(rgba):
 
 
 def _nice_levels(finite, n, center):
-    import matplotlib.ticker as mticker
+    import matplotlib.ticker as mticker  # on use: matplotlib costs ~0.5 s of start-up
 
     lo, hi = float(finite.min()), float(finite.max())
     if not hi > lo:
@@ -400,7 +400,7 @@ def _fit_notes(fig, gs, notes, w, h):
 
 
 def _plot_line(result, name, data, ax, fig, title, caption):
-    from matplotlib.lines import Line2D
+    from matplotlib.lines import Line2D  # on use: matplotlib costs ~0.5 s of start-up
 
     along_y = data.shape[0] == 1
     t = result.y if along_y else result.x
@@ -491,6 +491,7 @@ def save_map(result: SweepResult, fig, folder, name: str = "map", data: str = "n
         through a temporary sibling and renamed (:func:`softjax.io.outputs.atomic_write`): it is
         either complete or absent (a previous file of that name stays until replaced).
     """
+    # on use: not loaded by `import softjax`
     from softjax.io.outputs import atomic_write, save_figure, save_npz
 
     if data not in ("npz", "csv", "none"):

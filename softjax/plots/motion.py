@@ -32,7 +32,7 @@ def plot_targets(mt: MotionTargets, title: str = ""):
 
 
 def _plot_targets(mt: MotionTargets, title: str = ""):
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # on use: matplotlib costs ~0.5 s of start-up
 
     rec = mt.recording
     link_names, joint_names = _names(rec.sensors, mt.first_link)

@@ -66,8 +66,8 @@ MASKS = {
 
 def context():
     """``with context():`` -- matplotlib settings of :data:`RC` for the block only."""
-    import matplotlib as mpl
-    from cycler import cycler
+    import matplotlib as mpl  # on use: matplotlib costs ~0.5 s of start-up
+    from cycler import cycler  # on use: matplotlib costs ~0.5 s of start-up
 
     rc = dict(RC)
     rc["axes.prop_cycle"] = cycler(color=CYCLE)
@@ -113,7 +113,7 @@ def fmt(value, unit: str, digits: int = 3) -> str:
 
 def caption(ax, lines, loc: str = "lower right"):
     """A caption box of parameter lines inside ``ax`` (``loc`` as for a legend). Returns the artist."""
-    from matplotlib.offsetbox import AnchoredText
+    from matplotlib.offsetbox import AnchoredText  # on use: matplotlib costs ~0.5 s of start-up
 
     box = AnchoredText("\n".join(lines), loc=loc, prop=dict(size=7.5), frameon=True, borderpad=0.6)
     box.patch.set(boxstyle="round,pad=0.3", facecolor="white", edgecolor="0.6", alpha=0.92)
@@ -123,6 +123,6 @@ def caption(ax, lines, loc: str = "lower right"):
 
 def mask_handles(kinds):
     """Legend handles (patches) for the masked-cell categories ``kinds`` (keys of :data:`MASKS`)."""
-    from matplotlib.patches import Patch
+    from matplotlib.patches import Patch  # on use: matplotlib costs ~0.5 s of start-up
 
     return [Patch(**MASKS[k]) for k in kinds]

@@ -11,9 +11,10 @@ materials, through the traced ``scale`` of :func:`softjax.actuator.segments.resp
 contributes nothing: its line length and twist are replaced (``jnp.where``) by 0, its states do not
 count for feasibility, its extending length drops out of the link least squares (a zero column), and
 its variables have zero derivative. For the present slots the residuals equal those of the candidate's
-own :class:`~softjax.actuator.problem.Problem` (checked in tests/test_layout_search.py). Every (candidate, start) is
-one row of the optimiser's batch; rows are evaluated in fixed-size chunks with one ``jax.vmap`` (one
-compilation per template and chunk size) and a row whose point did not change is not evaluated again.
+own :class:`~softjax.actuator.problem.Problem` (checked in tests/test_layout_search.py). Every
+(candidate, start) is one row of the optimiser's batch; rows are evaluated in fixed-size chunks with one
+``jax.vmap`` (one compilation per template and chunk size) and a row whose point did not change is not
+evaluated again.
 The targets are arguments of the compiled program, so target sets of the same shape reuse it.
 
 Stages: (1) bounds (no fitting); (2) screening: every candidate whose bound does not exceed the
