@@ -70,7 +70,6 @@ class DesignProgram:
     """
 
     def __init__(self, problem):
-
         tmpl = problem
 
         def batch(X, L0, G, W, values):
@@ -133,7 +132,6 @@ def design_program(problem) -> DesignProgram:
 
 
 def _is_design_problem(problem) -> bool:
-
     return isinstance(problem, Problem)
 
 
@@ -155,7 +153,6 @@ class ResidualJacobian:
     """
 
     def __init__(self, problem):
-
         if not isinstance(problem, LeastSquaresProblem):
             raise TypeError(f"{type(problem).__name__} is not a least-squares problem: it needs "
                             "'variables' and 'residuals_of_x(x)' (softjax.core.problem.LeastSquaresProblem)")

@@ -249,7 +249,6 @@ class ElastomerModels:
     """
 
     def __init__(self, materials: Materials = Materials(), tube_opts=None, bending_opts=None):
-
         self._tube, self._bending = tube, bending
         self.tube_opts = tube.Options() if tube_opts is None else tube_opts
         self.bending_opts = bending.Options() if bending_opts is None else bending_opts

@@ -224,7 +224,6 @@ class Program:
         return tree, tuple((getattr(a, "shape", ()), getattr(a, "dtype", type(a))) for a in leaves)
 
     def _path(self, sig):
-
         folder = jax.config.jax_compilation_cache_dir if jax.config.jax_enable_compilation_cache else None
         text = repr(self.key)
         if not folder or " at 0x" in text:
@@ -238,7 +237,6 @@ class Program:
                             f"{self.name}-{hashlib.sha256(ident.encode()).hexdigest()[:40]}.exported")
 
     def _build(self, args, sig):
-
         path = self._path(sig)
         if path is None:
             return self._jit
@@ -323,7 +321,6 @@ def _namedtuples(tree) -> set:
 
 
 def _import_class(name: str):
-
     module, qualname = name.split(":")
     obj = importlib.import_module(module)
     for part in qualname.split("."):

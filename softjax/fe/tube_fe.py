@@ -185,7 +185,6 @@ def _with(umat, **kwargs):
 
 
 def _energies():
-
     def wall(C, mu):
         J = jnp.sqrt(jnp.linalg.det(C))
         return mu / 2 * (J ** (-2.0 / 3.0) * jnp.trace(C) - 3.0)

@@ -696,7 +696,6 @@ def design_glove(spec, shared_width: bool | None = None,
 
 
 def _design_glove(spec, shared_width, d, progress, t_start) -> GloveDesign:
-
     shared = spec.shared_width if shared_width is None else bool(shared_width)
     rule = getattr(spec, "bending_length_rule", "fixed")
     omega_given = getattr(spec, "bend_per_length_deg_per_mm", None)

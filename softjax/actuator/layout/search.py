@@ -49,6 +49,7 @@ from softjax.actuator.optimise import levenberg_marquardt
 from softjax.actuator.problem import PENALTY, Problem, safe_responses
 from softjax.actuator.segments import Actuator, SegmentSpec, elastomer_mu_kpa, lines
 from softjax.core import units
+from softjax.core.cache import memo, memoised
 from softjax.core.errors import DesignFileError
 from softjax.core.transforms import random_starts, to_bounded
 
@@ -340,22 +341,17 @@ def _fit(template, layouts, grammar, U0_rows, max_iter, verbose):
     return out, rows.evaluated
 
 
-_TEMPLATES: dict = {}
-
-
 def _template(capacity, df, tg, models) -> Template:
     """A :class:`Template`, reused (with its compiled program) for equal capacity, actuator materials,
-    follow, first link, bounds, weights, models and target shapes (the target values are arguments)."""
+    follow, first link, bounds, weights, models and target shapes (the target values are arguments):
+    kept in :func:`softjax.core.cache.memo`, the one table of compiled programs."""
     a = df.actuator
-    key = (tuple(capacity), a.materials, a.follow, a.first_link, df.bounds, df.weights, models,
-           np.shape(tg.links_mm), np.shape(tg.bends_deg), tg.twists_deg is not None,
+    key = ("layout_template", tuple(capacity), a.materials, a.follow, a.first_link, df.bounds, df.weights,
+           models, np.shape(tg.links_mm), np.shape(tg.bends_deg), tg.twists_deg is not None,
            tuple(joint_names(a, len(tg.bends_deg[0]))))
-    tp = _TEMPLATES.get(key)
-    if tp is None:
-        tp = _TEMPLATES[key] = Template(capacity, df, tg, models)
-        while len(_TEMPLATES) > 8:
-            _TEMPLATES.pop(next(iter(_TEMPLATES)))
-    else:
+    fresh = not memoised(key)
+    tp = memo(key, lambda: Template(capacity, df, tg, models))
+    if not fresh:
         tp.set_targets(tg)
     return tp
 
