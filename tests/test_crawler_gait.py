@@ -37,10 +37,19 @@ def m0():
 
 def test_published_anchor_diameter():
     r = cp.published_anchor(100.0)
-    assert r["ok"] and abs(r["outer_diameter_rest_mm"] - 8.0) < 0.01
+    assert r.ok and abs(r.outer_diameter_rest_mm - 8.0) < 0.01
     # analytical free outer diameter at 100 kPa: 15.008 mm against the source's 14.5 mm (+3.5 %)
-    assert r["outer_diameter_mm"] == pytest.approx(15.0083, abs=2e-3)
-    assert 0.0 < r["difference_mm"] < 0.6 and r["outer_diameter_mm"] > C.pipe_diameter_mm
+    assert r.outer_diameter_mm == pytest.approx(15.0083, abs=2e-3)
+    assert 0.0 < r.difference_mm < 0.6 and r.outer_diameter_mm > C.pipe_diameter_mm
+    # the differences are those of the diameters, and the diameter is the free state's
+    assert r.source_outer_diameter_mm == cp.SOURCE_OD_MM == 14.5
+    assert r.difference_mm == r.outer_diameter_mm - 14.5
+    assert r.difference_percent == pytest.approx(100.0 * r.difference_mm / 14.5, rel=1e-12)
+    p = tube.make_params(alpha_deg=(70.0, -70.0), Ri=3.0, wall=1.0, elastomer="Elastosil M4601",
+                         fibre="Kevlar fibre")
+    st = tube.solve(p, 0.1)
+    assert r.outer_diameter_mm == pytest.approx(2.0 * float(st.ro), rel=1e-9)
+    assert r.lambda_z == pytest.approx(float(st.lambda_z), rel=1e-9)
 
 
 def test_contact_pressure_sticking(m0):
@@ -134,9 +143,9 @@ def test_gradients_vs_central_differences():
     d = 1.0 / float(r[0, 0])
     g = -d * d * np.asarray(J[0, 0])
     ev = cp.evaluate(C)
-    assert d == pytest.approx(ev["distance_per_cycle_mm"], rel=1e-12)
-    hold_per_mu = ev["anchors"][0]["holding_force_n"] / ev["friction"]
-    assert ev["slip_friction"] == pytest.approx(ev["extender"]["blocked_force_n"] / hold_per_mu, rel=1e-12)
+    assert d == pytest.approx(ev.distance_per_cycle_mm, rel=1e-12)
+    hold_per_mu = ev.anchors[0].holding_force_n / ev.friction
+    assert ev.slip_friction == pytest.approx(ev.extender.blocked_force_n / hold_per_mu, rel=1e-12)
     fd = []
     for i, h in enumerate((1e-6, 1e-6, 1e-7, 1e-6)):  # rad, rad, MPa, rad
         e = np.zeros(4)
@@ -153,12 +162,39 @@ def test_gait_design_improves_and_holds():
     before = cp.evaluate(C)
     a, Pd, res, gp = cp.design_gait(C, max_iter=12)
     after = cp.evaluate(C, a, Pd)
-    assert after["distance_per_cycle_mm"] > 1.5 * before["distance_per_cycle_mm"]
-    assert after["grip_margin"] >= GAIT.min_grip_margin - 1e-3
-    assert after["final_prong_twist_deg"] == pytest.approx(C.segments[3].twist_deg, abs=0.05)
-    assert all(s["ok"] for s in after["segments"])
+    assert after.distance_per_cycle_mm > 1.5 * before.distance_per_cycle_mm
+    assert after.grip_margin >= GAIT.min_grip_margin - 1e-3
+    assert after.final_prong_twist_deg == pytest.approx(C.segments[3].twist_deg, abs=0.05)
+    assert all(s.ok for s in after.segments)
     x = np.asarray(gp.x0())
     assert all(v.lo <= xi <= v.hi for v, xi in zip(gp.variables, x, strict=True))
+
+
+def test_gait_evaluation_is_consistent(m0):
+    """The typed evaluation: each derived number equals its recomputation from the mechanics and the
+    file; the timeline advances by the distance per cycle."""
+    ev = cp.evaluate(C)
+    assert isinstance(ev, cp.GaitEvaluation)
+    assert [s.name for s in ev.segments] == [s.name for s in C.segments]
+    for s, seg in zip(ev.segments, C.segments, strict=True):
+        assert s.alpha_deg == pytest.approx(seg.alpha_deg, rel=1e-12)
+        assert s.pressure_kpa == pytest.approx(seg.pressure_kpa, rel=1e-12) and s.ok
+    assert ev.worm_length_mm == pytest.approx(sum(s.length_mm for s in C.segments), rel=1e-15)
+    assert ev.cycles_for_pipe == W.cycles_for(ev.distance_per_cycle_mm, ev.pipe_length_mm, ev.worm_length_mm)
+    assert ev.extender.wall_gap_mm == pytest.approx(SETUP.R - ev.extender.ro_mm, abs=1e-12)
+    assert ev.extender.blocked_force_n == float(m0.f_block)
+    assert ev.rotator.prong_twist_deg == ev.final_prong_twist_deg
+    assert ev.grip_margin == pytest.approx(min(a.holding_force_n for a in ev.anchors)
+                                           / ev.extender.blocked_force_n - 1.0, rel=1e-12)
+    for k, a in enumerate(ev.anchors):
+        assert a.length_change_mm == pytest.approx((float(m0.lam_anchor[k]) - 1.0) * L[2 * k], rel=1e-12)
+    pk = [s.pressure_kpa for s in ev.segments]
+    tl = W.timeline(m0, SETUP, pk, GAIT.load_n, cycles=2, sub=2)
+    assert isinstance(tl, W.Timeline) and tl.pressure_kpa.shape == (tl.t.size, 4)
+    np.testing.assert_allclose(tl.x_front, tl.x_rear + tl.lengths.sum(axis=1), rtol=1e-15)
+    n6 = len(W.PHASES)
+    np.testing.assert_allclose(tl.ends_rear[n6:2 * n6] - tl.ends_rear[:n6], ev.distance_per_cycle_mm,
+                               rtol=1e-12, atol=1e-12)
 
 
 def _crawl(argv):
@@ -177,6 +213,14 @@ def test_cli_writes_the_set(tmp_path):
     assert g["schema"] == "softjax.crawl/1"
     assert g["gait"]["distance_per_cycle_mm"] > 0 and g["gait"]["cycles_for_pipe"] >= 1
     assert g["published_anchor"]["source_outer_diameter_mm"] == 14.5
+    # gait.json is the typed evaluation and anchor check, written by softjax.reports.crawler
+    from softjax.reports import crawler as report
+
+    ev = cp.evaluate(C)
+    doc = report.build_gait(C, str(FILE), g["softjax_version"], cp.published_anchor(), ev)
+    assert json.loads(json.dumps(doc)) == g
+    assert g["design"] == {s.name: {"alpha_deg": s.alpha_deg, "pressure_kpa": s.pressure_kpa}
+                           for s in ev.segments}
     from PIL import Image
 
     with Image.open(out / "crawl.gif") as im:

@@ -6,6 +6,7 @@ import ast
 import dataclasses
 import json
 from pathlib import Path
+from types import SimpleNamespace
 
 import jax
 import jax.numpy as jnp
@@ -141,10 +142,72 @@ def test_rotator_turns_the_prongs_by_the_target_angle(run):
 def test_a_missed_requirement_names_segment_need_and_achievement():
     c = pc.load(FILE)
     seg = dataclasses.replace(c.segments[0], alpha_bounds_deg=(20.0, 30.0), alpha_deg=30.0)
-    r = {"below_limit": True, "touches_wall": False, "ro_mm": 4.5, "alpha_deg": 30.0, "wall_mm": 2.5}
+    # an anchor that reaches no wall (check reads only these fields of a SegmentResult)
+    r = SimpleNamespace(below_limit=True, touches_wall=False, ro_mm=4.5, alpha_deg=30.0, wall_mm=2.5,
+                        limit_pressure_kpa=None)
     (msg,) = pc.check(c, seg, r)
     assert "segment 'rear_anchor' (anchor)" in msg and "6.5 mm" in msg and "90 kPa" in msg
     assert "achieved" in msg and "4.500 mm" in msg
+
+
+@pytest.fixture(scope="module")
+def designed(run):
+    # the CLI's design again in this process (its compiled programs reused): typed results
+    return pc.design(run[3])
+
+
+def test_segment_results_are_consistent(run, designed):
+    """Every typed field that is a function of others equals its recomputation; the failures are
+    check()'s; the status is the solver's."""
+    c = run[3]
+    R = 0.5 * c.pipe_diameter_mm
+    assert [r.name for r in designed] == [s.name for s in c.segments]
+    for seg, r in zip(c.segments, designed, strict=True):
+        assert isinstance(r, pc.SegmentResult) and isinstance(r.solver, pc.SolverRecord)
+        assert r.extension_mm == pytest.approx((r.lambda_z - 1.0) * seg.length_mm, rel=1e-12)
+        a = r.alpha_deg
+        assert r.fibre_angles_deg == ((a,) if seg.role == "rotator" else (a, -a))
+        assert seg.alpha_bounds_deg[0] <= a <= seg.alpha_bounds_deg[1]
+        assert r.failures == tuple(pc.check(c, seg, r)) and r.requirements_met == (not r.failures)
+        assert r.status == r.solver.status and r.converged == (r.status == "converged")
+        assert r.objective == r.solver.values_per_start[r.solver.best_start] == min(r.solver.values_per_start)
+        assert r.below_limit == (r.ok and r.pressure_kpa < r.limit_searched_to_kpa)
+        if r.limit_pressure_kpa is not None:
+            assert r.limit_pressure_kpa == r.limit_searched_to_kpa
+        if seg.role == "anchor":
+            assert r.touches_wall and r.required_contact_pressure_kpa == seg.contact_pressure_kpa
+            assert r.contact_pressure_kpa == pytest.approx(r.pressure_kpa - r.touch_pressure_kpa, abs=1e-12)
+            assert r.extension_at_touch_mm == pytest.approx((r.lambda_z_at_touch - 1.0) * seg.length_mm,
+                                                            rel=1e-12)
+            assert r.wall_gap_mm == pytest.approx(R - r.ro_mm, abs=1e-12) and r.stroke_mm is None
+        elif seg.role == "extender":
+            assert r.stroke_mm == r.extension_mm and r.wall_gap_mm == pytest.approx(R - r.ro_mm, abs=1e-12)
+            assert r.touches_wall is None and r.prong_rotation_deg is None
+        else:
+            assert r.prong_rotation_deg == r.twist_deg and r.target_twist_deg == seg.twist_deg
+            assert r.wall_gap_mm is None and r.touches_wall is None
+
+
+def test_recipe_is_built_from_the_typed_results_and_the_callers_timings(run, designed):
+    """recipe.json holds the typed results' numbers and nothing else: the CLI's file equals
+    softjax.reports.crawler.build of the same design but for the seconds, which are the caller's
+    (solver.wall_s per segment, total_s)."""
+    _, rec, _, c = run
+    secs = [1.0 + k for k in range(len(designed))]
+    doc = json.loads(json.dumps(pcr.build(c, designed, rec["softjax_version"], 7.5, secs)))
+    assert doc["total_s"] == 7.5 and [s["solver"]["wall_s"] for s in doc["segments"]] == secs
+    assert all(f.name != "wall_s" for f in dataclasses.fields(pc.SolverRecord))
+
+    def untimed(d):
+        d = json.loads(json.dumps(d))
+        d.pop("total_s")
+        for s in d["segments"]:
+            s["solver"].pop("wall_s")
+        return d
+
+    assert untimed(doc) == untimed(rec)
+    with pytest.raises(ValueError):  # one time per segment
+        pcr.build(c, designed, "0", 1.0, secs[:-1])
 
 
 def test_crawler_uses_only_the_public_tube_api():

@@ -36,9 +36,12 @@ def test_the_layering_contracts_are_kept():
     ("tube/__init__.py", "from softjax import textile", "softjax.tube -> softjax.textile"),
     ("maps/standard.py", "from softjax.tube import model", "softjax.maps.standard -> softjax.tube.model"),
     ("actuator/chain.py", "import jaxopt", "softjax.actuator.chain -> jaxopt"),
-    ("actuator/run.py", "from softjax.plots import recipe", "softjax.actuator.run -> softjax.plots.recipe"),
-    ("crawler/plan.py", "from softjax.reports import crawler", "softjax.crawler.plan -> softjax.reports.crawler"),
-    ("reports/recipe.py", "from softjax.plots import recipe", "softjax.reports.recipe -> softjax.plots.recipe"),
+    ("actuator/run.py", "from softjax.plots import recipe",
+     "softjax.actuator.run -> softjax.plots.recipe"),
+    ("crawler/plan.py", "from softjax.reports import crawler",
+     "softjax.crawler.plan -> softjax.reports.crawler"),
+    ("reports/recipe.py", "from softjax.plots import recipe",
+     "softjax.reports.recipe -> softjax.plots.recipe"),
 ], ids=["core-imports-actuator", "model-imports-model", "maps-reaches-into-tube", "jaxopt-outside-optim",
         "numerics-draws-a-figure", "numerics-builds-a-document", "document-draws-a-figure"])
 def test_a_deliberately_wrong_import_breaks_a_contract(tmp_path, module, wrong, broken):

@@ -267,6 +267,29 @@ def test_target_table_loads_into_the_design_file_unchanged(shipped, tmp_path):
         tf.with_target_set(p, table, "recording")
 
 
+def test_targets_json_carries_the_table_numbers(shipped):
+    """targets.json (softjax.reports.targets.build) and targets.toml (target_table) are two views of one
+    MotionTargets: the JSON holds its arrays to 6 decimals, the TOML the same numbers to 2."""
+    from softjax.io.toml import tomllib  # the standard library's, or tomli on Python 3.10
+    from softjax.reports import targets as targets_report
+
+    model, rec, mt = shipped
+    doc = targets_report.build(mt)
+    assert doc["schema"] == targets_report.SCHEMA == "softjax.motion-targets/1"
+    table = tomllib.loads(tf.target_table(mt, "recording", model.name))["target_sets"]["recording"]
+    for key, arr in (("link_lengths_mm", mt.links_mm), ("bend_angles_deg", mt.bends_deg),
+                     ("twist_angles_deg", mt.twists_deg)):
+        if arr is None:
+            assert doc[key] is None and key not in table
+            continue
+        np.testing.assert_allclose(doc[key], arr, atol=5e-7 + 1e-12)
+        np.testing.assert_allclose(table[key], doc[key], atol=0.005 + 1e-9)
+    sel = doc["selection"]
+    np.testing.assert_allclose(sel["time_s"], mt.time_s, atol=5e-7 + 1e-12)
+    np.testing.assert_allclose(sel["fraction"], np.arange(1, len(mt.time_s) + 1) / len(mt.time_s), atol=1e-6)
+    assert doc["recording"]["samples"] == len(rec.time_s) and doc["recording"]["sha256"] == rec.sha256
+
+
 def test_a_table_that_does_not_fit_the_layout_is_refused():
     rec = read_csv(SHIPPED["thumb"], THUMB_SENSORS)
     mt = _targets(sy.THUMB, rec)

@@ -102,6 +102,33 @@ def test_robust_comparison_carries_the_stochastic_result(index, runs):
     assert {"nominal", "robust", "price_nominal_sq_error", "expected_sq_error_ratio"} <= set(cmp)
 
 
+def test_typed_settings_values_and_record_agree(index, runs):
+    """The typed settings are what ran: the report carries them, the recorded step sizes are the
+    schedule's, the loop's numbers (LoopValues) hold the start and the keys of the seed."""
+    df, pb, tol, u0 = index
+    st = runs[0]
+    s = st.settings
+    assert isinstance(s, stochastic.StochasticSettings)
+    assert (s.batch, s.steps, s.seed, s.learning_rate) == (BATCH, STEPS, tol.robust_seed,
+                                                           tol.robust_learning_rate)
+    assert s.average_from_step == STEPS - max(1, round(stochastic.AVERAGE_TAIL * STEPS))
+    rep = stochastic.report(st)
+    for k in ("batch", "steps", "learning_rate", "schedule", "final_rate", "clip_norm", "average_from_step"):
+        assert rep[k] == getattr(s, k), k
+    assert rep["loss_per_step"] == st.loss.tolist()
+    sched = stochastic.schedule(s.schedule, s.learning_rate, s.steps)
+    np.testing.assert_allclose(st.learning_rate, [float(sched(t)) for t in range(STEPS)], rtol=1e-12)
+    v = stochastic.values_of(st.problem, tol, u0, s.seed, s.learning_rate)
+    assert isinstance(v, stochastic.LoopValues)
+    k = stochastic.keys(s.seed)
+    np.testing.assert_array_equal(v.key_reference, k[0])
+    np.testing.assert_array_equal(v.key_steps, k[1])
+    np.testing.assert_array_equal(v.u0, u0)
+    comps = tolerance.components(tol, pb.actuator)
+    np.testing.assert_array_equal(v.mean, comps.mean)
+    np.testing.assert_array_equal(v.uniform > 0.5, np.asarray(comps.uniform, bool))
+
+
 def _write(tmp_path, text):
     base = open(INDEX, encoding="utf-8").read()
     i, j = base.index("[tolerances]"), base.index("[objective]")

@@ -5,6 +5,7 @@ import os
 import subprocess
 import sys
 import textwrap
+from typing import NamedTuple
 
 import jax
 import jax.numpy as jnp
@@ -50,6 +51,33 @@ def toy_map(chunk_size=sweeps.DEFAULT_CHUNK, mesh=None, warm=True):
     lim = sweeps.line_sweep(limit, A, mesh=mesh)
     lc = np.where(lim["found"], lim["load"], np.nan)
     return sweeps.finalize("a", "P", A, P, {"u": raw["u"]}, raw["converged"], limit_curve=lc)
+
+
+class PointOut(NamedTuple):
+    u: jax.Array
+    converged: jax.Array
+
+
+def point_typed(a, p, shared):
+    sol = solve(residual, jnp.zeros(1), (a, p))
+    return PointOut(sol.y[0], sol.converged)
+
+
+def ramp_typed(a, ps, shared):
+    sols = path(residual, jnp.zeros(1), (a, ps[0]), lambda args, s: (args[0], s), ps)
+    return PointOut(sols.y[:, 0], sols.converged)
+
+
+@pytest.mark.parametrize("warm", [False, True])
+def test_a_sweep_returns_the_point_functions_own_structure(warm):
+    """grid_sweep / ramp_sweep hand back the pytree the function returns (a NamedTuple here), each leaf
+    (nx, ny), cell for cell the dict version's numbers."""
+    sweep = sweeps.ramp_sweep if warm else sweeps.grid_sweep
+    typed = sweep(ramp_typed if warm else point_typed, A, P, chunk_size=16)
+    plain = sweep(ramp if warm else point, A, P, chunk_size=16)
+    assert isinstance(typed, PointOut) and typed.u.shape == typed.converged.shape == (A.size, P.size)
+    np.testing.assert_array_equal(typed.u, plain["u"])
+    np.testing.assert_array_equal(typed.converged, plain["converged"])
 
 
 def test_every_cell_equals_single_state_solve():

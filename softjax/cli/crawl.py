@@ -56,15 +56,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--quiet", action="store_true", help="no progress lines")
 
 
-def _design_block(c, alpha, P):
-    import numpy as np
-
-    from softjax.core import units
-
-    return {s.name: {"alpha_deg": float(np.degrees(a)), "pressure_kpa": float(units.mpa_to_kpa(p))}
-            for s, a, p in zip(c.segments, np.asarray(alpha), np.asarray(P), strict=True)}
-
-
 def run(args) -> int:
     t0 = time.perf_counter()
     args.out = check_out(args.out, OWNS)
@@ -82,6 +73,7 @@ def run(args) -> int:
     from softjax.io.outputs import OutputSet
     from softjax.plots import animation as anim
     from softjax.plots import use_agg
+    from softjax.reports import crawler as report
 
     use_agg()
     say = None if args.quiet else (lambda s: note(s))
@@ -97,13 +89,12 @@ def run(args) -> int:
     with Heartbeat(say, "the source's anchor tube, free at 100 kPa", "done in {s:.1f} s", short="solving"):
         pub = plan.published_anchor()
     print(f"anchor check: 8 mm OD, 1 mm wall, +-70 deg, Elastosil M4601 at 100 kPa, free: outer diameter "
-          f"{pub['outer_diameter_mm']:.3f} mm (source 14.5 mm, difference {pub['difference_mm']:+.3f} mm, "
-          f"{pub['difference_percent']:+.1f} %)")
+          f"{pub.outer_diameter_mm:.3f} mm (source 14.5 mm, difference {pub.difference_mm:+.3f} mm, "
+          f"{pub.difference_percent:+.1f} %)")
     with Heartbeat(say, "segment states, anchors on the wall, one gait cycle (compiling on a first run)",
                    "done in {s:.1f} s", short="solving"):
         info = plan.evaluate(c, alpha, P, setup, gait)
-    out = {"schema": "softjax.crawl/1", "softjax_version": __version__, "design_file": str(args.file),
-           "name": c.name, "published_anchor": pub, "design": _design_block(c, alpha, P), "gait": info}
+    file_info, optimised = info, None
     status = 0
     if args.optimise or gait.objective == "gait":
         with Heartbeat(say, "gait design (Levenberg-Marquardt from the file's values)", "done in {s:.1f} s",
@@ -112,16 +103,15 @@ def run(args) -> int:
                                               verbose=None if args.quiet else print)
         b = int(res.best)
         info2 = plan.evaluate(c, a2, P2, setup, gait)
-        out["optimised"] = {"design": _design_block(c, a2, P2), "gait": info2,
-                            "status": str(res.status[b]), "message": str(res.message[b]),
-                            "objective": float(res.value[b]), "iterations": int(res.start_iterations[b])}
-        print(f"gait design: distance per cycle {info['distance_per_cycle_mm']:.3f} -> "
-              f"{info2['distance_per_cycle_mm']:.3f} mm, grip margin {info2['grip_margin']:.3f} "
+        optimised = (info2, res)
+        print(f"gait design: distance per cycle {info.distance_per_cycle_mm:.3f} -> "
+              f"{info2.distance_per_cycle_mm:.3f} mm, grip margin {info2.grip_margin:.3f} "
               f"(required >= {gait.min_grip_margin:g}); {res.message[b]}")
         alpha, P, info = a2, P2, info2
         status = 0 if str(res.status[b]) == "converged" else 1
+    out = report.build_gait(c, args.file, __version__, pub, file_info, optimised)
     mech = jax.tree_util.tree_map(np.asarray, plan.mechanics_program()(alpha, P, setup))
-    pk = [s["pressure_kpa"] for s in info["segments"]]
+    pk = [s.pressure_kpa for s in info.segments]
     figs, tl = [], None
     if not args.no_plots:
         tl = crawler.timeline(mech, setup, pk, gait.load_n, gait.cycles, sub=4)
@@ -133,21 +123,21 @@ def run(args) -> int:
             with Heartbeat(say, "animation (crawl.gif)", "written in {s:.1f} s", short="drawing"):
                 anim.write_animation(tl, mech, setup, tmp / "crawl.gif", pk)
             written(tmp / "crawl.gif")
-    for a in info["anchors"]:
-        print(f"{a['name']}: touches the {c.pipe_diameter_mm:g} mm pipe at "
-              f"{a['touch_pressure_kpa']:.2f} kPa, "
-              f"wall pressure {a['wall_pressure_kpa']:.2f} kPa, holding force {a['holding_force_n']:.3f} N, "
-              f"length change {a['length_change_mm']:+.3f} mm" if a["touches_wall"] else
-              f"{a['name']}: does NOT reach the wall (no grip)")
-    e = info["extender"]
-    print(f"extender: free stroke {e['free_stroke_mm']:.3f} mm, blocked force {e['blocked_force_n']:.3f} N; "
-          + (f"the rear anchor slips against a blocked front below friction {info['slip_friction']:.3f}"
-             if info["slip_friction"] else "the rear anchor does not press on the wall: no grip"))
-    d, n = info["distance_per_cycle_mm"], info["cycles_for_pipe"]
-    print(f"RESULT: distance per cycle {d:.3f} mm, grip margin {info['grip_margin']:.3f}; "
+    for a in info.anchors:
+        print(f"{a.name}: touches the {c.pipe_diameter_mm:g} mm pipe at "
+              f"{a.touch_pressure_kpa:.2f} kPa, "
+              f"wall pressure {a.wall_pressure_kpa:.2f} kPa, holding force {a.holding_force_n:.3f} N, "
+              f"length change {a.length_change_mm:+.3f} mm" if a.touches_wall else
+              f"{a.name}: does NOT reach the wall (no grip)")
+    e = info.extender
+    print(f"extender: free stroke {e.free_stroke_mm:.3f} mm, blocked force {e.blocked_force_n:.3f} N; "
+          + (f"the rear anchor slips against a blocked front below friction {info.slip_friction:.3f}"
+             if info.slip_friction else "the rear anchor does not press on the wall: no grip"))
+    d, n = info.distance_per_cycle_mm, info.cycles_for_pipe
+    print(f"RESULT: distance per cycle {d:.3f} mm, grip margin {info.grip_margin:.3f}; "
           + (f"{n} cycles for the {gait.pipe_length_mm:g} mm pipe" if n is not None
              else "the worm does not advance")
-          + f"; final prong twist {info['final_prong_twist_deg']:.1f} deg")
+          + f"; final prong twist {info.final_prong_twist_deg:.1f} deg")
     print(f"wrote {args.out / 'gait.json'}" + ("" if args.no_plots else ", gait.png, crawl.gif")
           + f" ({time.perf_counter() - t0:.1f} s in all)")
     return status if n is not None or d > 0 else 1

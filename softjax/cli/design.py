@@ -162,8 +162,12 @@ def run_crawler(args) -> int:
     if c.gait is not None and c.gait.objective == "gait":
         print(f"softjax design: {args.file}: gait.objective = 'gait' is designed by `softjax crawl`; "
               f"here every segment is designed on its own")
-    res = crawler.design(c, max_iter=args.max_iter, starts=args.starts, verbose=say)
-    rec = report.build(c, res, __version__, time.perf_counter() - t0)
+    res, seconds = [], []  # every segment designed on its own, timed here (recipe.json's solver.wall_s)
+    for seg in c.segments:
+        t_seg = time.perf_counter()
+        res.append(crawler.design_segment(c, seg, max_iter=args.max_iter, starts=args.starts, verbose=say))
+        seconds.append(time.perf_counter() - t_seg)
+    rec = report.build(c, res, __version__, time.perf_counter() - t0, seconds)
     figs = [] if args.no_plots else [("crawler.png", figure.figure(c, res))]
     with OutputSet(args.out) as tmp:
         written(report.write_json(rec, tmp))
@@ -175,42 +179,43 @@ def run_crawler(args) -> int:
     )
     for r in res:
         lim = (
-            f"{r['limit_pressure_kpa']:.1f}"
-            if r["limit_pressure_kpa"]
-            else f">{r['limit_searched_to_kpa']:.0f}"
+            f"{r.limit_pressure_kpa:.1f}"
+            if r.limit_pressure_kpa
+            else f">{r.limit_searched_to_kpa:.0f}"
         )
-        if r["role"] == "anchor":
+        if r.role == "anchor":
             txt = (
-                f"touches the {0.5 * c.pipe_diameter_mm:g} mm wall at {r['touch_pressure_kpa']:.2f} kPa "
-                f"(contact {r['contact_pressure_kpa']:.2f} kPa), length change "
-                f"{r['extension_at_touch_mm']:.3f} mm"
-                if r["touches_wall"]
-                else f"does not reach the wall (ro {r['ro_mm']:.3f} mm)"
+                f"touches the {0.5 * c.pipe_diameter_mm:g} mm wall at {r.touch_pressure_kpa:.2f} kPa "
+                f"(contact {r.contact_pressure_kpa:.2f} kPa), length change "
+                f"{r.extension_at_touch_mm:.3f} mm"
+                if r.touches_wall
+                else f"does not reach the wall (ro {r.ro_mm:.3f} mm)"
             )
-        elif r["role"] == "extender":
-            txt = f"stroke {r['stroke_mm']:.3f} mm, wall gap {r['wall_gap_mm']:.3f} mm"
+        elif r.role == "extender":
+            txt = f"stroke {r.stroke_mm:.3f} mm, wall gap {r.wall_gap_mm:.3f} mm"
         else:
-            txt = f"prong rotation {r['prong_rotation_deg']:.6f} deg, extension {r['extension_mm']:.3f} mm"
+            txt = f"prong rotation {r.prong_rotation_deg:.6f} deg, extension {r.extension_mm:.3f} mm"
         print(
-            f"{r['name']:13s} {r['role']:9s} {r['pressure_kpa']:6.1f} {lim:>10s} {r['alpha_deg']:9.3f} "
-            f"{r['wall_mm']:7.3f}  {txt}" + ("" if r["converged"] else "  (optimiser not converged)")
+            f"{r.name:13s} {r.role:9s} {r.pressure_kpa:6.1f} {lim:>10s} {r.alpha_deg:9.3f} "
+            f"{r.wall_mm:7.3f}  {txt}" + ("" if r.converged else "  (optimiser not converged)")
         )
     print(
         f"wrote {path}" + "".join(f", {p.name}" for p in pngs) + f" ({time.perf_counter() - t0:.1f} s in all)"
     )
-    if rec["failures"]:
+    fails = [f for r in res for f in r.failures]
+    if fails:
         print("DESIGN FAILS ITS REQUIREMENTS (recipe.json has requirements_met = false):", file=sys.stderr)
-        for f in rec["failures"]:
+        for f in fails:
             print(f"  {f}", file=sys.stderr)
-    bad = [r for r in res if r["status"] != "converged"]
+    bad = [r for r in res if r.status != "converged"]
     for r in res:
-        print(f"RESULT: segment {r['name']} ({r['role']}): {r['solver']['message']}")
+        print(f"RESULT: segment {r.name} ({r.role}): {r.solver.message}")
     print(
         f"RESULT: {'converged' if not bad else 'NOT CONVERGED'} ({len(res) - len(bad)} of {len(res)} "
-        "segments converged" + ("" if not rec["failures"] else f"; {len(rec['failures'])} requirement(s) "
+        "segments converged" + ("" if not fails else f"; {len(fails)} requirement(s) "
                                 "failed") + ")"
     )
-    return 1 if bad or rec["failures"] else 0
+    return 1 if bad or fails else 0
 
 
 def _say(line: str) -> None:

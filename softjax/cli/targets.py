@@ -138,10 +138,11 @@ def run(args) -> int:
         figs = [("targets.png", plot_targets(mt, f"{args.finger}: targets from {Path(args.recording).name}"))]
     from softjax.io import jsonio
     from softjax.io.outputs import OutputSet, write_text
+    from softjax.reports import targets as targets_report
 
     with OutputSet(out) as tmp:
         names = [written(write_text(tmp / "targets.toml", table)).name,
-                 written(jsonio.write_json(tf.summary(mt), tmp / "targets.json")).name]
+                 written(jsonio.write_json(targets_report.build(mt), tmp / "targets.json")).name]
         if merged is not None:
             names.append(written(write_text(tmp / design_name, merged)).name)
         names += [p.name for p in save_figures(figs, tmp, DPI)]

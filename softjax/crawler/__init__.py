@@ -3,26 +3,44 @@
 Modules: :mod:`.segments` reads a pipe-crawler file and designs each segment on its own for its role
 (behind ``softjax design``); :mod:`.grip` is the anchoring mechanics of the four-segment worm against
 the pipe wall; :mod:`.gait` turns the pressure schedule into the positions of both ends; :mod:`.plan`
-evaluates and designs the file's gait in user units (behind ``softjax crawl``). The crawler's
+evaluates and designs the file's gait in user units (behind ``softjax crawl``). Every result is typed
+(:class:`~softjax.crawler.segments.SegmentResult`, :class:`~softjax.crawler.plan.GaitEvaluation`,
+:class:`~softjax.crawler.plan.PublishedAnchor`, :class:`~softjax.crawler.gait.Timeline`). The crawler's
 recipe.json (schema ``softjax.pipe_crawler/1``) is built by :mod:`softjax.reports.crawler`; its PNG is
 :mod:`softjax.plots.crawler`, the gait diagram and the GIF of the worm in its pipe
 :mod:`softjax.plots.animation`.
 """
 
 from softjax import _config  # noqa: F401  (float64 and the cache, whichever part is imported first)
-from softjax.crawler.gait import timeline
+from softjax.crawler.gait import Timeline, timeline
 from softjax.crawler.grip import GripSetup, mechanics
-from softjax.crawler.plan import design_gait, evaluate, setup_of
-from softjax.crawler.segments import Crawler, CrawlerSegment, Gait, check, design, load
+from softjax.crawler.plan import GaitEvaluation, PublishedAnchor, design_gait, evaluate, setup_of
+from softjax.crawler.segments import (
+    Crawler,
+    CrawlerSegment,
+    Gait,
+    SegmentResult,
+    SolverRecord,
+    check,
+    design,
+    design_segment,
+    load,
+)
 
 __all__ = [
     "Crawler",
     "CrawlerSegment",
     "Gait",
+    "GaitEvaluation",
     "GripSetup",
+    "PublishedAnchor",
+    "SegmentResult",
+    "SolverRecord",
+    "Timeline",
     "check",
     "design",
     "design_gait",
+    "design_segment",
     "evaluate",
     "load",
     "mechanics",

@@ -169,8 +169,52 @@ def cycles_for(distance_mm: float, pipe_length_mm: float, worm_length_mm: float)
     return int(math.ceil(need / distance_mm - 1e-9))
 
 
+class Timeline(NamedTuple):
+    """Eager time series of the gait for figures (:func:`timeline`); NumPy, user units.
+
+    Attributes
+    ----------
+    t : ndarray (n,)
+        Time, s (``phase_s`` per phase).
+    pressure_kpa : ndarray (n, 4)
+        Segment pressures, kPa, rear to front.
+    x_rear, x_front : ndarray (n,)
+        Positions of the rear and front ends along the pipe, mm.
+    lengths : ndarray (n, 4)
+        Segment lengths, mm.
+    phase : list of str (n,)
+        The phase each sample belongs to (``"rest"`` first).
+    slipping : ndarray (n,) bool
+        An engaged anchor moves in the sample's phase.
+    prong_fraction : ndarray (n,)
+        Share of the rotator's twist reached (0..1).
+    ends_t : ndarray (phases,)
+        Times of the exact phase ends, s.
+    ends_rear, ends_front : ndarray (phases,)
+        End positions at the phase ends, mm.
+    ends_phase : list of str (phases,)
+        The phases' names.
+    ends_slipping : list of bool (phases,)
+        An engaged anchor slips in that phase.
+    """
+
+    t: np.ndarray
+    pressure_kpa: np.ndarray
+    x_rear: np.ndarray
+    x_front: np.ndarray
+    lengths: np.ndarray
+    phase: list
+    slipping: np.ndarray
+    prong_fraction: np.ndarray
+    ends_t: np.ndarray
+    ends_rear: np.ndarray
+    ends_front: np.ndarray
+    ends_phase: list
+    ends_slipping: list
+
+
 def timeline(mech: Mechanics, setup: GripSetup, pressure_kpa, load_n=0.0, cycles: int = 3,
-             phase_s: float = 1.0, sub: int = 1):
+             phase_s: float = 1.0, sub: int = 1) -> Timeline:
     """Eager time series of the gait for figures: ``cycles`` cycles then the :data:`FINAL` phases.
 
     Within a phase the one changing segment's pressure ramps linearly; positions and lengths are
@@ -178,10 +222,7 @@ def timeline(mech: Mechanics, setup: GripSetup, pressure_kpa, load_n=0.0, cycles
 
     Returns
     -------
-    dict of numpy arrays
-        t (s), pressure_kpa (n, 4), x_rear, x_front (mm), lengths (n, 4) mm, phase (n,) names,
-        slipping (n,) bool (an engaged anchor moves in the phase), prong_fraction (n,) (0..1 of the
-        rotator's twist), and the exact phase ends: ends_t, ends_rear, ends_front.
+    Timeline
     """
     cyc = jax.tree_util.tree_map(np.asarray, cycle(mech, setup, load_n, final=True))
     L = np.asarray(setup.lengths, float)
@@ -214,7 +255,7 @@ def timeline(mech: Mechanics, setup: GripSetup, pressure_kpa, load_n=0.0, cycles
     et = phase_s * np.arange(1, len(ends) + 1)
     er = np.array([e[1] for e in ends])
     ef = er + np.array([np.sum(e[2]) for e in ends])
-    return {"t": np.array(t), "pressure_kpa": np.array(P), "x_rear": xr, "x_front": xr + ln.sum(axis=1),
-            "lengths": ln, "phase": ph, "slipping": np.array(sl), "prong_fraction": np.array(pf),
-            "ends_t": et, "ends_rear": er, "ends_front": ef, "ends_phase": [e[0] for e in ends],
-            "ends_slipping": [e[4] for e in ends]}
+    return Timeline(t=np.array(t), pressure_kpa=np.array(P), x_rear=xr, x_front=xr + ln.sum(axis=1),
+                    lengths=ln, phase=ph, slipping=np.array(sl), prong_fraction=np.array(pf),
+                    ends_t=et, ends_rear=er, ends_front=ef, ends_phase=[e[0] for e in ends],
+                    ends_slipping=[e[4] for e in ends])

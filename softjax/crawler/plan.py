@@ -3,20 +3,23 @@ underneath).
 
 * :func:`setup_of`: a pipe-crawler file (:func:`softjax.crawler.segments.load`, its ``[gait]``
   table) to the internal :class:`~softjax.crawler.grip.GripSetup`, fibre angles and pressures;
-* :func:`evaluate`: every number of the gait in user units, each segment checked ``ok`` and below its
-  limit pressure (raising softjax errors otherwise);
+* :func:`evaluate`: every number of the gait in user units (a :class:`GaitEvaluation`), each segment
+  checked ``ok`` and below its limit pressure (raising softjax errors otherwise);
 * :func:`published_anchor`: the source's anchor (8 mm OD, 1 mm wall, +-70 deg, Elastosil M4601) at
-  100 kPa, free, against the source's 14.5 mm;
+  100 kPa, free, against the source's 14.5 mm (a :class:`PublishedAnchor`);
 * :func:`design_gait`: the gait design: Levenberg-Marquardt (:mod:`softjax.actuator.optimise`) over the
   anchors' common fibre angle, the extender's angle and pressure and the rotator's angle, from the
   file's values: largest distance per cycle with the grip margin
   (:func:`~softjax.crawler.gait.grip_margin` >= the file's ``min_grip_margin``), the extender clear of
   the wall and the prong rotation at the rotator's ``twist_deg``.
+
+gait.json (``softjax crawl``) is built from these results by :func:`softjax.reports.crawler.build_gait`.
 """
 
 from __future__ import annotations
 
 import dataclasses
+from dataclasses import dataclass
 
 import jax
 import jax.numpy as jnp
@@ -34,7 +37,8 @@ from softjax.crawler.grip import ROLES, GripSetup, holding_force, mechanics, seg
 from softjax.crawler.segments import Crawler, Gait
 
 __all__ = ["setup_of", "mechanics_program", "evaluate", "published_anchor", "design_gait", "gait_problem",
-           "GaitProblem", "SOURCE_OD_MM"]
+           "GaitProblem", "SOURCE_OD_MM", "GaitEvaluation", "PublishedAnchor", "SegmentCheck", "AnchorGrip",
+           "ExtenderState", "RotatorState"]
 
 MARGIN_TAU = 1e-3  # width of the smooth one-sided grip-margin penalty (-)
 SOURCE_OD_MM = 14.5  # Connolly (2018) ch. 3: free outer diameter of the anchor at 100 kPa
@@ -79,25 +83,234 @@ def setup_of(c: Crawler, friction=None, contact_fraction=None):
     return s, alpha, P, g
 
 
-def published_anchor(pressure_kpa: float = 100.0) -> dict:
+@dataclass(frozen=True)
+class PublishedAnchor:
+    """The source's anchor tube, free (no pipe), at one pressure (:func:`published_anchor`).
+
+    Attributes
+    ----------
+    pressure_kpa : float
+        The pressure, kPa.
+    outer_diameter_rest_mm : float
+        Outer diameter at rest, fibre layer included, mm.
+    outer_diameter_mm : float
+        Outer diameter of the free tube at ``pressure_kpa``, mm.
+    source_outer_diameter_mm : float
+        The source's value, :data:`SOURCE_OD_MM`, mm.
+    difference_mm : float
+        ``outer_diameter_mm - source_outer_diameter_mm``, mm.
+    difference_percent : float
+        The difference relative to the source's value, %.
+    lambda_z : float
+        Axial stretch of the free tube (-).
+    ok : bool
+        The state is converged, stable and admissible.
+    limit_pressure_kpa : float or None
+        The tube's limit pressure, kPa (None: none found), as :func:`softjax.tube.state` reports it.
+    """
+
+    pressure_kpa: float
+    outer_diameter_rest_mm: float
+    outer_diameter_mm: float
+    source_outer_diameter_mm: float
+    difference_mm: float
+    difference_percent: float
+    lambda_z: float
+    ok: bool
+    limit_pressure_kpa: float | None
+
+
+def published_anchor(pressure_kpa: float = 100.0) -> PublishedAnchor:
     """The source's anchor tube, free (no pipe), at ``pressure_kpa``: outer diameter vs 14.5 mm.
 
     8 mm outer diameter, 1 mm wall (Ri 3 mm), +-70 deg Kevlar, Elastosil M4601 (Connolly 2018 ch. 3).
-    Raises the softjax error of :func:`softjax.tube.state` if the state is not ok (e.g. above the limit).
+
+    Parameters
+    ----------
+    pressure_kpa : float
+        Inner pressure, kPa.
+
+    Returns
+    -------
+    PublishedAnchor
+
+    Raises
+    ------
+    LimitPointError, ConvergenceError, InadmissibleError, UnstableError
+        The softjax error of :func:`softjax.tube.state` if the state is not ok (e.g. above the limit).
     """
     p = tube.make_params(alpha_deg=(70.0, -70.0), Ri=3.0, wall=1.0, elastomer="Elastosil M4601",
                          fibre="Kevlar fibre")
     r = tube.state(p, pressure_kpa)
     od = 2.0 * r.ro_mm
-    return {"pressure_kpa": pressure_kpa, "outer_diameter_rest_mm": 2.0 * float(tube.reference_radii(p)[2]),
-            "outer_diameter_mm": od, "source_outer_diameter_mm": SOURCE_OD_MM,
-            "difference_mm": od - SOURCE_OD_MM,
-            "difference_percent": 100.0 * (od - SOURCE_OD_MM) / SOURCE_OD_MM,
-            "lambda_z": r.lambda_z, "ok": r.ok, "limit_pressure_kpa": r.limit_kpa}
+    return PublishedAnchor(pressure_kpa, 2.0 * float(tube.reference_radii(p)[2]), od, SOURCE_OD_MM,
+                           od - SOURCE_OD_MM, 100.0 * (od - SOURCE_OD_MM) / SOURCE_OD_MM, r.lambda_z, r.ok,
+                           r.limit_kpa)
+
+
+@dataclass(frozen=True)
+class SegmentCheck:
+    """One segment of the gait, checked at its pressure (free tube, :func:`softjax.tube.state`).
+
+    Attributes
+    ----------
+    name, role : str
+        As in the file.
+    alpha_deg : float
+        Fibre angle, deg.
+    pressure_kpa : float
+        Its pressure in the gait, kPa.
+    length_mm : float
+        Rest length, mm.
+    limit_pressure_kpa : float or None
+        Limit pressure, kPa (None: none found).
+    ok : bool
+        The free state at the pressure is converged, stable and admissible.
+    lambda_z_free : float
+        Axial stretch of the free state (-).
+    ro_free_mm : float
+        Outer radius of the free state, mm.
+    """
+
+    name: str
+    role: str
+    alpha_deg: float
+    pressure_kpa: float
+    length_mm: float
+    limit_pressure_kpa: float | None
+    ok: bool
+    lambda_z_free: float
+    ro_free_mm: float
+
+
+@dataclass(frozen=True)
+class AnchorGrip:
+    """One anchor on the pipe wall (:func:`softjax.crawler.grip.mechanics`).
+
+    Attributes
+    ----------
+    name : str
+        The segment.
+    touches_wall : bool
+        It reaches the wall below its pressure.
+    touch_pressure_kpa : float
+        The pressure at which the free tube reaches the wall, kPa.
+    lambda_z_touch : float
+        Axial stretch at the touch state (held from then on) (-).
+    length_change_mm : float
+        (lambda_anchor - 1) l0, mm.
+    wall_pressure_kpa : float
+        Contact pressure on the wall, kPa.
+    holding_force_n : float
+        Largest axial force the grip holds, N.
+    """
+
+    name: str
+    touches_wall: bool
+    touch_pressure_kpa: float
+    lambda_z_touch: float
+    length_change_mm: float
+    wall_pressure_kpa: float
+    holding_force_n: float
+
+
+@dataclass(frozen=True)
+class ExtenderState:
+    """The extender in the gait.
+
+    Attributes
+    ----------
+    free_stroke_mm : float
+        Free stroke at its pressure, mm.
+    blocked_force_n : float
+        Axial force with its ends held, N.
+    ro_mm : float
+        Outer radius at its pressure, mm.
+    wall_gap_mm : float
+        Pipe radius - ``ro_mm``, mm.
+    """
+
+    free_stroke_mm: float
+    blocked_force_n: float
+    ro_mm: float
+    wall_gap_mm: float
+
+
+@dataclass(frozen=True)
+class RotatorState:
+    """The rotator in the gait.
+
+    Attributes
+    ----------
+    stroke_mm : float
+        Its length change at its pressure, mm.
+    prong_twist_deg : float
+        The prongs' rotation, deg.
+    """
+
+    stroke_mm: float
+    prong_twist_deg: float
+
+
+@dataclass(frozen=True)
+class GaitEvaluation:
+    """Every number of a crawler's gait (:func:`evaluate`), user units.
+
+    Attributes
+    ----------
+    segments : tuple of SegmentCheck
+        Rear to front.
+    anchors : tuple of AnchorGrip
+        Rear, front.
+    extender : ExtenderState
+    rotator : RotatorState
+    friction : float
+        Anchor-wall Coulomb coefficient (-).
+    load_n : float
+        Resistance of the front end, N.
+    contact_fraction : float
+        Share of an anchor's deformed length on the wall (-).
+    slip_friction : float or None
+        The friction below which the rear anchor cannot stall the blocked push (-); None: the rear
+        anchor does not press on the wall.
+    grip_margin : float
+        min_i F_hold,i / F_blocked - 1 (-) (:func:`softjax.crawler.gait.grip_margin`).
+    realised_stroke_mm : float
+        The extender's stroke in the cycle, mm.
+    distance_per_cycle_mm : float
+        Advance of the worm per cycle, mm.
+    worm_length_mm : float
+        Sum of the rest lengths, mm.
+    pipe_length_mm : float
+        The pipe to traverse, mm.
+    cycles_for_pipe : int or None
+        Whole cycles to traverse it (:func:`softjax.crawler.gait.cycles_for`); None: no advance.
+    final_prong_twist_deg : float
+        The prongs' rotation in the final phases, deg.
+    slip_per_phase_mm : tuple of tuple of float, (phases, 4)
+        Slip of every segment's ends in every phase of the cycle, mm.
+    """
+
+    segments: tuple[SegmentCheck, ...]
+    anchors: tuple[AnchorGrip, ...]
+    extender: ExtenderState
+    rotator: RotatorState
+    friction: float
+    load_n: float
+    contact_fraction: float
+    slip_friction: float | None
+    grip_margin: float
+    realised_stroke_mm: float
+    distance_per_cycle_mm: float
+    worm_length_mm: float
+    pipe_length_mm: float
+    cycles_for_pipe: int | None
+    final_prong_twist_deg: float
+    slip_per_phase_mm: tuple[tuple[float, ...], ...]
 
 
 def _checked_segments(c: Crawler, setup, alpha, P):
-    """tube.state of every segment at its pressure (raises if not ok); per-segment user-unit dicts."""
+    """tube.state of every segment at its pressure (raises if not ok): a :class:`SegmentCheck` each."""
     out = []
     for seg, prm, a, p in zip(c.segments, segment_params(setup, alpha), np.asarray(alpha), np.asarray(P),
                               strict=True):
@@ -106,26 +319,30 @@ def _checked_segments(c: Crawler, setup, alpha, P):
         except (ValueError, RuntimeError) as exc:
             exc.args = (f"segment '{seg.name}' ({seg.role}, alpha {np.degrees(a):.3f} deg): {exc}",)
             raise
-        out.append({"name": seg.name, "role": seg.role, "alpha_deg": float(np.degrees(a)),
-                    "pressure_kpa": float(units.mpa_to_kpa(p)), "length_mm": seg.length_mm,
-                    "limit_pressure_kpa": r.limit_kpa, "ok": r.ok, "lambda_z_free": r.lambda_z,
-                    "ro_free_mm": r.ro_mm})
-    return out
+        out.append(SegmentCheck(seg.name, seg.role, float(np.degrees(a)), float(units.mpa_to_kpa(p)),
+                                seg.length_mm, r.limit_kpa, r.ok, r.lambda_z, r.ro_mm))
+    return tuple(out)
 
 
-def evaluate(c: Crawler, alpha=None, pressure=None, setup=None, gait: Gait | None = None) -> dict:
+def evaluate(c: Crawler, alpha=None, pressure=None, setup=None, gait: Gait | None = None) -> GaitEvaluation:
     """The gait of the file's design (or of ``alpha`` rad / ``pressure`` MPa), user units.
+
+    Parameters
+    ----------
+    c : Crawler
+        The crawler file (four segments, :func:`setup_of`).
+    alpha : array (4,), optional
+        Fibre angles, rad (default: the file's).
+    pressure : array (4,), optional
+        Pressures, MPa (default: the file's).
+    setup : GripSetup, optional
+        Default: :func:`setup_of`'s.
+    gait : Gait, optional
+        Default: the file's ``[gait]`` table.
 
     Returns
     -------
-    dict
-        segments (per segment: alpha_deg, pressure_kpa, length_mm, limit_pressure_kpa, ok,
-        lambda_z_free, ro_free_mm), anchors (per anchor: touches_wall, touch_pressure_kpa,
-        lambda_z_touch, length_change_mm, wall_pressure_kpa, holding_force_n), extender
-        (free_stroke_mm, blocked_force_n, ro_mm, wall_gap_mm), rotator (stroke_mm, prong_twist_deg),
-        friction, load_n, slip_friction (the friction below which the rear anchor cannot stall
-        the blocked push), grip_margin, realised_stroke_mm, distance_per_cycle_mm, worm_length_mm,
-        pipe_length_mm, cycles_for_pipe (None: no advance), final_prong_twist_deg.
+    GaitEvaluation
 
     Raises
     ------
@@ -146,29 +363,25 @@ def evaluate(c: Crawler, alpha=None, pressure=None, setup=None, gait: Gait | Non
     L = np.asarray(setup.lengths)
     anchors = []
     for k, seg in enumerate((c.segments[0], c.segments[2])):
-        anchors.append({"name": seg.name, "touches_wall": bool(m.touches[k]),
-                        "touch_pressure_kpa": float(units.mpa_to_kpa(m.p_touch[k])),
-                        "lambda_z_touch": float(m.lam_touch[k]),
-                        "length_change_mm": float((m.lam_anchor[k] - 1.0) * L[2 * k]),
-                        "wall_pressure_kpa": float(units.mpa_to_kpa(m.p_wall[k])),
-                        "holding_force_n": float(m.f_hold[k])})
+        anchors.append(AnchorGrip(seg.name, bool(m.touches[k]), float(units.mpa_to_kpa(m.p_touch[k])),
+                                  float(m.lam_touch[k]), float((m.lam_anchor[k] - 1.0) * L[2 * k]),
+                                  float(units.mpa_to_kpa(m.p_wall[k])), float(m.f_hold[k])))
     fb = float(m.f_block)
     per_mu = float(holding_force(m.p_wall[0], setup.R, m.lam_touch[0], L[0], 1.0, setup.contact_fraction))
     d = float(cyc.distance) + 0.0
     worm = float(np.sum(L))
-    return {
-        "segments": segs, "anchors": anchors,
-        "extender": {"free_stroke_mm": float(m.stroke), "blocked_force_n": fb, "ro_mm": float(m.ro_ext),
-                     "wall_gap_mm": float(setup.R - m.ro_ext)},
-        "rotator": {"stroke_mm": float(m.stroke_rot), "prong_twist_deg": float(np.degrees(m.twist_rot))},
-        "friction": gait.friction, "load_n": gait.load_n, "contact_fraction": gait.contact_fraction,
-        "slip_friction": (fb / per_mu) if per_mu > 0 else None,
-        "grip_margin": float(grip_margin(m)), "realised_stroke_mm": float(cyc.stroke),
-        "distance_per_cycle_mm": d, "worm_length_mm": worm, "pipe_length_mm": gait.pipe_length_mm,
-        "cycles_for_pipe": cycles_for(d, gait.pipe_length_mm, worm),
-        "final_prong_twist_deg": float(np.degrees(m.twist_rot)),
-        "slip_per_phase_mm": cyc.slip.tolist(),
-    }
+    return GaitEvaluation(
+        segments=segs, anchors=tuple(anchors),
+        extender=ExtenderState(float(m.stroke), fb, float(m.ro_ext), float(setup.R - m.ro_ext)),
+        rotator=RotatorState(float(m.stroke_rot), float(np.degrees(m.twist_rot))),
+        friction=gait.friction, load_n=gait.load_n, contact_fraction=gait.contact_fraction,
+        slip_friction=(fb / per_mu) if per_mu > 0 else None,
+        grip_margin=float(grip_margin(m)), realised_stroke_mm=float(cyc.stroke),
+        distance_per_cycle_mm=d, worm_length_mm=worm, pipe_length_mm=gait.pipe_length_mm,
+        cycles_for_pipe=cycles_for(d, gait.pipe_length_mm, worm),
+        final_prong_twist_deg=float(np.degrees(m.twist_rot)),
+        slip_per_phase_mm=tuple(tuple(row) for row in np.asarray(cyc.slip, float).tolist()),
+    )
 
 
 class GaitProblem(LeastSquaresObjective):

@@ -10,9 +10,9 @@ Results come back as NumPy arrays, written into preallocated host buffers.
 
 On top of it:
 
-* :func:`grid_sweep` - ``point_fn(x_i, y_j, shared) -> dict of scalars`` over the full grid
+* :func:`grid_sweep` - ``point_fn(x_i, y_j, shared) -> pytree of scalars`` over the full grid
   (cold starts; any two parameters);
-* :func:`ramp_sweep` - ``ramp_fn(x_i, ys, shared) -> dict of (ny,)`` vmapped over ``x`` only: the
+* :func:`ramp_sweep` - ``ramp_fn(x_i, ys, shared) -> pytree of (ny,)`` vmapped over ``x`` only: the
   model walks along ``ys`` (pressure) with warm starts inside (``lax.scan``), which is what makes
   pressure maps fast;
 * :func:`line_sweep` - ``fn(x_i, shared)`` over a 1-D batch (used for limit curves);
@@ -370,12 +370,13 @@ def _as_grid_axis(name, v):
     return v
 
 
-def grid_sweep(point_fn: Callable, x, y, shared=None, **kw) -> dict:
-    """``point_fn(x_i, y_j, shared) -> dict of scalars`` on the grid x (nx,) x y (ny,).
+def grid_sweep(point_fn: Callable, x, y, shared=None, **kw) -> Any:
+    """``point_fn(x_i, y_j, shared) -> pytree of scalars`` on the grid x (nx,) x y (ny,).
 
-    Each state is solved on its own (no warm start across cells); returns the output pytree with
-    NumPy leaves of shape (nx, ny, ...) (``out[k][i, j]`` at ``x[i], y[j]``). Keyword arguments go
-    to :func:`batch_map`.
+    Each state is solved on its own (no warm start across cells); returns ``point_fn``'s output
+    pytree (the same structure: a dict, a NamedTuple, ...) with NumPy leaves of shape (nx, ny, ...)
+    (``out[k][i, j]`` at ``x[i], y[j]`` for a dict). Keyword arguments go to :func:`batch_map`.
+    The raw outputs become a :class:`SweepResult` (masks, NaN) through :func:`finalize`.
     """
     x, y = _as_grid_axis("x", x), _as_grid_axis("y", y)
     X, Y = np.meshgrid(x, y, indexing="ij")
@@ -414,12 +415,13 @@ class _Ramp:
         return isinstance(other, _Ramp) and other.fn == self.fn
 
 
-def ramp_sweep(ramp_fn: Callable, x, y, shared=None, *, chunk_size: int | None = None, **kw) -> dict:
-    """``ramp_fn(x_i, ys, shared) -> dict of (ny,)`` vmapped over x (nx,): warm-started along ``y``.
+def ramp_sweep(ramp_fn: Callable, x, y, shared=None, *, chunk_size: int | None = None, **kw) -> Any:
+    """``ramp_fn(x_i, ys, shared) -> pytree of (ny,) arrays`` vmapped over x (nx,): warm-started along
+    ``y``.
 
     ``chunk_size`` counts states: a chunk holds ``max(1, chunk_size // ny)`` ramps (None:
-    :func:`auto_chunk`, at least :data:`MIN_CHUNKS` chunks). Returns a dict of
-    the output pytree with NumPy leaves of leading shape (nx, ...): (nx, ny) for per-pressure
+    :func:`auto_chunk`, at least :data:`MIN_CHUNKS` chunks). Returns ``ramp_fn``'s output pytree
+    (the same structure) with NumPy leaves of leading shape (nx, ...): (nx, ny) for per-pressure
     outputs, (nx,) for per-ramp scalars (e.g. a limit pressure).
     """
     x, y = _as_grid_axis("x", x), _as_grid_axis("y", y)

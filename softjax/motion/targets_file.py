@@ -5,7 +5,8 @@
 the selection and the line mapping), ``link_lengths_mm``, ``bend_angles_deg`` and, for a thumb,
 ``twist_angles_deg``; one row per configuration. :func:`with_target_set` appends it to a design file's
 text and checks the result with the design-file loader, so a table that does not fit the file's segment
-layout is refused before anything is written.
+layout is refused before anything is written. The same numbers as JSON (targets.json) are built by
+:func:`softjax.reports.targets.build`.
 """
 
 from __future__ import annotations
@@ -19,7 +20,7 @@ import numpy as np
 from softjax.core.errors import DesignFileError
 from softjax.motion.measures import MotionTargets
 
-__all__ = ["target_table", "with_target_set", "summary", "NAME_PATTERN"]
+__all__ = ["target_table", "with_target_set", "NAME_PATTERN"]
 
 NAME_PATTERN = r"[A-Za-z][A-Za-z0-9_-]*"
 """Allowed target-set names (a bare TOML key)."""
@@ -102,26 +103,3 @@ def with_target_set(design_path, table: str, name: str) -> str:
         except DesignFileError as exc:
             raise DesignFileError(str(exc).replace(str(probe), f"{path} + [target_sets.{name}]")) from None
     return merged
-
-
-def summary(mt: MotionTargets) -> dict:
-    """JSON-ready record of the selection (user units)."""
-    r = lambda a: None if a is None else np.round(np.asarray(a, float), 6).tolist()  # noqa: E731
-    return {
-        "schema": "softjax.motion-targets/1",
-        "recording": {"file": Path(mt.recording.source).name, "sha256": mt.recording.sha256,
-                      "samples": int(len(mt.recording.time_s)), "sensors": list(mt.recording.sensors),
-                      "ignored_sensors": list(mt.recording.ignored),
-                      "dropped_samples": [{"time_s": o.time_s, "sensors": list(o.sensors), "reason": o.reason}
-                                          for o in mt.recording.dropped]},
-        "smoothing": {"method": "savitzky-golay on positions", "window_samples": mt.window,
-                      "order": mt.order},
-        "selection": {"measure": "arc length in joint-angle space (deg)", "stroke_s": list(mt.stroke_s),
-                      "time_s": r(mt.time_s), "arc_deg": r(mt.arc_deg), "fraction": r(mt.fraction)},
-        "line_offset_mm": mt.offset_mm,
-        "first_link": mt.first_link,
-        "joint_link_lengths_mm": r(mt.joint_links_mm),
-        "link_lengths_mm": r(mt.links_mm),
-        "bend_angles_deg": r(mt.bends_deg),
-        "twist_angles_deg": r(mt.twists_deg),
-    }

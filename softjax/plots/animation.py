@@ -20,35 +20,49 @@ _LABELS = ("1 rear anchor", "2 extender", "3 front anchor", "4 rotator")
 
 def _slip_spans(tl):
     """(t0, t1) of every phase in which an engaged anchor slips."""
-    t = tl["ends_t"]
+    t = tl.ends_t
     dt = t[0] if len(t) else 1.0
-    return [(tt - dt, tt) for tt, s in zip(t, tl["ends_slipping"], strict=True) if s]
+    return [(tt - dt, tt) for tt, s in zip(t, tl.ends_slipping, strict=True) if s]
 
 
-def gait_figure(tl, info: dict, title: str):
+def gait_figure(tl, info, title: str):
     """Gait diagram: segment pressures (kPa) over time (top); rear and front end positions (mm), slip
-    phases shaded (bottom). ``info`` is :func:`softjax.crawler.plan.evaluate`'s dict."""
+    phases shaded (bottom).
+
+    Parameters
+    ----------
+    tl : softjax.crawler.gait.Timeline
+        :func:`softjax.crawler.gait.timeline`.
+    info : softjax.crawler.plan.GaitEvaluation
+        :func:`softjax.crawler.plan.evaluate` of the same design (the caption's numbers).
+    title : str
+        The figure's title.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
     import matplotlib.pyplot as plt  # on use: importing this module stays cheap (start-up time)
 
     with style.context():
         fig, (a1, a2) = plt.subplots(2, 1, figsize=style.SIZES["tall"], sharex=True,
                                      gridspec_kw=dict(height_ratios=[1, 1.3]))
         for k, ls in enumerate(("-", "--", "-.", ":")):
-            a1.plot(tl["t"], tl["pressure_kpa"][:, k], ls=ls, lw=2.2 - 0.3 * k, label=_LABELS[k])
+            a1.plot(tl.t, tl.pressure_kpa[:, k], ls=ls, lw=2.2 - 0.3 * k, label=_LABELS[k])
         a1.set_ylabel(style.label("segment pressure", "kPa"))
         a1.legend(loc="upper right", ncol=2)
         a1.set_title(title)
         n6 = 6
-        top = float(np.max(tl["pressure_kpa"]))
-        for i in range(min(n6, len(tl["ends_t"]))):
-            a1.text(tl["ends_t"][i] - 0.5 * tl["ends_t"][0], -0.06 * top,
-                    tl["ends_phase"][i].replace(" ", "\n"), rotation=90, ha="center", va="top", fontsize=6.5)
+        top = float(np.max(tl.pressure_kpa))
+        for i in range(min(n6, len(tl.ends_t))):
+            a1.text(tl.ends_t[i] - 0.5 * tl.ends_t[0], -0.06 * top,
+                    tl.ends_phase[i].replace(" ", "\n"), rotation=90, ha="center", va="top", fontsize=6.5)
         a1.set_ylim(-0.45 * top, 1.3 * top)
-        worm = float(np.sum(tl["lengths"][0]))
-        a2.plot(tl["t"], tl["x_rear"], label="rear end")
-        a2.plot(tl["t"], tl["x_front"] - worm, label=f"front end - {worm:g} mm (the worm at rest)")
-        a2.plot(tl["ends_t"], tl["ends_rear"], "o", ms=2.5, color=style.CYCLE[0])
-        a2.plot(tl["ends_t"], tl["ends_front"] - worm, "o", ms=2.5, color=style.CYCLE[1])
+        worm = float(np.sum(tl.lengths[0]))
+        a2.plot(tl.t, tl.x_rear, label="rear end")
+        a2.plot(tl.t, tl.x_front - worm, label=f"front end - {worm:g} mm (the worm at rest)")
+        a2.plot(tl.ends_t, tl.ends_rear, "o", ms=2.5, color=style.CYCLE[0])
+        a2.plot(tl.ends_t, tl.ends_front - worm, "o", ms=2.5, color=style.CYCLE[1])
         spans = _slip_spans(tl)
         for i, (t0, t1) in enumerate(spans):
             a2.axvspan(t0, t1, color=style.PALETTE["vermillion"], alpha=0.15,
@@ -56,13 +70,13 @@ def gait_figure(tl, info: dict, title: str):
         a2.set_xlabel(style.label("time (1 s per phase)", "s"))
         a2.set_ylabel(style.label("end position along the pipe", "mm"))
         a2.legend(loc="lower right")
-        ms = info["slip_friction"]
-        style.caption(a2, [f"distance per cycle {info['distance_per_cycle_mm']:.3f} mm",
-                           f"free stroke {info['extender']['free_stroke_mm']:.3f} mm, blocked force "
-                           f"{info['extender']['blocked_force_n']:.3f} N",
-                           f"holding force {info['anchors'][0]['holding_force_n']:.3f} N at friction "
-                           f"{info['friction']:g}" + (f" (slips below {ms:.3f})" if ms else ""),
-                           f"prong twist {info['final_prong_twist_deg']:.1f}°; "
+        ms = info.slip_friction
+        style.caption(a2, [f"distance per cycle {info.distance_per_cycle_mm:.3f} mm",
+                           f"free stroke {info.extender.free_stroke_mm:.3f} mm, blocked force "
+                           f"{info.extender.blocked_force_n:.3f} N",
+                           f"holding force {info.anchors[0].holding_force_n:.3f} N at friction "
+                           f"{info.friction:g}" + (f" (slips below {ms:.3f})" if ms else ""),
+                           f"prong twist {info.final_prong_twist_deg:.1f}°; "
                            f"{'no slip' if not spans else f'{len(spans)} slip phase(s)'}"], loc="upper left")
         fig.tight_layout()
     return fig
@@ -96,9 +110,9 @@ def write_animation(tl, mech, setup, path, pressures_kpa, frames: int = 40, fps:
                         min(float(mech.ro_anchor[1]), R), float(mech.ro_rot)])
     Pk = np.maximum(np.asarray(pressures_kpa, float), 1e-12)
     twist = float(np.degrees(mech.twist_rot))
-    idx = _frame_indices(len(tl["t"]), frames)
-    x_lo = float(np.min(tl["x_rear"])) - 8.0
-    x_hi = float(np.max(tl["x_front"])) + 14.0
+    idx = _frame_indices(len(tl.t), frames)
+    x_lo = float(np.min(tl.x_rear)) - 8.0
+    x_hi = float(np.max(tl.x_front)) + 14.0
     roles = ("anchor", "extender", "anchor", "rotator")
     with style.context():
         fig, ax = plt.subplots(figsize=(7.5, 2.4))
@@ -120,21 +134,21 @@ def write_animation(tl, mech, setup, path, pressures_kpa, frames: int = 40, fps:
 
         def draw(n):
             i = idx[n]
-            x = float(tl["x_rear"][i])
-            frac = tl["pressure_kpa"][i] / Pk
+            x = float(tl.x_rear[i])
+            frac = tl.pressure_kpa[i] / Pk
             for k, rc in enumerate(rects):
-                ln = float(tl["lengths"][i, k])
+                ln = float(tl.lengths[i, k])
                 r = Ro + frac[k] * (ro_full[k] - Ro)
                 rc.set_bounds(x, -r, ln, 2 * r)
                 x += ln
-            phi = tl["prong_fraction"][i] * twist
+            phi = tl.prong_fraction[i] * twist
             rp = 0.7 * float(ro_full[3] if frac[3] > 0 else Ro)
             for s, pl in zip((1.0, -1.0), prongs, strict=True):
                 y = s * rp * np.cos(np.radians(phi))
                 pl.set_data([x, x + 5.0], [y, y])
-            text.set_text(f"t = {tl['t'][i]:.2f} s  {tl['phase'][i]}"
-                          + ("  (anchor slips)" if tl["slipping"][i] else "")
-                          + f"\nrear {tl['x_rear'][i]:.2f} mm, front {tl['x_front'][i]:.2f} mm, "
+            text.set_text(f"t = {tl.t[i]:.2f} s  {tl.phase[i]}"
+                          + ("  (anchor slips)" if tl.slipping[i] else "")
+                          + f"\nrear {tl.x_rear[i]:.2f} mm, front {tl.x_front[i]:.2f} mm, "
                           f"prong angle {phi + 0.0:.1f}°")
             return (*rects, *prongs, text)
 

@@ -27,8 +27,8 @@ def figure(crawler, results):
     ----------
     crawler : softjax.crawler.segments.Crawler
         The parsed crawler file.
-    results : list of dict
-        :func:`softjax.crawler.segments.design` (one dict per segment, user units).
+    results : sequence of softjax.crawler.segments.SegmentResult
+        :func:`softjax.crawler.segments.design` (one per segment, user units).
 
     Returns
     -------
@@ -45,37 +45,37 @@ def figure(crawler, results):
     z = 0.0
     gap = 6.0
     for r in results:
-        ro0, l0 = r["outer_radius_rest_mm"], r["length_mm"]
+        ro0, l0 = r.outer_radius_rest_mm, r.length_mm
         ri0 = crawler.Ri_mm
-        if r["role"] == "anchor" and r["touches_wall"]:
-            lam, ro, ri = r["lambda_z_at_touch"], R, r["ri_at_touch_mm"]  # held by the wall from then on
+        if r.role == "anchor" and r.touches_wall:
+            lam, ro, ri = r.lambda_z_at_touch, R, r.ri_at_touch_mm  # held by the wall from then on
         else:
-            lam, ro, ri = r["lambda_z"], r["ro_mm"], r["ri_mm"]
+            lam, ro, ri = r.lambda_z, r.ro_mm, r.ri_mm
         ll = lam * l0
-        c = col[r["role"]]
+        c = col[r.role]
         for s in (1, -1):
             ax.fill_between([z, z + ll], s * ro, s * ri, color=c, alpha=0.45, lw=0)
             ax.plot([z, z + l0, z + l0, z, z], s * np.array([ro0, ro0, ri0, ri0, ro0]), "k--", lw=0.8)
         txt = (
-            f"{r['name']}\n{r['role']}, {r['pressure_kpa']:g} kPa\nalpha "
-            + "/".join(f"{a:.1f}" for a in r["fibre_angles_deg"])
-            + f" deg, wall {r['wall_mm']:.2f} mm\n"
+            f"{r.name}\n{r.role}, {r.pressure_kpa:g} kPa\nalpha "
+            + "/".join(f"{a:.1f}" for a in r.fibre_angles_deg)
+            + f" deg, wall {r.wall_mm:.2f} mm\n"
         )
-        if r["role"] == "anchor":
+        if r.role == "anchor":
             txt += (
-                f"touches at {r['touch_pressure_kpa']:.1f} kPa\ncontact {r['contact_pressure_kpa']:.1f} kPa, "
-                f"dl {r['extension_at_touch_mm']:.2f} mm"
-                if r["touches_wall"]
-                else f"NO CONTACT: ro {r['ro_mm']:.2f} mm"
+                f"touches at {r.touch_pressure_kpa:.1f} kPa\ncontact {r.contact_pressure_kpa:.1f} kPa, "
+                f"dl {r.extension_at_touch_mm:.2f} mm"
+                if r.touches_wall
+                else f"NO CONTACT: ro {r.ro_mm:.2f} mm"
             )
-        elif r["role"] == "extender":
-            txt += f"stroke {r['stroke_mm']:.2f} mm\nwall gap {r['wall_gap_mm']:.2f} mm"
+        elif r.role == "extender":
+            txt += f"stroke {r.stroke_mm:.2f} mm\nwall gap {r.wall_gap_mm:.2f} mm"
         else:
-            txt += f"prongs turn {r['prong_rotation_deg']:.3f} deg\n(target {r['target_twist_deg']:g}), dl "
-            txt += f"{r['extension_mm']:.2f} mm"
-        if r["failures"]:
+            txt += f"prongs turn {r.prong_rotation_deg:.3f} deg\n(target {r.target_twist_deg:g}), dl "
+            txt += f"{r.extension_mm:.2f} mm"
+        if r.failures:
             txt += "\nFAILS its requirement"
-        ax.text(z, -R - 1.0, txt, fontsize=7.5, va="top", color="k" if not r["failures"] else "red")
+        ax.text(z, -R - 1.0, txt, fontsize=7.5, va="top", color="k" if not r.failures else "red")
         z += max(ll, l0) + gap
     ax.axhline(R, color="0.3", lw=2.5)
     ax.axhline(-R, color="0.3", lw=2.5)
@@ -91,9 +91,9 @@ def figure(crawler, results):
     )
     x = np.arange(len(results))
     w = 0.27
-    P = [r["pressure_kpa"] for r in results]
-    lim = [r["limit_pressure_kpa"] or r["limit_searched_to_kpa"] for r in results]
-    tch = [r.get("touch_pressure_kpa") or 0.0 for r in results]
+    P = [r.pressure_kpa for r in results]
+    lim = [r.limit_pressure_kpa or r.limit_searched_to_kpa for r in results]
+    tch = [r.touch_pressure_kpa or 0.0 for r in results]
     bx.bar(x - w, P, w, label="operating pressure", color="tab:purple")
     bx.bar(x, tch, w, label="anchor touches the wall", color="tab:blue")
     bx.bar(
@@ -103,9 +103,9 @@ def figure(crawler, results):
         label="limit pressure (hatched: none found up to this pressure)",
         color="tab:red",
         alpha=0.6,
-        hatch=["" if r["limit_pressure_kpa"] else "//" for r in results],
+        hatch=["" if r.limit_pressure_kpa else "//" for r in results],
     )
-    bx.set_xticks(x, [f"{r['name']}\n({r['role']})" for r in results])
+    bx.set_xticks(x, [f"{r.name}\n({r.role})" for r in results])
     bx.set_ylabel("pressure (kPa)")
     bx.legend(fontsize=8)
     bx.grid(axis="y", alpha=0.3)

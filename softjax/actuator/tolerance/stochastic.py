@@ -70,6 +70,98 @@ OPTIMISER = "adam"
 """``OptResult.method`` of this mode."""
 
 
+class LoopValues(NamedTuple):
+    """The numbers the compiled loop takes (:func:`values_of`; NumPy pytree, the argument of
+    :func:`loop`'s function).
+
+    Attributes
+    ----------
+    robust : dict
+        The robust problem's :meth:`~softjax.actuator.tolerance.robust.RobustProblem.values`.
+    mean, spread : ndarray (d,)
+        The tolerance components' mean and spread, user units (:func:`~.spec.components`).
+    uniform : ndarray (d,)
+        1.0 where a component is uniform in mean +- spread, 0.0 where it is normal (float flags).
+    u0 : ndarray (n,)
+        The start, unconstrained.
+    key_reference, key_steps : ndarray (2,) uint32
+        The random keys of the reference batch and of the steps (:func:`keys`).
+    learning_rate : ndarray ()
+        The initial step size (unconstrained units).
+    """
+
+    robust: dict
+    mean: np.ndarray
+    spread: np.ndarray
+    uniform: np.ndarray
+    u0: np.ndarray
+    key_reference: np.ndarray
+    key_steps: np.ndarray
+    learning_rate: np.ndarray
+
+
+class LoopOutput(NamedTuple):
+    """What the compiled loop returns (:func:`loop`).
+
+    Attributes
+    ----------
+    u : array (n,)
+        The design: the average of the iterates over the last :data:`AVERAGE_TAIL` of the steps
+        (unconstrained).
+    u_last : array (n,)
+        The last iterate (unconstrained).
+    loss : array (steps,)
+        Batch loss of every step (mean over its samples of sum r^2: weighted mm^2 and deg^2), at the
+        iterate before the step.
+    grad : array (steps, n)
+        The batch gradient of every step (d loss / du, unclipped).
+    learning_rate : array (steps,)
+        The step size of every step.
+    reference_loss : array ()
+        f_ref: the start's loss on its reference batch.
+    """
+
+    u: jax.Array
+    u_last: jax.Array
+    loss: jax.Array
+    grad: jax.Array
+    learning_rate: jax.Array
+    reference_loss: jax.Array
+
+
+class StochasticSettings(NamedTuple):
+    """The settings a stochastic design ran with (:attr:`StochasticResult.settings`).
+
+    Attributes
+    ----------
+    batch : int
+        Fresh samples per step.
+    steps : int
+        Adam steps.
+    learning_rate : float
+        The initial step size (unconstrained units).
+    schedule : str
+        One of :data:`SCHEDULES`.
+    final_rate : float
+        The step size at the last step, a fraction of the initial one (1.0: ``"constant"``).
+    clip_norm : float
+        :data:`CLIP_NORM`.
+    average_from_step : int
+        The design is the mean of the iterates from this step on.
+    seed : int
+        The seed of the random keys (:func:`keys`).
+    """
+
+    batch: int
+    steps: int
+    learning_rate: float
+    schedule: str
+    final_rate: float
+    clip_norm: float
+    average_from_step: int
+    seed: int
+
+
 class StochasticResult(NamedTuple):
     """The stochastic robust design (:func:`robust_design`); NumPy, user units.
 
@@ -102,9 +194,8 @@ class StochasticResult(NamedTuple):
         the feasible ones) and its standard error (sd / sqrt(feasible samples)).
     eval_samples, eval_feasible : int
         Independent samples drawn, and feasible among them.
-    settings : dict
-        ``batch``, ``steps``, ``learning_rate``, ``schedule``, ``final_rate``, ``clip_norm``,
-        ``average_from_step``, ``seed``.
+    settings : StochasticSettings
+        What it ran with.
     compile_s, run_s, eval_s : float
         Seconds spent compiling the loop here (0 when reused), running it, and estimating the final
         error.
@@ -122,7 +213,7 @@ class StochasticResult(NamedTuple):
     standard_error: float
     eval_samples: int
     eval_feasible: int
-    settings: dict
+    settings: StochasticSettings
     compile_s: float
     run_s: float
     eval_s: float
@@ -163,24 +254,24 @@ def _average_from(steps: int) -> int:
 
 def loop(rp: RobustProblem, steps: int, kind: str):
     """The stochastic design loop of ``rp`` (``mode = "stochastic"``, K = the batch) as a function of
-    its numbers ``values`` (:func:`values_of`), for :class:`softjax.core.cache.Program`: the reference
-    loss, then ONE ``lax.scan`` of ``steps`` Adam steps on fresh batches, the tail average alongside.
-    Returns a dict: ``u`` (n,) the averaged design, ``u_last``, ``loss`` (steps,), ``grad`` (steps, n),
-    ``learning_rate`` (steps,), ``reference_loss``. Pure JAX."""
+    its numbers ``values`` (:class:`LoopValues`, :func:`values_of`), for
+    :class:`softjax.core.cache.Program`: the reference loss, then ONE ``lax.scan`` of ``steps`` Adam
+    steps on fresh batches, the tail average alongside. The function returns a :class:`LoopOutput`.
+    Pure JAX."""
     V, B = rp.variables, rp.K
     t0 = _average_from(steps)
 
-    def run(values):
-        mean, spread, uni = values["mean"], values["spread"], values["uniform"] > 0.5
+    def run(values: LoopValues) -> LoopOutput:
+        mean, spread, uni = values.mean, values.spread, values.uniform > 0.5
 
         def loss(u, D):
-            r = rp.residuals_given({**values["robust"], "deltas": D}, to_bounded(V, u))
+            r = rp.residuals_given({**values.robust, "deltas": D}, to_bounded(V, u))
             return jnp.sum(r * r)  # residuals / sqrt(B): the batch mean of the links objective
 
-        u0 = jnp.asarray(values["u0"], float)
-        f_ref = loss(u0, draw(values["key_reference"], mean, spread, uni, B))
+        u0 = jnp.asarray(values.u0, float)
+        f_ref = loss(u0, draw(values.key_reference, mean, spread, uni, B))
         scale = jnp.where(jnp.isfinite(f_ref) & (f_ref > 0.0), f_ref, 1.0)
-        rate = schedule(kind, values["learning_rate"], steps)
+        rate = schedule(kind, values.learning_rate, steps)
         tx = optax.chain(optax.zero_nans(), optax.clip_by_global_norm(CLIP_NORM), optax.adam(rate))
         value_and_grad = jax.value_and_grad(loss)
 
@@ -193,26 +284,42 @@ def loop(rp: RobustProblem, steps: int, kind: str):
             w = jnp.where(t >= t0, 1.0 / (t - t0 + 1.0), 0.0)  # running mean of the tail's iterates
             return (u_new, state, key, avg + w * (u_new - avg)), (f, g, rate(t))
 
-        init = (u0, tx.init(u0), values["key_steps"], u0)
+        init = (u0, tx.init(u0), values.key_steps, u0)
         (u, _, _, avg), (F, G, LR) = jax.lax.scan(step, init, jnp.arange(steps))
-        return {"u": avg, "u_last": u, "loss": F, "grad": G, "learning_rate": LR, "reference_loss": f_ref}
+        return LoopOutput(avg, u, F, G, LR, f_ref)
 
     return run
 
 
-def values_of(rp: RobustProblem, tol: Tolerances, u0, seed: int, learning_rate: float) -> dict:
-    """The numbers :func:`loop` takes (NumPy pytree): the robust problem's :meth:`RobustProblem.values`,
-    the components' mean, spread and uniform flags (d,), the start ``u0`` (n,), the reference and step
-    keys of :func:`keys` (``seed``) and the learning rate."""
+def values_of(rp: RobustProblem, tol: Tolerances, u0, seed: int, learning_rate: float) -> LoopValues:
+    """The numbers :func:`loop` takes.
+
+    Parameters
+    ----------
+    rp : RobustProblem
+        ``mode = "stochastic"``.
+    tol : Tolerances
+        The tolerance components (:func:`~softjax.actuator.tolerance.spec.components`).
+    u0 : array (n,)
+        The start, unconstrained.
+    seed : int
+        The seed of :func:`keys` (the reference batch's key and the steps').
+    learning_rate : float
+        The initial step size (unconstrained units).
+
+    Returns
+    -------
+    LoopValues
+        NumPy.
+    """
     comps = components(tol, rp.problem.actuator)
     k = keys(seed)
-    return {"robust": rp.values(), "mean": np.asarray(comps.mean, float),
-            "spread": np.asarray(comps.spread, float), "uniform": np.asarray(comps.uniform, float),
-            "u0": np.asarray(u0, float), "key_reference": k[0], "key_steps": k[1],
-            "learning_rate": np.asarray(float(learning_rate))}
+    return LoopValues(rp.values(), np.asarray(comps.mean, float), np.asarray(comps.spread, float),
+                      np.asarray(comps.uniform, float), np.asarray(u0, float), k[0], k[1],
+                      np.asarray(float(learning_rate)))
 
 
-def _compiled(rp: RobustProblem, steps: int, kind: str, values: dict):
+def _compiled(rp: RobustProblem, steps: int, kind: str, values: LoopValues):
     """The loop compiled ahead of time for ``values`` (their shapes): a
     :class:`softjax.core.cache.Program` keyed by the robust problem's structure, the steps and the
     schedule (kept on disk), compiled once per process; returns (callable of values, compile seconds
@@ -293,7 +400,7 @@ def robust_design(problem, U0, tol: Tolerances, verbose=None, batch: int | None 
 
     # the final design on independent samples (another key), by the tolerance analysis' own program
     t0 = time.perf_counter()
-    x = np.asarray(to_bounded(problem.variables, jnp.asarray(out["u"])))
+    x = np.asarray(to_bounded(problem.variables, jnp.asarray(out.u)))
     ev = jax.tree_util.tree_map(lambda a: a[0], evaluate_designs(problem, x[None]))
     comps = components(tol, problem.actuator)
     E = int(tol.samples)
@@ -305,12 +412,12 @@ def robust_design(problem, U0, tol: Tolerances, verbose=None, batch: int | None 
     se = float(e.std(ddof=1) / math.sqrt(e.size)) if e.size > 1 else float("nan")
     eval_s = time.perf_counter() - t0
 
-    F, G = out["loss"], out["grad"]
+    F, G = out.loss, out.grad
     ok, change, se_change, W = plateau(F)
     g_tail = float(np.linalg.norm(np.mean(G[-W:], axis=0)))
     n_inf = int(problem.infeasible_configurations(np.asarray(ev.residuals)[None])[0])
     rel = float(-change / np.mean(F[-W:])) if np.isfinite(change) else float("nan")
-    finite = bool(np.all(np.isfinite(out["u"]))) and math.isfinite(est)
+    finite = bool(np.all(np.isfinite(out.u))) and math.isfinite(est)
     tail = f"expected squared error {est:.4g} ± {se:.2g} on {int(e.size)} independent samples"
     if not finite:
         status, crit = "nonfinite", "nonfinite"
@@ -331,19 +438,18 @@ def robust_design(problem, U0, tol: Tolerances, verbose=None, batch: int | None 
     gn = np.linalg.norm(G, axis=1)
     wall = time.perf_counter() - t_all
     opt = OptResult(
-        out["u"][None], np.array([est]), np.array([g_tail]), steps, steps * rp.K + rp.K,
+        out.u[None], np.array([est]), np.array([g_tail]), steps, steps * rp.K + rp.K,
         [(int(t), float(F[t]), float(gn[t])) for t in range(steps)], wall, OPTIMISER, 0,
         np.array([status == "converged"]), ("max_iter",), (status,), (crit,), np.array([rel]),
         np.array([steps]), (msg,), None,
     )
-    settings = {"batch": rp.K, "steps": steps, "learning_rate": lr, "schedule": kind,
-                "final_rate": FINAL_RATE if kind != "constant" else 1.0, "clip_norm": CLIP_NORM,
-                "average_from_step": _average_from(steps), "seed": sd}
+    settings = StochasticSettings(rp.K, steps, lr, kind, FINAL_RATE if kind != "constant" else 1.0, CLIP_NORM,
+                                  _average_from(steps), sd)
     if verbose is not None:
         verbose(f"  Adam: {msg} ({wall:.1f} s: compiling {compile_s:.1f} s, {steps} steps {run_s:.1f} s, "
                 f"estimate {eval_s:.1f} s)")
-    return StochasticResult(rp, opt, ev, out["u_last"], F, G, out["learning_rate"],
-                            float(out["reference_loss"]), est, se, E, int(e.size), settings, compile_s,
+    return StochasticResult(rp, opt, ev, out.u_last, F, G, out.learning_rate,
+                            float(out.reference_loss), est, se, E, int(e.size), settings, compile_s,
                             run_s, eval_s)
 
 
@@ -367,8 +473,8 @@ def report(res: StochasticResult) -> dict:
     return {
         "optimiser": "optax: zero_nans, clip_by_global_norm (gradient / reference loss), adam with the "
                      "schedule; Polyak-Ruppert tail average of the iterates",
-        **{k: res.settings[k] for k in ("batch", "steps", "learning_rate", "schedule", "final_rate",
-                                         "clip_norm", "average_from_step")},
+        **{k: getattr(res.settings, k) for k in ("batch", "steps", "learning_rate", "schedule", "final_rate",
+                                                  "clip_norm", "average_from_step")},
         "loss_per_step": [num(v) for v in res.loss],
         "reference_loss": num(res.reference_loss),
         "independent_estimate": {
