@@ -139,7 +139,8 @@ def test_the_recipe_blocks_are_built_from_the_typed_fabrication_results(finger):
     chk = fabrication.rounded_check(pb, sim, rounded)
     rr = rec["rounded_recipe"]
     assert rr["all_states_ok"] is chk.all_states_ok and rr["pressures_kpa"] == list(chk.pressures_kpa)
-    assert rr["max_abs_error"] == {"exact": chk.exact, "rounded": chk.rounded, "change": chk.change,
+    assert rr["max_abs_error"] == {"exact": chk.exact.as_dict(), "rounded": chk.rounded.as_dict(),
+                                   "change": chk.change.as_dict(),
                                    "configurations": list(chk.configurations)}
 
 

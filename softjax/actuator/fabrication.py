@@ -18,6 +18,7 @@ from typing import NamedTuple
 import numpy as np
 
 from softjax.actuator.targets import max_errors
+from softjax.actuator.verdict import MaxErrors
 from softjax.core import units
 
 
@@ -176,9 +177,9 @@ class RoundedCheck(NamedTuple):
         The configurations where some state is not ok, in order.
     configurations : tuple of int
         The configurations where every state is ok in both designs: the errors below are over these.
-    exact, rounded : dict
+    exact, rounded : MaxErrors
         :func:`softjax.actuator.targets.max_errors` of the exact design and of the rounded recipe.
-    change : dict
+    change : MaxErrors
         ``rounded - exact`` per quantity (None where either is None).
     """
 
@@ -187,9 +188,9 @@ class RoundedCheck(NamedTuple):
     all_states_ok: bool
     not_ok: tuple[NotOk, ...]
     configurations: tuple[int, ...]
-    exact: dict
-    rounded: dict
-    change: dict
+    exact: MaxErrors
+    rounded: MaxErrors
+    change: MaxErrors
 
 
 def rounded_check(problem, sim, rounded) -> RoundedCheck:
@@ -219,5 +220,4 @@ def rounded_check(problem, sim, rounded) -> RoundedCheck:
                    for c in range(n) if not ok[c])
     both = tuple(c for c in range(n) if np.all(feas[c]) and np.all(np.asarray(sim.feasible[c], bool)))
     ex, ro = max_errors(problem, sim, both), max_errors(problem, sim_r, both)
-    change = {k: (None if ex[k] is None or ro[k] is None else ro[k] - ex[k]) for k in ex}
-    return RoundedCheck(pressures, ok, bool(np.all(feas)), not_ok, both, ex, ro, change)
+    return RoundedCheck(pressures, ok, bool(np.all(feas)), not_ok, both, ex, ro, ro.minus(ex))

@@ -15,6 +15,7 @@ import numpy as np
 
 from softjax.actuator.chain import Pose, forward, measures
 from softjax.actuator.segments import Actuator, lines, responses
+from softjax.actuator.verdict import MaxErrors
 from softjax.core import units
 from softjax.core.cache import memo
 
@@ -114,21 +115,17 @@ def simulate(models, actuator: Actuator, alpha_deg, length_mm, pressures_kpa) ->
     return as_simulation(m.links, m.bends, m.twists, ell, psi, th, ok, pose, pressures_kpa)
 
 
-def max_errors(problem, sim, configurations=None) -> dict:
-    """Largest |achieved - target| over the given configurations (default all): ``link_mm``,
-    ``bend_deg`` (and ``twist_deg`` when twists are targets); each None when no configuration is given."""
+def max_errors(problem, sim, configurations=None) -> MaxErrors:
+    """Largest |achieved - target| over the given configurations (default all): links (mm), bends
+    (deg) and, when twists are targets, twists (deg); each None when no configuration is given."""
     t = problem.targets
     cs = list(range(t.n)) if configurations is None else list(configurations)
     twist = t.twists_deg is not None
     if not cs:
-        return {"link_mm": None, "bend_deg": None, **({"twist_deg": None} if twist else {})}
-    mx = {
-        "link_mm": float(np.max(np.abs(sim.links_mm[cs] - np.asarray(t.links_mm)[cs]))),
-        "bend_deg": float(np.max(np.abs(sim.bends_deg[cs] - np.asarray(t.bends_deg)[cs]))),
-    }
-    if twist:
-        mx["twist_deg"] = float(np.max(np.abs(sim.twists_deg[cs] - np.asarray(t.twists_deg)[cs])))
-    return mx
+        return MaxErrors(None, None, None, twist)
+    worst = lambda a, b: float(np.max(np.abs(a[cs] - np.asarray(b)[cs])))
+    return MaxErrors(worst(sim.links_mm, t.links_mm), worst(sim.bends_deg, t.bends_deg),
+                     worst(sim.twists_deg, t.twists_deg) if twist else None, twist)
 
 
 def published(actuator: Actuator):

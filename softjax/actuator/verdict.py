@@ -11,9 +11,56 @@ its iteration limit, and reports the optimiser's own outcome beside it (docs/phy
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from typing import NamedTuple
 
-__all__ = ["Verdict", "verdict", "result_line"]
+__all__ = ["MaxErrors", "Verdict", "verdict", "design_verdict", "result_line"]
+
+
+class MaxErrors(NamedTuple):
+    """A design's largest absolute errors from its targets over a set of configurations (mm, deg).
+
+    Attributes
+    ----------
+    link_mm : float or None
+        Largest link-length error, mm; None when no configuration was compared.
+    bend_deg : float or None
+        Largest bend-angle error, deg; None likewise.
+    twist_deg : float or None
+        Largest twist-angle error, deg; None when twists are not targets or nothing was compared.
+    twists : bool
+        Whether twist angles are targets (``twist_deg`` is then one of the errors, possibly None).
+    """
+
+    link_mm: float | None
+    bend_deg: float | None
+    twist_deg: float | None = None
+    twists: bool = False
+
+    def items(self) -> tuple:
+        """``(name, value)`` of every error that is a target: ``link_mm``, ``bend_deg`` and, when
+        twists are targets, ``twist_deg`` (the keys of recipe.json's ``max_abs_error``)."""
+        out = (("link_mm", self.link_mm), ("bend_deg", self.bend_deg))
+        return out + ((("twist_deg", self.twist_deg),) if self.twists else ())
+
+    def as_dict(self) -> dict:
+        """:meth:`items` as a dict (what recipe.json holds)."""
+        return dict(self.items())
+
+    def minus(self, other: MaxErrors) -> MaxErrors:
+        """``self - other`` per error (None where either is None)."""
+        d = lambda a, b: None if a is None or b is None else a - b
+        return MaxErrors(d(self.link_mm, other.link_mm), d(self.bend_deg, other.bend_deg),
+                         d(self.twist_deg, other.twist_deg), self.twists)
+
+    @classmethod
+    def of(cls, errors: MaxErrors | Mapping) -> MaxErrors:
+        """``errors`` itself, or a mapping ``{"link_mm", "bend_deg"[, "twist_deg"]}`` (recipe.json's
+        ``max_abs_error``) as :class:`MaxErrors`."""
+        if isinstance(errors, cls):
+            return errors
+        return cls(errors.get("link_mm"), errors.get("bend_deg"), errors.get("twist_deg"),
+                   "twist_deg" in errors)
 
 
 class Verdict(NamedTuple):
@@ -26,10 +73,9 @@ class Verdict(NamedTuple):
     tolerance_link_mm, tolerance_angle_deg : float
         The precision that matters: a link within ``tolerance_link_mm`` of its target is met, a bend or
         twist within ``tolerance_angle_deg`` (mm, deg).
-    max_abs_error : dict
-        Largest error of the exact design, ``{"link_mm", "bend_deg"[, "twist_deg"]}`` (mm, deg); a value
-        None (no such target) is met.
-    rounded_max_abs_error : dict or None
+    max_abs_error : MaxErrors
+        Largest errors of the exact design (mm, deg); a value None (no such target) is met.
+    rounded_max_abs_error : MaxErrors or None
         The same for the rounded recipe (what gets built), None when it was not evaluated.
     rounded_targets_met : bool or None
         The rounded recipe's errors within the same precision (None: not evaluated).
@@ -40,8 +86,8 @@ class Verdict(NamedTuple):
     targets_met: bool
     tolerance_link_mm: float
     tolerance_angle_deg: float
-    max_abs_error: dict
-    rounded_max_abs_error: dict | None
+    max_abs_error: MaxErrors
+    rounded_max_abs_error: MaxErrors | None
     rounded_targets_met: bool | None
     failing: tuple
 
@@ -49,7 +95,7 @@ class Verdict(NamedTuple):
 _UNIT = {"link_mm": ("link", "mm"), "bend_deg": ("bend", "deg"), "twist_deg": ("twist", "deg")}
 
 
-def _outside(errors: dict, tol_link: float, tol_angle: float) -> tuple:
+def _outside(errors: MaxErrors, tol_link: float, tol_angle: float) -> tuple:
     out = []
     for key, value in errors.items():
         if value is None or key not in _UNIT:
@@ -61,36 +107,60 @@ def _outside(errors: dict, tol_link: float, tol_angle: float) -> tuple:
     return tuple(out)
 
 
-def verdict(max_abs_error: dict, tolerance_link_mm: float, tolerance_angle_deg: float,
-            rounded_max_abs_error: dict | None = None) -> Verdict:
+def verdict(max_abs_error: MaxErrors | Mapping, tolerance_link_mm: float, tolerance_angle_deg: float,
+            rounded_max_abs_error: MaxErrors | Mapping | None = None) -> Verdict:
     """Compare a design's largest errors with the precision that matters.
 
     Parameters
     ----------
-    max_abs_error : dict
-        ``{"link_mm": float, "bend_deg": float[, "twist_deg": float or None]}``, the exact design's
-        largest absolute errors over all configurations, mm and deg.
+    max_abs_error : MaxErrors or mapping
+        The exact design's largest absolute errors over all configurations, mm and deg
+        (:func:`softjax.actuator.targets.max_errors`; or recipe.json's ``{"link_mm", "bend_deg"[,
+        "twist_deg"]}``).
     tolerance_link_mm : float
         Precision of a link, mm (> 0).
     tolerance_angle_deg : float
         Precision of a bend or twist angle, deg (> 0).
-    rounded_max_abs_error : dict, optional
-        The rounded recipe's largest errors (same keys), reported beside.
+    rounded_max_abs_error : MaxErrors or mapping, optional
+        The rounded recipe's largest errors, reported beside.
 
     Returns
     -------
     Verdict
     """
-    failing = _outside(max_abs_error, tolerance_link_mm, tolerance_angle_deg)
-    rounded_ok = None
-    if rounded_max_abs_error is not None:
-        rounded_ok = not _outside(rounded_max_abs_error, tolerance_link_mm, tolerance_angle_deg)
-    return Verdict(not failing, float(tolerance_link_mm), float(tolerance_angle_deg), dict(max_abs_error),
-                   None if rounded_max_abs_error is None else dict(rounded_max_abs_error), rounded_ok,
-                   failing)
+    exact = MaxErrors.of(max_abs_error)
+    rounded = None if rounded_max_abs_error is None else MaxErrors.of(rounded_max_abs_error)
+    failing = _outside(exact, tolerance_link_mm, tolerance_angle_deg)
+    rounded_ok = None if rounded is None else not _outside(rounded, tolerance_link_mm, tolerance_angle_deg)
+    return Verdict(not failing, float(tolerance_link_mm), float(tolerance_angle_deg), exact, rounded,
+                   rounded_ok, failing)
 
 
-def _errors(m: dict) -> str:
+def design_verdict(design_file, max_abs_error: MaxErrors, rounded_check=None) -> Verdict:
+    """The design's :class:`Verdict`: its largest errors against the design file's precision
+    (``[objective] tolerance_link_mm`` / ``tolerance_bend_deg``, by default the fabrication rounding),
+    with the rounded recipe's errors beside.
+
+    Parameters
+    ----------
+    design_file : DesignFile
+        The design file (its ``fabrication`` and precision).
+    max_abs_error : MaxErrors
+        :func:`softjax.actuator.targets.max_errors` of the exact design.
+    rounded_check : RoundedCheck, optional
+        :func:`softjax.actuator.fabrication.rounded_check` of the rounded recipe; None: not evaluated.
+    """
+    from softjax.actuator.fabrication import Fabrication  # on use: not loaded by `import softjax`
+
+    fab = getattr(design_file, "fabrication", None) or Fabrication()
+    tl = getattr(design_file, "tolerance_link_mm", None)
+    ta = getattr(design_file, "tolerance_angle_deg", None)
+    tl = fab.length_step_mm if tl is None else tl
+    ta = fab.angle_step_deg if ta is None else ta
+    return verdict(max_abs_error, tl, ta, None if rounded_check is None else rounded_check.rounded)
+
+
+def _errors(m: MaxErrors) -> str:
     return ", ".join(f"{_UNIT[k][0]} {float(v):.3f} {_UNIT[k][1]}" for k, v in m.items()
                      if v is not None and k in _UNIT)
 

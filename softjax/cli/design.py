@@ -297,9 +297,11 @@ def run_layout_search(args) -> int:
 def _actuator_job(args, df, t0, extra=None) -> int:
     """Design ``df`` and write its output set (``extra(tmp)`` writes further files into it)."""
     from softjax import __version__
+    from softjax.actuator.fabrication import rounded_check
     from softjax.actuator.run import design, evaluate_rounded
     from softjax.actuator.segments import ElastomerModels
-    from softjax.actuator.verdict import result_line
+    from softjax.actuator.targets import max_errors
+    from softjax.actuator.verdict import design_verdict, result_line
     from softjax.core.optim import Heartbeat
     from softjax.io.jsonio import write_json
     from softjax.io.outputs import OutputSet
@@ -415,7 +417,7 @@ def _actuator_job(args, df, t0, extra=None) -> int:
     )
     # the answer, last and prominent: are the targets met to the precision that matters (recipe.json
     # "verdict"), with the optimiser's own outcome beside it; exit 0 exactly when they are
-    v = recipe_report.design_verdict(df, rec["max_abs_error"], rec["rounded_recipe"])
+    v = design_verdict(df, max_errors(pb, sim), rounded_check(pb, sim, rounded))
     print(result_line(v, rec["optimiser"]["message"]), flush=True)
     return 0 if v.targets_met else 1
 

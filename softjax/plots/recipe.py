@@ -91,10 +91,10 @@ def _max_error_lines(problem, sim, rounded=None) -> list[str]:
         if s is None:
             continue
         mx = max_errors(problem, s)
-        line = (f"{label}: link length {style.fmt(mx['link_mm'], 'mm', 2)}, "
-                f"bend angle {style.fmt(mx['bend_deg'], 'deg', 2)}")
-        if "twist_deg" in mx:
-            line += f", twist angle {style.fmt(mx['twist_deg'], 'deg', 2)}"
+        line = (f"{label}: link length {style.fmt(mx.link_mm, 'mm', 2)}, "
+                f"bend angle {style.fmt(mx.bend_deg, 'deg', 2)}")
+        if mx.twists:
+            line += f", twist angle {style.fmt(mx.twist_deg, 'deg', 2)}"
         out.append(line)
     return out
 

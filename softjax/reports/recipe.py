@@ -51,7 +51,7 @@ import numpy as np
 from softjax.actuator.fabrication import Fabrication, fabricated, helix_pitch_mm, rounded_check
 from softjax.actuator.segments import segment_elastomer, segment_modulus_kpa
 from softjax.actuator.targets import max_errors
-from softjax.actuator.verdict import Verdict, verdict
+from softjax.actuator.verdict import Verdict, design_verdict
 from softjax.core import units
 from softjax.materials import get_material
 
@@ -144,7 +144,8 @@ def rounded_block(problem, sim, rounded, fab: Fabrication | None = None) -> dict
         "all_states_ok": chk.all_states_ok,
         "not_ok": [{"configuration": b.configuration, "pressure_kpa": b.pressure_kpa,
                     "segments": list(b.segments)} for b in chk.not_ok],
-        "max_abs_error": {"exact": chk.exact, "rounded": chk.rounded, "change": chk.change,
+        "max_abs_error": {"exact": chk.exact.as_dict(), "rounded": chk.rounded.as_dict(),
+                          "change": chk.change.as_dict(),
                           "configurations": list(chk.configurations)},
         "configurations": cfgs,
     }
@@ -381,7 +382,7 @@ def build(problem, design_file, ev, sim, opt, target_set: str, version: str, tot
         "bounds": _bounds_block(problem),
         "segments": segs,
         "configurations": cfgs,
-        "max_abs_error": mx,
+        "max_abs_error": mx.as_dict(),
         "objective": {
             "kind": problem.objective,
             "value": float(opt.value[opt.best]),
@@ -404,26 +405,14 @@ def build(problem, design_file, ev, sim, opt, target_set: str, version: str, tot
             "history": [[int(i), float(f), float(g)] for i, f, g in opt.history],
         },
     }
-    out["rounded_recipe"] = rr = rounded_block(problem, sim, rounded, fab)
-    out["verdict"] = verdict_block(design_verdict(design_file, mx, rr))
+    out["rounded_recipe"] = rounded_block(problem, sim, rounded, fab)
+    chk = None if rounded is None else rounded_check(problem, sim, rounded)
+    out["verdict"] = verdict_block(design_verdict(design_file, mx, chk))
     if tolerance is not None:
         out["tolerance"] = tolerance
     if robust_comparison is not None:
         out["robust_comparison"] = robust_comparison
     return out
-
-
-def design_verdict(design_file, max_abs_error: dict, rounded: dict) -> Verdict:
-    """The design's :class:`~softjax.actuator.verdict.Verdict`: its largest errors against the design file's
-    precision (``[objective] tolerance_link_mm`` / ``tolerance_bend_deg``, by default the fabrication
-    rounding), with the rounded recipe's errors (``rounded_recipe`` block) beside."""
-    fab = getattr(design_file, "fabrication", None) or Fabrication()
-    tl = getattr(design_file, "tolerance_link_mm", None)
-    ta = getattr(design_file, "tolerance_angle_deg", None)
-    tl = fab.length_step_mm if tl is None else tl
-    ta = fab.angle_step_deg if ta is None else ta
-    ro = rounded["max_abs_error"]["rounded"] if rounded.get("evaluated") else None
-    return verdict(max_abs_error, tl, ta, ro)
 
 
 def verdict_block(v: Verdict) -> dict:
@@ -432,5 +421,5 @@ def verdict_block(v: Verdict) -> dict:
     ``rounded_targets_met`` (null: the rounded recipe was not evaluated) and ``failing`` (one phrase per
     quantity outside its precision)."""
     return {"targets_met": bool(v.targets_met), "tolerance_link_mm": v.tolerance_link_mm,
-            "tolerance_angle_deg": v.tolerance_angle_deg, "max_abs_error": v.max_abs_error,
+            "tolerance_angle_deg": v.tolerance_angle_deg, "max_abs_error": v.max_abs_error.as_dict(),
             "rounded_targets_met": v.rounded_targets_met, "failing": list(v.failing)}
