@@ -65,8 +65,7 @@ def solve(case, params, p):
 def test_every_model_offers_the_contract(case):
     m = case.model
     assert isinstance(m, contract.Model)
-    for name in ("Options", "Params", "State", "Result", "make_params", "validate_params", "solve", "ramp",
-                 "limit_pressure", "state", "OUTPUTS", "SWEEPABLE"):
+    for name in contract.CONTRACT_NAMES:
         assert hasattr(m, name), f"{m.__name__} lacks {name}"
         assert name in m.__all__, f"{m.__name__}.__all__ lacks {name}"
     for f in contract.STATUS_FIELDS:
@@ -76,7 +75,7 @@ def test_every_model_offers_the_contract(case):
     for out in m.OUTPUTS.values():
         assert isinstance(out, contract.Output) and isinstance(out.unit, str) and out.label
     for sw in m.SWEEPABLE.values():
-        assert isinstance(sw, contract.Sweepable) and sw.lo <= sw.hi
+        assert isinstance(sw, contract.Sweepable) and sw.lo <= sw.hi and sw.label
 
 
 def test_reference_state_at_zero_pressure(case):

@@ -61,9 +61,9 @@ def test_states_above_limit_are_flagged_never_numbers(single):
     assert np.all(np.asarray(states.ok) == below)
     assert np.all(np.asarray(states.converged & states.stable & states.admissible)[below])
     # single solves asked above the limit, given the limit, come back flagged too
-    s = SOLVE(ONE, 60 * KPA, p_limit=lp.load)
+    s = SOLVE(ONE, 60 * KPA, limit=lp)
     assert not bool(s.ok)
-    assert bool(SOLVE(ONE, 20 * KPA, p_limit=lp.load).ok)
+    assert bool(SOLVE(ONE, 20 * KPA, limit=lp).ok)
 
 
 def test_far_branch_state_is_unstable(single):

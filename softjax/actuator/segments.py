@@ -47,6 +47,7 @@ import numpy as np
 
 from softjax import bending, tube
 from softjax.core import defaults, units
+from softjax.core.continuation import LimitPoint
 from softjax.materials import get_material
 
 KINDS = ("extending", "twisting", "bending", "expanding")
@@ -346,7 +347,10 @@ class ElastomerModels:
             return Response(one, 0.0 * one, st.kappa, st.ok)
         if p_limit is None:
             p_limit = self.limit_pressure(kind, alpha, mu)
-        st = self._tube.solve(p, pressure, opts=self.tube_opts, p_limit=p_limit)
+        # the limit as a bare pressure bound: found, at p_limit (the contract's below_limit is then
+        # pressure <= p_limit, the same ok as the full LimitPoint of limit_pressure)
+        bound = LimitPoint(jnp.asarray(True), jnp.nan, p_limit, jnp.nan)
+        st = self._tube.solve(p, pressure, limit=bound, opts=self.tube_opts)
         return Response(st.lambda_z, st.tau, 0.0 * st.lambda_z, st.ok)
 
     def line_length(self, kind: str, alpha, resp: Response, l0, follow: str):

@@ -8,9 +8,14 @@ contract of :mod:`softjax.core.contract`:
   units (mm, MPa, rad), are pure, jittable (``opts`` static), vmappable and differentiable
   (implicit differentiation in :func:`softjax.core.solver.solve`); they assume validated input and
   flag (status fields, NaN) instead of raising;
-* :func:`make_params`, :func:`validate_params`, :func:`state`, :func:`curvature`,
+* :func:`make_params`, :func:`validate_params`, :func:`describe`, :func:`state`, :func:`curvature`,
   :func:`bend_angle_deg`, :func:`bend_segment`, :func:`pressure_for_bend_kpa` are the eager API (mm,
-  kPa, degrees): they validate and raise (:func:`softjax.core.contract.raise_for`).
+  kPa, degrees): they validate and raise (:func:`state` is the contract's one eager path,
+  :func:`softjax.core.contract.eager_state`, with the hooks :data:`EAGER`; :func:`curvature` raises
+  through the same hooks).
+
+The static configuration, :class:`Options`, is in :mod:`softjax.bending.options` (re-exported by
+:mod:`softjax.bending.model`, whose kernels take it).
 
 Admissibility and the limit (section 3.3). No state reaches ``kappa_0`` (:func:`max_curvature`), where
 the strain-limited side is compressed through zero stretch; the quadrature does not see that point, so
@@ -69,19 +74,32 @@ from softjax.bending.model import (
     unknown_of_curvature,
     unknown_of_section_curvature,
 )
+from softjax.bending.options import OPTION_RULES
 from softjax.core import defaults, units
 from softjax.core.continuation import LimitPoint, first_maximum
-from softjax.core.contract import Output, Sweepable, jit_with_options, ok_flag, raise_for
+from softjax.core.contract import (
+    EagerCall,
+    EagerHooks,
+    Output,
+    Sweepable,
+    caption_number,
+    caption_value,
+    eager_state,
+    fibre_caption,
+    jit_with_options,
+    ok_flag,
+    raise_not_ok,
+)
 from softjax.core.errors import InadmissibleError, LimitPointError
 from softjax.core.solver import attach as _attach
 from softjax.core.solver import solve as _root_solve
 from softjax.core.validation import check_broadcast, check_fibre_angles, check_number, check_range
-from softjax.materials import get_material
+from softjax.materials import LIBRARY, get_material
 
 __all__ = [
     # the model contract
     "Options", "Params", "State", "Result", "make_params", "validate_params", "solve", "ramp",
-    "limit_pressure", "state", "OUTPUTS", "SWEEPABLE",
+    "limit_pressure", "state", "describe", "OUTPUTS", "SWEEPABLE", "EAGER", "OPTION_RULES", "check_options",
     # types and configuration
     "BendingParams", "BendState", "BendResult", "Curvature", "BendSegment", "Quadrature", "QUAD", "CAPS",
     # batched / jittable helpers (internal units)
@@ -361,8 +379,8 @@ def _solve_from(params: BendingParams, sec: Section, pressure, kappa_guess, opts
                      stable, admissible, ok_flag(sol.converged, stable, admissible, below))
 
 
-def solve(params: BendingParams, pressure, *, y0=None, opts: Options = OPTIONS,
-          limit: LimitPoint | None = None) -> BendState:
+def solve(params: BendingParams, pressure, *, y0=None, limit: LimitPoint | None = None,
+          opts: Options = OPTIONS) -> BendState:
     """Curvature ``kappa(P)`` at the internal pressure ``pressure`` (docs/physics.md section 3.2).
 
     Scalar root of ``(P(kappa) - P) / mu_bar`` in ``u = -log(1 - kappa / kappa_0)`` (every iterate
@@ -378,14 +396,16 @@ def solve(params: BendingParams, pressure, *, y0=None, opts: Options = OPTIONS,
     y0 : float, optional
         Starting curvature, rad/mm (a warm start); default the linearised ``P / P'(0)`` clamped to
         the covered range.
-    opts : Options
-        Static configuration.
     limit : softjax.core.continuation.LimitPoint, optional
         :func:`limit_pressure` of ``params``: ``ok`` then also requires the state to lie before a found
-        pressure maximum (as in :func:`ramp` and :func:`state`). Without it no maximum is searched
-        (``P(kappa)`` has none on the covered range for ordinary parameters, and the search costs
+        pressure maximum (stable and ``kappa <= limit.control``), and with none found ``P`` at most
+        ``limit.load`` for ``admissible`` (the contract's rule, :mod:`softjax.core.contract`; as in
+        :func:`ramp` and :func:`state`). Without it no maximum is searched (``below_limit`` is True:
+        ``P(kappa)`` has none on the covered range for ordinary parameters, and the search costs
         several solves); admissibility (positive stretch, ``kappa`` and ``P`` inside the covered range)
         and stability are always checked.
+    opts : Options
+        Static configuration.
 
     Returns
     -------
@@ -808,25 +828,46 @@ def _deg(k_rad) -> float:
     return float(units.rad_to_deg(float(k_rad)))
 
 
-def _raise_if_not_ok(st, params, lp, pressure_kpa, opts) -> None:
-    """Raise the error that explains why the single state ``st`` at ``pressure_kpa`` is not ok."""
-    if bool(st.ok):
-        return
+def _bound_text(params, opts) -> str:
     k0, k_cov = (float(x) for x in _BOUNDS_JIT(params, opts))
+    return (f"the largest admissible curvature is {_deg(k_cov):.4g} deg/mm (smallest stretch "
+            f"{opts.kappa_margin:g}; zero stretch on the strain-limited side at kappa_0 = "
+            f"{_deg(k0):.4g} deg/mm)")
+
+
+def _eager_solve(params, P, opts, ctx):
+    lp = _LIMIT_JIT(params, opts=opts)
+    return _SOLVE_JIT(params, np.float64(P), opts=opts, limit=lp), lp
+
+
+def _refuse_uncovered(call: EagerCall) -> None:
+    """Above the covered range (no maximum found): an InadmissibleError naming the range's end."""
+    lp = call.limit
     load_kpa = float(units.mpa_to_kpa(float(lp.load)))
-    bound = (f"the largest admissible curvature is {_deg(k_cov):.4g} deg/mm (smallest stretch "
-             f"{opts.kappa_margin:g}; zero stretch on the strain-limited side at kappa_0 = "
-             f"{_deg(k0):.4g} deg/mm)")
-    if not bool(lp.found) and float(pressure_kpa) > load_kpa * (1.0 + _RTOL):
+    if not bool(lp.found) and call.pressure_kpa > load_kpa * (1.0 + _RTOL):
         raise InadmissibleError(
-            f"{_WHAT}: P = {float(pressure_kpa):g} kPa is above {load_kpa:.4g} kPa, the pressure at the end "
-            f"of the covered range: no admissible state ({bound})")
-    reason = ""
-    if not bool(st.admissible):
-        reason = (f"kappa = {_deg(st.kappa):.4g} deg/mm, smallest stretch {float(st.min_stretch):.3g}; "
-                  f"{bound}")
-    raise_for(st, what=_WHAT, pressure_kpa=float(pressure_kpa),
-              limit_kpa=load_kpa if bool(lp.found) else None, inadmissible_reason=reason)
+            f"{_WHAT}: P = {call.pressure_kpa:g} kPa is above {load_kpa:.4g} kPa, the pressure at the end "
+            f"of the covered range: no admissible state ({_bound_text(call.params, call.opts)})")
+
+
+def _inadmissible_reason(call: EagerCall) -> str:
+    st = call.state
+    return (f"kappa = {_deg(st.kappa):.4g} deg/mm, smallest stretch {float(st.min_stretch):.3g}; "
+            f"{_bound_text(call.params, call.opts)}")
+
+
+def _result(call: EagerCall) -> BendResult:
+    st = call.state
+    k_cov = float(_BOUNDS_JIT(call.params, call.opts)[1])
+    return BendResult(float(st.kappa), _deg(st.kappa), call.pressure_kpa, call.limit_kpa, _deg(k_cov),
+                      float(st.min_stretch), bool(st.converged), float(st.residual_norm), int(st.iterations),
+                      bool(st.stable), bool(st.admissible), bool(st.ok))
+
+
+EAGER = EagerHooks(check_options=check_options, validate_params=validate_params, solve=_eager_solve,
+                   what=lambda call: _WHAT, result=_result, refuse=_refuse_uncovered,
+                   inadmissible_reason=_inadmissible_reason)
+"""The bending tube's hooks of the one eager path (:func:`softjax.core.contract.eager_state`)."""
 
 
 def state(params: BendingParams, pressure_kpa, *, opts: Options = OPTIONS) -> BendResult:
@@ -857,18 +898,7 @@ def state(params: BendingParams, pressure_kpa, *, opts: Options = OPTIONS) -> Be
     softjax.core.errors.LimitPointError, ConvergenceError, UnstableError
         Through :func:`softjax.core.contract.raise_for`.
     """
-    validate_params(params)
-    opts = check_options(opts)
-    _check("pressure_kpa", pressure_kpa, 0.0, math.inf, "kPa")
-    check_number("pressure_kpa", pressure_kpa, "kPa")
-    lp = _LIMIT_JIT(params, opts=opts)
-    st = _SOLVE_JIT(params, units.kpa_to_mpa(float(pressure_kpa)), opts=opts, limit=lp)
-    _raise_if_not_ok(st, params, lp, pressure_kpa, opts)
-    k_cov = float(_BOUNDS_JIT(params, opts)[1])
-    return BendResult(float(st.kappa), _deg(st.kappa), float(pressure_kpa),
-                      float(units.mpa_to_kpa(float(lp.load))) if bool(lp.found) else None, _deg(k_cov),
-                      float(st.min_stretch), bool(st.converged), float(st.residual_norm), int(st.iterations),
-                      bool(st.stable), bool(st.admissible), bool(st.ok))
+    return eager_state(EAGER, params, pressure_kpa, opts)
 
 
 def curvature(params: BendingParams, pressure_kpa, *, opts: Options = OPTIONS) -> Curvature:
@@ -905,7 +935,10 @@ def curvature(params: BendingParams, pressure_kpa, *, opts: Options = OPTIONS) -
     if not ok.all():
         i = int(np.argmin(ok))
         one = jax.tree_util.tree_map(lambda v: v[i], st)
-        _raise_if_not_ok(one, params, lp, float(np.broadcast_to(p_kpa, np.shape(p)).ravel()[i]), opts)
+        p_i = float(np.broadcast_to(p_kpa, np.shape(p)).ravel()[i])
+        limit_kpa = float(units.mpa_to_kpa(float(lp.load))) if bool(lp.found) else None
+        raise_not_ok(EAGER, EagerCall(params, opts, None, p_i, float(units.kpa_to_mpa(p_i)), one, lp,
+                                      limit_kpa))
     k = jnp.reshape(st.kappa, jnp.shape(p))
     return Curvature(k, units.rad_to_deg(k), jnp.reshape(st.converged, jnp.shape(p)),
                      jnp.reshape(st.residual_norm, jnp.shape(p)))
@@ -1063,13 +1096,14 @@ def _get_mu(params):
 
 _POS = math.ulp(0.0)  # smallest positive float: an inclusive lower bound meaning "> 0"
 SWEEPABLE = {
-    "alpha": Sweepable(unit="deg", lo=-90.0, hi=90.0, set=_set_alpha, get=_get_alpha),
-    "Ri": Sweepable("mm", _POS, math.inf, *_field("Ri")),
-    "Ro": Sweepable("mm", _POS, math.inf, *_field("Ro")),
-    "mu": Sweepable(unit="kPa", lo=_POS, hi=math.inf, set=_set_mu, get=_get_mu),
+    "alpha": Sweepable(unit="deg", lo=-90.0, hi=90.0, set=_set_alpha, get=_get_alpha,
+                       label="fibre angle α from the hoop"),
+    "Ri": Sweepable("mm", _POS, math.inf, *_field("Ri"), "inner radius Ri"),
+    "Ro": Sweepable("mm", _POS, math.inf, *_field("Ro"), "outer radius Ro"),
+    "mu": Sweepable(unit="kPa", lo=_POS, hi=math.inf, set=_set_mu, get=_get_mu, label="effective modulus μ̄"),
     "phi_bar": Sweepable("deg", _POS, math.nextafter(90.0, 0.0),
-                         *_field("phi_bar", units.deg_to_rad, units.rad_to_deg)),
-    "E": Sweepable("MPa", _POS, math.inf, *_field("E")),
+                         *_field("phi_bar", units.deg_to_rad, units.rad_to_deg), "neutral-axis angle φ̄"),
+    "E": Sweepable("MPa", _POS, math.inf, *_field("E"), "fibre modulus E"),
 }
 """Parameters a sweep can vary, user units (contract :class:`softjax.core.contract.Sweepable`).
 
@@ -1077,3 +1111,34 @@ SWEEPABLE = {
 |alpha| of the first family); "mu" sets both halves to mu_bar (kPa; ``get`` returns their mean);
 "Ri", "Ro" in mm (a sweep must keep Ri < Ro); "phi_bar" in deg, in (0, 90); "E" in MPa.
 """
+
+
+def describe(params: BendingParams, *, opts: Options | None = None, swept=()) -> list[str]:
+    """Caption lines naming a bending map's fixed parameters (user units); the ``swept`` ones (axis
+    names, keys of :data:`SWEEPABLE`) are named as such.
+
+    Parameters
+    ----------
+    params : BendingParams
+        Concrete parameters (internal units).
+    opts : Options, optional
+        Not used (the caption names no option); accepted as every model's ``describe``.
+    swept : sequence of str
+        The swept axes.
+
+    Returns
+    -------
+    list of str
+        Effective elastomer (mu_bar in kPa, both halves or each) and neutral axis (deg), geometry (Ri,
+        Ro, wall in mm), fibres (library name, E in GPa, the angles in deg).
+    """
+    g = caption_number
+    lim, ext = float(params.mu_limited) * 1e3, float(params.mu_extensible) * 1e3
+    mub = f"μ̄ = {g(lim)} kPa" if np.isclose(lim, ext) else f"μ̄ = {g(lim)} / {g(ext)} kPa " \
+        "(strain-limited / extensible)"
+    return ["elastomer (effective): " + caption_value("mu", mub, swept) + "; neutral axis "
+            + caption_value("phi_bar", f"φ̄ = {g(np.degrees(float(params.phi_bar)))}°", swept),
+            "geometry: " + ", ".join([caption_value("Ri", f"Ri = {g(params.Ri)} mm", swept),
+                                      caption_value("Ro", f"Ro = {g(params.Ro)} mm", swept),
+                                      f"wall = {g(float(params.Ro) - float(params.Ri))} mm"]),
+            fibre_caption(params, LIBRARY, swept)]

@@ -49,14 +49,11 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from softjax.bending.options import CAPS, OPTIONS, QUAD, Options, Quadrature, check_options  # noqa: F401
 from softjax.core.quadrature import gauss_legendre
-from softjax.core.solver import SolverOptions
 from softjax.materials import LinearFibre, NeoHookean, linear_fibre, neo_hookean
 from softjax.materials.kinematics import hoop_axial_direction
 from softjax.materials.quantity import invariant_derivatives
-
-CAPS = ("absolute", "signed")
-"""Cap-moment lever arm: the source's ``|Ri cos(phi_bar) - Ri cos(phi)|`` or the signed (true) one."""
 
 
 class BendingParams(NamedTuple):
@@ -92,74 +89,6 @@ class BendingParams(NamedTuple):
     r_f: float
     density: float
     alpha: jax.Array
-
-
-class Quadrature(NamedTuple):
-    """Static quadrature orders: Gauss-Legendre points in rho (elastomer ``n_rho``, fibre layer
-    ``n_layer``) and per phi panel (``n_phi``, two panels)."""
-
-    n_rho: int = 6
-    n_layer: int = 2
-    n_phi: int = 12
-
-
-QUAD = Quadrature()
-
-
-class Options(NamedTuple):
-    """Static configuration of the bending model (hashable: a static argument under ``jit``).
-
-    Attributes
-    ----------
-    quad : Quadrature
-        Gauss-Legendre orders of the material moment.
-    solver : softjax.core.solver.SolverOptions
-        Newton tolerance and iteration limits of the root solve.
-    cap : str
-        ``"absolute"`` (the source's ``|.|`` lever arm, default) or ``"signed"`` (the true moment of a
-        uniform pressure on the end cap, about 0.8 % smaller at ``phi_bar = 35 deg``).
-    kappa_margin : float
-        The limit search covers ``kappa in [0, (1 - kappa_margin) kappa_0]``; states with a larger
-        curvature are not admissible (the smallest stretch is then below ``kappa_margin``).
-    n_limit : int
-        Samples of ``P(kappa)`` in the limit search (equally spaced in ``-log(1 - kappa / kappa_0)``).
-    n_bisect : int
-        Largest number of refinement trips for a found pressure maximum (regula falsi on dP/dkappa,
-        :func:`softjax.core.continuation.first_maximum`).
-    check_limit : bool
-        :func:`softjax.bending.ramp` computes the limit point (default) and checks every state against
-        it; with False the returned LimitPoint is ``(False, nan, nan, nan)`` and states are not checked
-        against a pressure maximum (admissibility is still checked). A benchmark switch.
-    """
-
-    quad: Quadrature = QUAD
-    solver: SolverOptions = SolverOptions()
-    cap: str = "absolute"
-    kappa_margin: float = 1e-3
-    n_limit: int = 48
-    n_bisect: int = 40
-    check_limit: bool = True
-
-
-OPTIONS = Options()
-
-
-def check_options(opts) -> Options:
-    """Return ``opts`` (``None`` -> the defaults) after checking its static choices.
-
-    Raises ``TypeError`` for a non-:class:`Options` and ``ValueError`` naming ``opts.<field>``.
-    """
-    if opts is None:
-        return OPTIONS
-    if not isinstance(opts, Options):
-        raise TypeError(f"opts must be a softjax.bending.Options, got {type(opts).__name__}")
-    if opts.cap not in CAPS:
-        raise ValueError(f"opts.cap = {opts.cap!r} is not one of {CAPS}")
-    if not 0.0 < float(opts.kappa_margin) < 1.0:
-        raise ValueError(f"opts.kappa_margin = {opts.kappa_margin!r} is outside the allowed range (0, 1)")
-    if int(opts.n_limit) < 3:
-        raise ValueError(f"opts.n_limit = {opts.n_limit!r} is outside the allowed range [3, inf)")
-    return opts
 
 
 def mu_bar(params: BendingParams):

@@ -138,109 +138,19 @@ def _interval(sw):
     return lo, hi, sw.unit, lo_inc, hi_inc
 
 
-AXIS_NAMES = {  # (model, parameter) -> axis name without the unit (when the model gives none)
-    ("tube", "alpha"): "fibre angle α from the hoop",
-    ("tube", "Ri"): "inner radius Ri",
-    ("tube", "wall"): "wall thickness",
-    ("tube", "mu"): "elastomer shear modulus μ",
-    ("tube", "E"): "fibre modulus E",
-    ("tube", "fibre_density"): "fibre density",
-    ("bending", "alpha"): "fibre angle α from the hoop",
-    ("bending", "Ri"): "inner radius Ri",
-    ("bending", "Ro"): "outer radius Ro",
-    ("bending", "mu"): "effective modulus μ̄",
-    ("bending", "phi_bar"): "neutral-axis angle φ̄",
-    ("bending", "E"): "fibre modulus E",
-    ("textile", "width"): "width W",
-    ("textile", "length"): "length L",
-    ("textile", "thickness"): "thickness T",
-}
-
-
 def _axis_text(m, name):
     """(label "name (unit)", unit) of an axis."""
     if name == "pressure":
         return f"{PRESSURE_LABEL} ({PRESSURE_UNIT})", PRESSURE_UNIT
     sw = m.SWEEPABLE[name]
-    text = sw.label or AXIS_NAMES.get((_name(m), name), name)
-    return f"{text} ({sw.unit or '-'})", sw.unit or "-"
-
-
-def _g(v, digits=4):
-    return f"{float(v):.{digits}g}"
-
-
-def _material_name(law, params):
-    """Library name of a material whose parameters equal ``params`` (None for a custom one)."""
-    from softjax.materials.laws import LIBRARY
-
-    try:
-        want = [float(v) for v in params]
-    except TypeError:
-        return None
-    for mat in LIBRARY.values():
-        if mat.law == law and np.allclose([float(v) for v in mat.params], want, rtol=1e-9, atol=0):
-            return mat.name
-    return None
+    return f"{sw.label or name} ({sw.unit or '-'})", sw.unit or "-"
 
 
 def describe(model, params, opts=None, swept=()) -> list:
-    """Caption lines naming a map's fixed parameters (user units): material, geometry, fibres; the
-    swept parameters are named as such. Used by :func:`softjax.plots.plot_map`'s caption box."""
-    from softjax.materials.laws import NeoHookean
-
-    m = model_of(model)
-    name = _name(m)
-    sw = set(swept)
-
-    def val(param, text):  # "Ri = 6.35 mm", or "Ri swept" when the map varies it
-        return text.split(" =")[0] + " swept" if param in sw else text
-
-    lines = []
-    if name in ("tube", "bending"):
-        fib = _material_name("linear fibre", (params.E, params.r_f)) or "custom fibre"
-        a = np.degrees(np.asarray(params.alpha, float))
-        if "alpha" in sw:
-            pattern = "±α" if a.size == 2 and a[0] * a[1] < 0 else ("+α" if a.size == 1 else "α per family")
-        else:
-            pattern = " / ".join(f"{v:+.3g}°" for v in a)
-        fam = "1 family" if a.size == 1 else f"{a.size} families"
-        lines.append(f"fibres: {fib} (E = {_g(float(params.E) / 1e3)} GPa), {fam} at {pattern}")
-    if name == "tube":
-        mu = float(params.mu) * 1e3
-        el = _material_name("neo-hookean", NeoHookean(float(params.mu))) or "custom elastomer"
-        lines.insert(0, "elastomer: " + ("μ swept" if "mu" in sw else f"{el}, neo-Hookean μ = {_g(mu)} kPa"))
-        lines.insert(1, "geometry: " + ", ".join([val("Ri", f"Ri = {_g(params.Ri)} mm"),
-                                                  val("wall", f"wall = {_g(params.wall)} mm")]))
-        if opts is not None and getattr(opts, "mode", "free") != "free":
-            lines.append(f"mode: {opts.mode}")
-    elif name == "bending":
-        lim, ext = float(params.mu_limited) * 1e3, float(params.mu_extensible) * 1e3
-        mub = f"μ̄ = {_g(lim)} kPa" if np.isclose(lim, ext) else f"μ̄ = {_g(lim)} / {_g(ext)} kPa " \
-            "(strain-limited / extensible)"
-        lines.insert(0, "elastomer (effective): " + val("mu", mub) + "; neutral axis " + val(
-            "phi_bar", f"φ̄ = {_g(np.degrees(float(params.phi_bar)))}°"))
-        lines.insert(1, "geometry: " + ", ".join([val("Ri", f"Ri = {_g(params.Ri)} mm"),
-                                                  val("Ro", f"Ro = {_g(params.Ro)} mm"),
-                                                  f"wall = {_g(float(params.Ro) - float(params.Ri))} mm"]))
-    else:
-        top = _material_name("hgo", params.top) or "custom HGO"
-        bot = _material_name("hgo", params.bottom) or "custom HGO"
-        lines.append(f"textiles: top {top}, bottom {bot}")
-        lines.append("geometry: " + ", ".join([val("width", f"W = {_g(params.W)} mm"),
-                                               val("length", f"L = {_g(params.L)} mm"),
-                                               val("thickness", f"T = {_g(params.T)} mm")]))
-        top_w, bot_w = (float(np.degrees(float(v))) for v in (params.top_wale, params.bottom_wale))
-        if "wale" in sw:
-            lines.append("knits: both wale angles θ swept together (θ from the axis)")
-        elif top_w or bot_w or sw & {"top_wale", "bottom_wale"}:
-            lines.append("knits' wale from the axis: " + ", ".join([
-                val("top_wale", f"top = {_g(top_w)}°"), val("bottom_wale", f"bottom = {_g(bot_w)}°")]))
-        if opts is not None:
-            d = getattr(opts, "definition", "hoop")
-            lines.append("pressure definition: " + ("hoop (as the source)" if d == "hoop"
-                                                    else "energy, P = dU/dV"))
-    return lines
+    """Caption lines naming a map's fixed parameters (user units): the model's own ``describe``
+    (material, geometry, fibres; the swept parameters named as such). Used by
+    :func:`softjax.plots.plot_map`'s caption box."""
+    return model_of(model).describe(params, opts=opts, swept=tuple(swept))
 
 
 def sweep_map(model, x, y=None, *, params=None, opts=None, pressure_kpa: float | None = None, outputs=None,

@@ -63,15 +63,24 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from softjax.core import defaults, units
+from softjax.core import contract, defaults, units
 from softjax.core.continuation import LimitPoint, first_maximum, path
-from softjax.core.contract import Output, Sweepable, jit_with_options, raise_for
+from softjax.core.contract import (
+    EagerCall,
+    EagerHooks,
+    Output,
+    Sweepable,
+    caption_number,
+    caption_value,
+    eager_state,
+    jit_with_options,
+    material_name,
+)
 from softjax.core.errors import ConvergenceError, InadmissibleError, LimitPointError
-from softjax.core.solver import SolverOptions
 from softjax.core.solver import attach as _attach
 from softjax.core.solver import solve as _root
-from softjax.core.validation import check_finite, check_nonnegative, check_number, check_positive, check_range
-from softjax.materials import HGO, get_material
+from softjax.core.validation import check_number, check_positive, check_range
+from softjax.materials import HGO, LIBRARY, get_material
 from softjax.textile.model import (
     DEFINITIONS,
     N_QUAD,
@@ -100,11 +109,14 @@ from softjax.textile.model import (
     volume_ratio,
     volume_residual,
 )
+from softjax.textile.options import N_BISECT, OPTION_RULES, V_PATH, Options
+from softjax.textile.options import check as check_options
 
 __all__ = [
     # the model contract
     "Options", "Params", "State", "Result", "make_params", "validate_params", "solve", "ramp",
-    "limit_pressure", "state", "OUTPUTS", "SWEEPABLE", "map_options",
+    "limit_pressure", "state", "describe", "OUTPUTS", "SWEEPABLE", "map_options", "EAGER", "OPTION_RULES",
+    "check_options",
     # textile-specific API
     "TextileParams", "TextileState", "TextileResult", "WidthState", "volume_path", "solve_width",
     "critical_pressure_kpa", "bend_per_length", "REFERENCE", "V_PATH", "N_BISECT", "N_QUAD", "DEFINITIONS",
@@ -116,78 +128,14 @@ __all__ = [
 ]
 
 REFERENCE = (0.0, 1.0, 1.0, 1.0, 0.0, 0.0)  # (c, a, b, k, t, lam_hat)
-V_PATH = (1.0, 8.0, 57)  # default volume path: linspace(1, 8, 57) in V/(pi Ri^2 L)
-N_BISECT = 32
 _V_TOL = 1e-8  # tolerance of the volume comparisons (branch and traced range)
-
-
-class Options(NamedTuple):
-    """Static configuration of the textile model (hashable: a static argument under ``jit``).
-
-    Attributes
-    ----------
-    definition : str
-        Pressure definition, ``"hoop"`` (B.25/5.4, the source's) or ``"energy"`` (dU/dV, the
-        work-conjugate pressure), docs/physics.md section 4.
-    v_path : tuple (float, float, int)
-        The traced volume path, ``linspace(*v_path)`` in V/(pi Ri^2 L) (start 1 = the reference).
-        The limit search covers it; states beyond its end are not admissible.
-    solver : softjax.core.solver.SolverOptions
-        Newton tolerance and iteration limits of every root solve.
-    n_bisect : int
-        Largest number of refinement trips for the pressure maximum on the path (regula falsi on
-        dP/dv, :func:`softjax.core.continuation.first_maximum`).
-    n_quad : int
-        Gauss-Legendre points per textile half.
-    twist : bool
-        Solve for the twist (default True): the unknowns (c, a, b, k, t, lam_hat), right for every
-        layout. False: the untwisted system, t held at 0 and the twist equation dropped (5 unknowns,
-        no shear terms; about a third less work per state). It gives the same states, to round-off,
-        where the twist is 0 by symmetry: both knits' stiff directions on the axes with their wales
-        on the axes (0 or +-90 deg; :func:`softjax.textile.untwisted_layout`), e.g. the standard textile
-        map and the glove's fingers. For a layout that couples stretch and shear (a wale at an
-        angle) its answer would be wrong, so such states are flagged ``admissible = ok = False``,
-        :func:`limit_pressure` reports ``found = False`` with ``load`` NaN, and the eager
-        :func:`state` / :func:`critical_pressure_kpa` raise a ``ValueError`` naming ``Options.twist``.
-        The states' ``y`` is (6,) either way (t = 0 inserted).
-    """
-
-    definition: str = "hoop"
-    v_path: tuple = V_PATH
-    solver: SolverOptions = SolverOptions()
-    n_bisect: int = N_BISECT
-    n_quad: int = N_QUAD
-    twist: bool = True
 
 
 Params = TextileParams
 State = TextileState
 
 
-def _is_int(n) -> bool:
-    return not isinstance(n, bool) and isinstance(n, (int, np.integer))
-
-
-def _check_opts(opts) -> Options:
-    if not isinstance(opts, Options):
-        raise TypeError(f"opts must be a softjax.textile.Options, got {type(opts).__name__}")
-    if opts.definition not in DEFINITIONS:
-        raise ValueError(f"opts.definition = {opts.definition!r} must be 'hoop' or 'energy'")
-    vp = opts.v_path
-    if not (isinstance(vp, tuple) and len(vp) == 3 and _is_int(vp[2]) and vp[2] >= 2
-            and 0.0 < float(vp[0]) < float(vp[1]) < math.inf):
-        raise ValueError(f"opts.v_path = {vp!r} must be (start, stop, n) with 0 < start < stop and an "
-                         f"integer n >= 2 (V/(pi Ri^2 L); start 1 is the reference)")
-    if not (_is_int(opts.n_bisect) and opts.n_bisect >= 1):
-        raise ValueError(f"opts.n_bisect = {opts.n_bisect!r} must be an integer >= 1")
-    if not (_is_int(opts.n_quad) and opts.n_quad >= 1):
-        raise ValueError(f"opts.n_quad = {opts.n_quad!r} must be an integer >= 1")
-    if not isinstance(opts.twist, (bool, np.bool_)):
-        raise ValueError(f"opts.twist = {opts.twist!r} must be True or False")
-    if not isinstance(opts.solver, SolverOptions):
-        raise TypeError(f"opts.solver must be a softjax.core.solver.SolverOptions, got "
-                        f"{type(opts.solver).__name__}")
-    return opts
+_check_opts = check_options  # softjax.textile.options.check: the contract's check_options
 
 
 def _v_ratios(opts: Options):
@@ -352,7 +300,19 @@ def limit_pressure(params: TextileParams, *, opts: Options = Options()) -> Limit
 # ------------------------------------------------------------------------------------------------
 
 
-def _solve_on_branch(params, pressure, opts: Options, ctx: _PathContext) -> TextileState:
+def _limit_flags(below, covered, limit, pressure, y):
+    """``below`` and ``covered`` of a state (unknowns ``y``) at ``pressure`` (MPa), narrowed by the
+    caller's ``limit`` by the contract's rule (:func:`softjax.core.contract.below_limit`,
+    :func:`softjax.core.contract.within_search`) and, for a found maximum, V/(pi Ri^2 L) at most
+    ``limit.control``; unchanged without a limit."""
+    if limit is None:
+        return below, covered
+    before = ~jnp.asarray(limit.found, bool) | (volume_ratio(y[:4]) <= limit.control + _V_TOL)
+    return (below & contract.below_limit(limit, pressure) & before,
+            covered & contract.within_search(limit, pressure))
+
+
+def _solve_on_branch(params, pressure, opts: Options, ctx: _PathContext, limit=None) -> TextileState:
     above = ctx.loads >= pressure
     feasible = jnp.any(above) & (pressure <= ctx.limit.load)
     j = jnp.argmax(above)
@@ -375,7 +335,8 @@ def _solve_on_branch(params, pressure, opts: Options, ctx: _PathContext) -> Text
     converged = sol.converged & feasible
     rn = jnp.where(feasible, sol.residual_norm, jnp.inf)
     its = jnp.where(feasible, sol.iterations, 0)
-    return _state(y, params, opts, converged, rn, its, on_branch, _v_max(opts), covered)
+    below, covered = _limit_flags(on_branch, covered, limit, pressure, y)
+    return _state(y, params, opts, converged, rn, its, below, _v_max(opts), covered)
 
 
 def _path_slope(y, params, opts: Options):
@@ -385,11 +346,12 @@ def _path_slope(y, params, opts: Options):
     return jax.jvp(lambda y_: _load(y_, params, opts), (jax.lax.stop_gradient(y),), (dy,))[1]
 
 
-def _solve_local(params, pressure, y0, opts: Options) -> TextileState:
+def _solve_local(params, pressure, y0, opts: Options, limit=None) -> TextileState:
     sol = _root(_pres(opts), y0, (params, pressure), opts.solver)
     slope = _path_slope(sol.y, params, opts)
-    return _state(sol.y, params, opts, sol.converged, sol.residual_norm, sol.iterations, slope > 0,
-                  _v_max(opts), True)
+    below, covered = _limit_flags(slope > 0, True, limit, pressure, sol.y)
+    return _state(sol.y, params, opts, sol.converged, sol.residual_norm, sol.iterations, below,
+                  _v_max(opts), covered)
 
 
 def _as_y(y0, opts: Options):
@@ -398,7 +360,8 @@ def _as_y(y0, opts: Options):
     return _system_y(y0.y if isinstance(y0, TextileState) else jnp.asarray(y0, float), opts)
 
 
-def solve(params: TextileParams, pressure, *, y0=None, opts: Options = Options()) -> TextileState:
+def solve(params: TextileParams, pressure, *, y0=None, limit: LimitPoint | None = None,
+          opts: Options = Options()) -> TextileState:
     """Pressure-controlled state at ``pressure`` on the loaded branch (internal units, jittable).
 
     "hoop": P_hoop(q) = P with the volume free; "energy": grad(U - P V) = 0 (``opts.definition``).
@@ -414,6 +377,12 @@ def solve(params: TextileParams, pressure, *, y0=None, opts: Options = Options()
         (``ok`` False, ``y`` = the limit state). With it (e.g. a neighbouring state) only one Newton
         solve is done from there and the caller vouches for the branch: ``below_limit`` then only
         checks dP/dV > 0 at the state.
+    limit : softjax.core.continuation.LimitPoint, optional
+        :func:`limit_pressure` of ``params`` (same ``opts``): ``ok`` then also requires ``pressure <=
+        limit.load`` and V/(pi Ri^2 L) at most ``limit.control`` when ``limit.found``, and with no
+        maximum found a pressure above ``limit.load`` is not admissible (the contract's rule,
+        :mod:`softjax.core.contract`). Without ``y0`` the solve traces the volume path anyway and
+        uses its own limit (passing ``limit_pressure(params, opts=opts)`` changes nothing).
     opts : Options
         Static configuration.
 
@@ -426,8 +395,8 @@ def solve(params: TextileParams, pressure, *, y0=None, opts: Options = Options()
     opts = _check_opts(opts)
     pressure = jnp.asarray(pressure, float)
     if y0 is None:
-        return _solve_on_branch(params, pressure, opts, _context(params, opts))
-    return _solve_local(params, pressure, _as_y(y0, opts), opts)
+        return _solve_on_branch(params, pressure, opts, _context(params, opts), limit)
+    return _solve_local(params, pressure, _as_y(y0, opts), opts, limit)
 
 
 def ramp(params: TextileParams, pressures, *, opts: Options = Options()):
@@ -743,7 +712,29 @@ def critical_pressure_kpa(params: TextileParams, definition: str | None = None, 
     return float(units.mpa_to_kpa(lp.load))
 
 
-def _inadmissible_reason(s, lp, P_mpa, opts: Options) -> str:
+def _eager_solve(params, P, opts, ctx):
+    return _solve_full_jit(params, P, opts=opts)
+
+
+def _what(call: EagerCall) -> str:
+    return f"textile actuator ({call.opts.definition} pressure, W = {float(call.params.W):g} mm)"
+
+
+def _refuse(call: EagerCall) -> None:
+    """Above P_crit: the ballooning message; above the traced path (no maximum on it): not admissible,
+    whatever the Newton solve did."""
+    p_kpa, limit_kpa, lp = call.pressure_kpa, call.limit_kpa, call.limit
+    if limit_kpa is not None and p_kpa > limit_kpa:
+        raise LimitPointError(f"no state above P_crit = {limit_kpa:.1f} kPa ({call.opts.definition} "
+                              f"pressure, W = {float(call.params.W):g} mm): the actuator balloons",
+                              limit=limit_kpa)
+    if limit_kpa is None and call.pressure > float(lp.load):
+        raise InadmissibleError(f"{_what(call)}: the equilibrium at P = {p_kpa:g} kPa is not physically "
+                                f"admissible: {_inadmissible_reason(call)}")
+
+
+def _inadmissible_reason(call: EagerCall) -> str:
+    s, lp, P_mpa, opts = call.state, call.limit, call.pressure, call.opts
     if not bool(lp.found) and P_mpa > float(lp.load):
         p_max = float(units.mpa_to_kpa(lp.load))
         return (f"no pressure maximum was found, but the pressure exceeds the largest pressure on the traced "
@@ -756,6 +747,23 @@ def _inadmissible_reason(s, lp, P_mpa, opts: Options) -> str:
     if not 0.0 < k < 2.0:
         return f"the bottom's share of the circumference k = {k:.4g} is outside (0, 2)"
     return "a principal stretch (or ri, l_t) is not positive somewhere in the section"
+
+
+def _result(call: EagerCall) -> TextileResult:
+    s = call.state
+    deg = lambda x: float(units.rad_to_deg(x))  # noqa: E731
+    return TextileResult(float(s.rho), float(s.ri), float(s.l_t), float(s.k), deg(s.psi), deg(s.psi_per_L),
+                         deg(s.tau), deg(s.twist), deg(s.twist_per_L), float(s.ri_over_Ri), float(s.volume),
+                         float(units.mpa_to_kpa(s.p_hoop)),
+                         float(units.mpa_to_kpa(s.p_energy)), call.pressure_kpa, call.limit_kpa,
+                         bool(s.converged), float(s.residual_norm), int(s.iterations), bool(s.stable),
+                         bool(s.admissible), bool(s.ok))
+
+
+EAGER = EagerHooks(check_options=check_options, validate_params=validate_params, solve=_eager_solve,
+                   what=_what, result=_result, prepare=lambda params, opts: _refuse_twisting(params, opts),
+                   refuse=_refuse, inadmissible_reason=_inadmissible_reason)
+"""The textile's hooks of the one eager path (:func:`softjax.core.contract.eager_state`)."""
 
 
 def state(params: TextileParams, pressure_kpa, *, opts: Options = Options()) -> TextileResult:
@@ -796,33 +804,7 @@ def state(params: TextileParams, pressure_kpa, *, opts: Options = Options()) -> 
     TypeError
         ``opts`` is not an :class:`Options`.
     """
-    opts = _check_opts(opts)
-    _refuse_twisting(validate_params(params), opts)
-    check_finite("pressure_kpa", pressure_kpa, "kPa")
-    check_nonnegative("pressure_kpa", pressure_kpa, "kPa")
-    check_number("pressure_kpa", pressure_kpa, "kPa")  # as tube.state: one pressure, not a list
-    P = units.kpa_to_mpa(pressure_kpa)
-    s, lp = _solve_full_jit(params, P, opts=opts)
-    limit_kpa = float(units.mpa_to_kpa(lp.load)) if bool(lp.found) else None
-    if not bool(s.ok):
-        p_kpa = float(pressure_kpa)
-        if limit_kpa is not None and p_kpa > limit_kpa:
-            raise LimitPointError(f"no state above P_crit = {limit_kpa:.1f} kPa ({opts.definition} pressure, "
-                                  f"W = {float(params.W):g} mm): the actuator balloons", limit=limit_kpa)
-        what = f"textile actuator ({opts.definition} pressure, W = {float(params.W):g} mm)"
-        if limit_kpa is None and float(P) > float(lp.load):
-            # outside the range the limit search covered: not admissible, whatever the Newton solve did
-            raise InadmissibleError(f"{what}: the equilibrium at P = {p_kpa:g} kPa is not physically "
-                                    f"admissible: {_inadmissible_reason(s, lp, float(P), opts)}")
-        reason = "" if bool(s.admissible) else _inadmissible_reason(s, lp, float(P), opts)
-        raise_for(s, what=what, pressure_kpa=p_kpa, limit_kpa=limit_kpa, inadmissible_reason=reason)
-    deg = lambda x: float(units.rad_to_deg(x))  # noqa: E731
-    return TextileResult(float(s.rho), float(s.ri), float(s.l_t), float(s.k), deg(s.psi), deg(s.psi_per_L),
-                         deg(s.tau), deg(s.twist), deg(s.twist_per_L), float(s.ri_over_Ri), float(s.volume),
-                         float(units.mpa_to_kpa(s.p_hoop)),
-                         float(units.mpa_to_kpa(s.p_energy)), float(pressure_kpa), limit_kpa,
-                         bool(s.converged), float(s.residual_norm), int(s.iterations), bool(s.stable),
-                         bool(s.admissible), bool(s.ok))
+    return eager_state(EAGER, params, pressure_kpa, opts)
 
 
 # ------------------------------------------------------------------------------------------------
@@ -889,9 +871,9 @@ def map_options(params: TextileParams, opts: Options, swept=()) -> Options:
 
 
 SWEEPABLE = {
-    "width": Sweepable("mm", _POS, math.inf, *_field("W")),
-    "length": Sweepable("mm", _POS, math.inf, *_field("L")),
-    "thickness": Sweepable("mm", _POS, math.inf, *_field("T")),
+    "width": Sweepable("mm", _POS, math.inf, *_field("W"), "width W"),
+    "length": Sweepable("mm", _POS, math.inf, *_field("L"), "length L"),
+    "thickness": Sweepable("mm", _POS, math.inf, *_field("T"), "thickness T"),
     "wale": Sweepable("deg", -90.0, 90.0, _set_wale, _get_wale, "wale angle θ of both knits from the axis"),
     "top_wale": Sweepable("deg", -90.0, 90.0, *_wale_field("top_wale"),
                           "top knit's wale angle from the axis"),
@@ -903,3 +885,43 @@ the flat width W, the length L and the composite thickness T, all in mm; the wal
 from the actuator axis in [-90, 90] (``make_params(top_wale_angle=..., bottom_wale_angle=...)``):
 ``wale`` turns both knits together (each knit's wale at the value: the knit cut at an angle),
 ``top_wale`` / ``bottom_wale`` one knit each."""
+
+
+def describe(params: TextileParams, *, opts: Options | None = None, swept=()) -> list[str]:
+    """Caption lines naming a textile map's fixed parameters (user units); the ``swept`` ones (axis
+    names, keys of :data:`SWEEPABLE`) are named as such.
+
+    Parameters
+    ----------
+    params : TextileParams
+        Concrete parameters (internal units).
+    opts : Options, optional
+        Its pressure definition adds a line.
+    swept : sequence of str
+        The swept axes.
+
+    Returns
+    -------
+    list of str
+        Textiles (library names), geometry (W, L, T in mm), the knits' wale angles (deg, when not 0 or
+        swept) and the pressure definition.
+    """
+    g, sw = caption_number, set(swept)
+    top = material_name(LIBRARY, "hgo", params.top) or "custom HGO"
+    bot = material_name(LIBRARY, "hgo", params.bottom) or "custom HGO"
+    lines = [f"textiles: top {top}, bottom {bot}",
+             "geometry: " + ", ".join([caption_value("width", f"W = {g(params.W)} mm", sw),
+                                       caption_value("length", f"L = {g(params.L)} mm", sw),
+                                       caption_value("thickness", f"T = {g(params.T)} mm", sw)])]
+    top_w, bot_w = (float(np.degrees(float(v))) for v in (params.top_wale, params.bottom_wale))
+    if "wale" in sw:
+        lines.append("knits: both wale angles θ swept together (θ from the axis)")
+    elif top_w or bot_w or sw & {"top_wale", "bottom_wale"}:
+        lines.append("knits' wale from the axis: " + ", ".join([
+            caption_value("top_wale", f"top = {g(top_w)}°", sw),
+            caption_value("bottom_wale", f"bottom = {g(bot_w)}°", sw)]))
+    if opts is not None:
+        d = getattr(opts, "definition", "hoop")
+        lines.append("pressure definition: " + ("hoop (as the source)" if d == "hoop"
+                                                else "energy, P = dU/dV"))
+    return lines

@@ -9,13 +9,16 @@ Physics, equations and units: :mod:`softjax.tube.model`. Three states (``Options
 and the touch state (:func:`touch_state`): the free tube whose outer radius is prescribed, with the
 pressure that brings it there as the unknown (a tube reaching a pipe wall).
 
-The module implements the model contract of :mod:`softjax.core.contract`. :func:`solve`,
+The module implements the model contract of :mod:`softjax.core.contract` (``Options`` in
+:mod:`softjax.tube.options`). :func:`solve`,
 :func:`ramp`, :func:`limit_pressure`, :func:`touch_state` work in internal units (mm, MPa, rad),
 are pure, jittable (``opts`` static), vmappable and differentiable w.r.t. params, pressure and
 constraint (implicit differentiation in :func:`softjax.core.solver.solve`); they assume validated
-input and return flags (the status fields of every :class:`TubeState`). :func:`make_params`,
-:func:`validate_params` and :func:`state` are the eager user-unit API (mm, kPa, degrees): they
-validate and raise.
+input and return flags (the status fields of every :class:`TubeState`, ``ok`` by the contract's
+rule: with ``limit`` a state above ``limit.load`` is not ok, without it no limit is checked).
+:func:`make_params`, :func:`validate_params`, :func:`describe` and :func:`state` (the contract's one
+eager path, :func:`softjax.core.contract.eager_state`, with the tube's hooks :data:`EAGER`) are the
+eager user-unit API (mm, kPa, degrees): they validate and raise.
 
 Limit points: soft single-family tubes reach a pressure maximum (twist, fibre unwinding,
 ballooning). :func:`limit_pressure` follows a displacement-like path with ``ri`` prescribed and
@@ -36,12 +39,27 @@ import numpy as np
 
 from softjax.core import defaults, units
 from softjax.core.continuation import LimitPoint, march_to_maximum, path
-from softjax.core.contract import Output, Sweepable, jit_with_options, ok_flag, raise_for
+from softjax.core.contract import (
+    EagerCall,
+    EagerHooks,
+    Output,
+    Sweepable,
+    below_limit,
+    caption_number,
+    caption_value,
+    eager_state,
+    fibre_caption,
+    jit_with_options,
+    material_name,
+    ok_flag,
+    raise_for,
+    within_search,
+)
 from softjax.core.errors import LimitPointError
-from softjax.core.solver import SolverOptions
 from softjax.core.solver import solve as _root
 from softjax.core.validation import check_fibre_angles, check_number, check_range
-from softjax.materials import get_material
+from softjax.materials import NeoHookean, get_material
+from softjax.materials.laws import LIBRARY
 from softjax.tube.model import (
     MODES,
     QUAD,
@@ -58,63 +76,20 @@ from softjax.tube.model import (
     touch_residual,
     unknowns,
 )
+from softjax.tube.options import OPTION_RULES, Options
+from softjax.tube.options import check as check_options
 
 __all__ = ["Options", "Params", "State", "Result", "TubeParams", "TubeState", "TubeResult", "TouchState",
            "make_params", "validate_params", "solve", "ramp", "limit_pressure", "touch_state", "state",
-           "reference_radii", "OUTPUTS", "SWEEPABLE", "MODES", "QUAD", "MAP_CHUNK_STATES"]
-
-
-class Options(NamedTuple):
-    """Static configuration of the tube model (hashable: a static argument under ``jit``).
-
-    Attributes
-    ----------
-    mode : str
-        ``"free"``, ``"blocked_extension"`` (lambda_z held at ``constraint``) or ``"blocked_twist"``
-        (tau held at ``constraint``), see the module docstring.
-    quad : tuple of int
-        ``(n_wall, n_fibre)``, how the wall integrals are evaluated (docs/physics.md section 2.3).
-        ``n_wall = 0`` (the default (0, 2)): the neo-Hookean matrix terms of both layers in closed
-        form (exact for a matrix law linear in I1), the fibre terms by ``n_fibre`` Gauss-Legendre
-        points on the fibre layer. ``n_wall > 0``: everything by Gauss-Legendre, ``n_wall`` points on
-        the elastomer wall and ``n_fibre`` on the fibre layer (the reference formulation; the default
-        agrees with (40, 8) to 1e-12, tested). Two integers, n_wall >= 0, n_fibre >= 1.
-    solver : softjax.core.solver.SolverOptions
-        Newton tolerance and iteration limits of every root solve.
-    ri_max_ratio : float
-        The limit search follows ``ri`` up to ``ri_max_ratio * Ri``; states with a larger ``ri``
-        are not admissible (outside the searched range).
-    n_steps : int
-        Samples of the limit-search path.
-    check_limit : bool
-        :func:`ramp` computes the limit point (default). With False no limit is searched: the
-        returned LimitPoint is (False, nan, nan, nan) and states are not checked against a limit
-        (a benchmark switch).
-    """
-
-    mode: str = "free"
-    quad: tuple[int, int] = QUAD
-    solver: SolverOptions = SolverOptions()
-    ri_max_ratio: float = 4.0
-    n_steps: int = 48
-    check_limit: bool = True
+           "describe", "reference_radii", "OUTPUTS", "SWEEPABLE", "MODES", "QUAD", "MAP_CHUNK_STATES",
+           "OPTION_RULES", "check_options", "EAGER"]
 
 
 Params = TubeParams
 State = TubeState
 
 
-def _check_opts(opts) -> Options:
-    if not isinstance(opts, Options):
-        raise TypeError(f"opts must be a softjax.tube.Options, got {type(opts).__name__}")
-    if opts.mode not in MODES:
-        raise ValueError(f"opts.mode = {opts.mode!r} is not one of {MODES}")
-    q = opts.quad
-    is_int = lambda n: not isinstance(n, bool) and isinstance(n, (int, np.integer))  # noqa: E731
-    if not (isinstance(q, tuple) and len(q) == 2 and all(map(is_int, q)) and q[0] >= 0 and q[1] >= 1):
-        raise ValueError(f"opts.quad = {q!r} is outside the allowed range: a tuple of two integers "
-                         "(n_wall, n_fibre) with n_wall >= 0 (0: closed-form wall) and n_fibre >= 1")
-    return opts
+_check_opts = check_options  # softjax.tube.options.check: the contract's check_options
 
 
 # --------------------------------------------------------------------------------------------
@@ -266,8 +241,28 @@ def _assemble(v, params, opts: Options, converged, residual_norm, iterations, be
     return to_state(v, params, opts.mode, converged, residual_norm, iterations, stable, adm, ok, opts.quad)
 
 
-def solve(params: TubeParams, pressure, *, y0=None, opts: Options = Options(), constraint=None,
-          p_limit=jnp.inf) -> TubeState:
+def _pressure_bound(p_limit) -> LimitPoint:
+    """The LimitPoint that reads as the bare pressure bound ``p_limit`` (MPa, the deprecated keyword):
+    found, load ``p_limit``, so ``below_limit = pressure <= p_limit`` and no coverage test."""
+    nan = jnp.asarray(jnp.nan)
+    return LimitPoint(jnp.asarray(True), nan, jnp.asarray(p_limit, float), jnp.full((4,), jnp.nan))
+
+
+def _limit_flags(limit, pressure):
+    """(below_limit, covered) of a state at ``pressure`` (MPa) against ``limit`` (None: no limit
+    search, both True) -- the contract's rule (:func:`softjax.core.contract.below_limit`,
+    :func:`softjax.core.contract.within_search`)."""
+    if limit is None:
+        return pressure <= jnp.inf, True
+    return below_limit(limit, pressure), within_search(limit, pressure)
+
+
+_P_LIMIT_ADVICE = ("pass limit=<a LimitPoint> (from limit_pressure or ramp); a bare pressure bound b "
+                   "is limit=LimitPoint(True, nan, b, nan)")
+
+
+def solve(params: TubeParams, pressure, *, y0=None, limit: LimitPoint | None = None,
+          opts: Options = Options(), constraint=None, p_limit=None) -> TubeState:
     """Equilibrium at ``pressure`` in ``opts.mode``; internal units, no validation (jittable).
 
     Parameters
@@ -279,30 +274,39 @@ def solve(params: TubeParams, pressure, *, y0=None, opts: Options = Options(), c
     y0 : TubeState or array or None
         Start of the Newton solve: a state (its kinematics are used), an array of the mode's scaled
         unknowns, or None (the undeformed state).
+    limit : softjax.core.continuation.LimitPoint, optional
+        :func:`limit_pressure` of ``params`` (same ``opts`` and ``constraint``): ``ok`` then requires
+        ``pressure <= limit.load`` when ``limit.found``, and with no maximum found a pressure above
+        ``limit.load`` is not admissible (the contract's rule, :mod:`softjax.core.contract`; as in
+        :func:`ramp` and :func:`state`). Pass it where a re-stiffened far branch could be reached.
+        Without it no limit is searched: ``below_limit`` is True.
     opts : Options
         Static configuration (mode, quadrature, solver).
     constraint : float, optional
         lambda_z for ``"blocked_extension"`` (default 1.0) or tau in rad/mm for
         ``"blocked_twist"`` (default 0.0); ignored in ``"free"``.
-    p_limit : float
-        Limit pressure, MPa: ``ok`` requires ``pressure <= p_limit``. Pass
-        ``limit_pressure(...).load`` where a re-stiffened far branch could be reached (as
-        :func:`ramp` and :func:`state` do).
+    p_limit : float, optional
+        Deprecated (a DeprecationWarning): a bare limit pressure, MPa, ``ok`` requiring ``pressure <=
+        p_limit``; the same as ``limit=LimitPoint(True, nan, p_limit, nan)``.
 
     Returns
     -------
     TubeState
         lambda_z, ri, ro (mm), tau (rad/mm), force (N), torque (N mm) and the status fields:
         converged, residual_norm, iterations, stable (pressure control), admissible (physically
-        possible, ri <= ri_max_ratio Ri), ok = all of these and ``pressure <= p_limit``.
+        possible, ri <= ri_max_ratio Ri, inside the searched range), ok = all of these and below the
+        limit.
     """
     mode = _check_opts(opts).mode
+    if p_limit is not None:
+        limit = _pressure_bound(p_limit)
     fixed = _fixed(params, pressure, mode, constraint)
     unk = unknowns(mode, "pressure")
     sol = _root(residual_function(mode, "pressure", opts.quad), _y0(y0, fixed, params, unk),
                 (params, fixed), opts.solver)
     v = fixed.at[np.array(unk)].set(sol.y)
-    return _assemble(v, params, opts, sol.converged, sol.residual_norm, sol.iterations, pressure <= p_limit,
+    below, covered = _limit_flags(limit, pressure)
+    return _assemble(v, params, opts, sol.converged, sol.residual_norm, sol.iterations, below, covered,
                      jacobian=sol.jacobian)
 
 
@@ -343,8 +347,7 @@ def ramp(params: TubeParams, pressures, *, opts: Options = Options(), constraint
     res = residual_function(mode, "pressure", opts.quad)
     if opts.check_limit:
         lp = limit_pressure(params, opts=opts, constraint=constraint)
-        below = ~lp.found | (pressures <= lp.load)
-        covered = lp.found | (pressures <= lp.load)
+        below, covered = _limit_flags(lp, pressures)
     else:
         lp = _no_limit()
         below = covered = jnp.ones(pressures.shape, bool)
@@ -406,7 +409,7 @@ class TouchState(NamedTuple):
 
     lambda_z; ri, ro mm; tau rad/mm; pressure: the inner pressure that brings the outer radius to
     ``ro``, MPa; and the status fields converged, residual_norm, iterations, stable (under pressure
-    control, as :func:`solve`), admissible, ok (= all of these and ``pressure <= p_limit``).
+    control, as :func:`solve`), admissible, ok (= all of these and below the ``limit``).
     """
 
     lambda_z: jax.Array
@@ -422,8 +425,8 @@ class TouchState(NamedTuple):
     ok: jax.Array
 
 
-def touch_state(params: TubeParams, ro, *, y0=None, p0=0.0, opts: Options = Options(),
-                p_limit=jnp.inf) -> TouchState:
+def touch_state(params: TubeParams, ro, *, y0=None, p0=0.0, limit: LimitPoint | None = None,
+                opts: Options = Options(), p_limit=None) -> TouchState:
     """Free-tube equilibrium whose outer radius is ``ro``: the pressure is the unknown (jittable).
 
     Unknowns (lambda_z, ri, tau, P), equations R1 = R2 = R3 = 0 (docs/physics.md section 2) and
@@ -444,8 +447,11 @@ def touch_state(params: TubeParams, ro, *, y0=None, p0=0.0, opts: Options = Opti
         Starting pressure, MPa (with a TubeState or None ``y0``).
     opts : Options
         ``opts.mode`` must be ``"free"``; quadrature and solver as everywhere.
-    p_limit : float
-        Limit pressure, MPa: ``ok`` requires ``pressure <= p_limit``.
+    limit : softjax.core.continuation.LimitPoint, optional
+        :func:`limit_pressure` of ``params``: ``ok`` then requires the touch pressure below it, as
+        :func:`solve` (the contract's rule); without it no limit is checked.
+    p_limit : float, optional
+        Deprecated (a DeprecationWarning), as in :func:`solve`.
 
     Returns
     -------
@@ -467,8 +473,9 @@ def touch_state(params: TubeParams, ro, *, y0=None, p0=0.0, opts: Options = Opti
     lam, ri, tau, P = physical(v, params)
     ro_now = current_radius(radii(params)[2], lam, ri, params.Ri)
     stable = is_stable(v, params, "free", opts.quad)
-    adm = admissible(v, params, opts.quad, opts.ri_max_ratio)
-    ok = ok_flag(sol.converged, stable, adm, P <= p_limit)
+    below, covered = _limit_flags(_pressure_bound(p_limit) if p_limit is not None else limit, P)
+    adm = admissible(v, params, opts.quad, opts.ri_max_ratio) & covered
+    ok = ok_flag(sol.converged, stable, adm, below)
     return TouchState(lam, ri, ro_now, tau, P, sol.converged, sol.residual_norm, sol.iterations, stable,
                       adm, ok)
 
@@ -476,10 +483,10 @@ def touch_state(params: TubeParams, ro, *, y0=None, p0=0.0, opts: Options = Opti
 # Each function of the contract is jitted as a whole (``opts`` static): called eagerly (a notebook,
 # a script) it is one compiled program per (opts, shapes), reused for every new parameter value,
 # never op-by-op dispatch; inside other jitted code it simply inlines.
-solve = jit_with_options(solve, Options)
+solve = jit_with_options(solve, Options, deprecated={"p_limit": _P_LIMIT_ADVICE})
 ramp = jit_with_options(ramp, Options)
 limit_pressure = jit_with_options(limit_pressure, Options)
-touch_state = jit_with_options(touch_state, Options)
+touch_state = jit_with_options(touch_state, Options, deprecated={"p_limit": _P_LIMIT_ADVICE})
 
 # --------------------------------------------------------------------------------------------
 # eager, user-unit API
@@ -615,6 +622,78 @@ def _searched(opts, lp) -> str:
     return f"the largest pressure on the searched path (ri up to {opts.ri_max_ratio:g} Ri, {top:.4g} kPa)"
 
 
+class _Eager(NamedTuple):
+    """The tube's eager context (:func:`softjax.core.contract.eager_state`'s ``ctx``): the held value
+    (internal units, None in ``"free"``) and the ramp's pressures, MPa."""
+
+    constraint: float | None
+    n_ramp: int
+
+
+def _prepare(params, opts, *, constraint=None, n_ramp=8) -> _Eager:
+    if isinstance(n_ramp, bool) or not isinstance(n_ramp, (int, np.integer)) or n_ramp < 1:
+        raise ValueError(f"n_ramp = {n_ramp!r} is outside the allowed range [1, inf) (an integer)")
+    return _Eager(_eager_constraint(opts.mode, constraint), int(n_ramp))
+
+
+def _pressures(P, n_ramp):
+    """The eager ramp's pressures, MPa: ``n_ramp`` equal steps from 0 to ``P``."""
+    return jnp.linspace(0.0, P, n_ramp + 1)[1:]
+
+
+def _eager_solve(params, P, opts, ctx: _Eager):
+    sts, lp = _RAMP_JIT(params, _pressures(P, ctx.n_ramp), opts=opts, constraint=ctx.constraint)
+    return jax.tree_util.tree_map(lambda x: x[-1], sts), lp
+
+
+def _what(call: EagerCall) -> str:
+    return f"tube (mode {call.opts.mode!r})"
+
+
+def _refuse_held(call: EagerCall) -> None:
+    """A held state that is not ok: name the constraint and what the tube can hold at this pressure."""
+    opts, c = call.opts, call.ctx.constraint
+    if opts.mode == "free":
+        return
+    what = f"tube (mode {opts.mode!r}, {_constraint_text(opts.mode, c)})"
+    reach = _reach_note(call.params, _pressures(call.pressure, call.ctx.n_ramp), opts, c)
+    limit_kpa = call.limit_kpa
+    if limit_kpa is not None and limit_kpa <= 1e-9 * max(1.0, call.pressure_kpa):
+        raise LimitPointError(f"{what}: no loaded branch holds this constraint (the pressure maximum "
+                              f"of the held path lies at 0 kPa){reach}", limit=limit_kpa)
+    raise_for(call.state, what=what, pressure_kpa=call.pressure_kpa, limit_kpa=limit_kpa,
+              inadmissible_reason=_inadmissible_reason(call.state, call.params, opts, call.limit,
+                                                       call.pressure).rstrip(".") + reach,
+              range_note=reach)
+
+
+def _free_reason(call: EagerCall) -> str:
+    return _inadmissible_reason(call.state, call.params, call.opts, call.limit, call.pressure)
+
+
+def _free_note(call: EagerCall) -> str:
+    lp = call.limit
+    if call.opts.check_limit and call.limit_kpa is None and call.pressure > float(lp.load):
+        return (f"; no limit point was found, but {call.pressure_kpa:g} kPa exceeds "
+                + _searched(call.opts, lp))
+    return ""
+
+
+def _result(call: EagerCall) -> TubeResult:
+    st, f = call.state, float
+    Ro = radii(call.params)[2]
+    return TubeResult(f(st.lambda_z), f(st.ri), f(st.ro), f(st.ro / Ro), f(st.tau),
+                      f(units.rad_to_deg(st.tau)), f(st.force), f(st.torque), call.pressure_kpa,
+                      call.limit_kpa, bool(st.converged), f(st.residual_norm), int(st.iterations),
+                      bool(st.stable), bool(st.admissible), bool(st.ok))
+
+
+EAGER = EagerHooks(check_options=check_options, validate_params=validate_params,
+                   solve=_eager_solve, what=_what, result=_result, prepare=_prepare, refuse=_refuse_held,
+                   inadmissible_reason=_free_reason, range_note=_free_note)
+"""The tube's hooks of the one eager path (:func:`softjax.core.contract.eager_state`)."""
+
+
 def state(params: TubeParams, pressure_kpa, *, opts: Options = Options(), constraint=None,
           n_ramp: int = 8) -> TubeResult:
     """Eager, validated equilibrium in user units (mm, kPa, deg); raises instead of flagging.
@@ -659,41 +738,7 @@ def state(params: TubeParams, pressure_kpa, *, opts: Options = Options(), constr
     TypeError
         ``opts`` is not an :class:`Options`.
     """
-    mode = _check_opts(opts).mode
-    validate_params(params)
-    check_range("pressure_kpa", pressure_kpa, 0.0, math.inf, "kPa")
-    check_number("pressure_kpa", pressure_kpa, "kPa")
-    if isinstance(n_ramp, bool) or not isinstance(n_ramp, (int, np.integer)) or n_ramp < 1:
-        raise ValueError(f"n_ramp = {n_ramp!r} is outside the allowed range [1, inf) (an integer)")
-    c = _eager_constraint(mode, constraint)
-    P = float(units.kpa_to_mpa(pressure_kpa))
-    sts, lp = _RAMP_JIT(params, jnp.linspace(0.0, P, int(n_ramp) + 1)[1:], opts=opts, constraint=c)
-    st = jax.tree_util.tree_map(lambda x: x[-1], sts)
-    limit_kpa = float(units.mpa_to_kpa(lp.load)) if bool(lp.found) else None
-    what = f"tube (mode {mode!r})"
-    if mode != "free" and not bool(st.ok):
-        # a held state that is not ok: name the constraint and what the tube can hold at this pressure
-        what = f"tube (mode {mode!r}, {_constraint_text(mode, c)})"
-        reach = _reach_note(params, jnp.linspace(0.0, P, int(n_ramp) + 1)[1:], opts, c)
-        if limit_kpa is not None and limit_kpa <= 1e-9 * max(1.0, float(pressure_kpa)):
-            raise LimitPointError(f"{what}: no loaded branch holds this constraint (the pressure maximum "
-                                  f"of the held path lies at 0 kPa){reach}", limit=limit_kpa)
-        raise_for(st, what=what, pressure_kpa=float(pressure_kpa), limit_kpa=limit_kpa,
-                  inadmissible_reason=_inadmissible_reason(st, params, opts, lp, P).rstrip(".") + reach,
-                  range_note=reach)
-    note = ""
-    if opts.check_limit and limit_kpa is None and P > float(lp.load):
-        note = f"; no limit point was found, but {float(pressure_kpa):g} kPa exceeds " + _searched(opts, lp)
-    reason = "" if bool(st.admissible) else _inadmissible_reason(st, params, opts, lp, P)
-    raise_for(st, what=what, pressure_kpa=float(pressure_kpa), limit_kpa=limit_kpa,
-              inadmissible_reason=reason, range_note=note)
-    Ro = radii(params)[2]
-    f = float
-    return TubeResult(f(st.lambda_z), f(st.ri), f(st.ro), f(st.ro / Ro), f(st.tau),
-                      f(units.rad_to_deg(st.tau)), f(st.force), f(st.torque), f(pressure_kpa), limit_kpa,
-                      bool(st.converged),
-                      f(st.residual_norm), int(st.iterations), bool(st.stable), bool(st.admissible),
-                      bool(st.ok))
+    return eager_state(EAGER, params, pressure_kpa, opts, constraint=constraint, n_ramp=n_ramp)
 
 
 # --------------------------------------------------------------------------------------------
@@ -736,12 +781,13 @@ def _field(name, to_internal=lambda v: v, to_user=lambda v: v):
 
 _POS = math.ulp(0.0)  # smallest positive float: an inclusive lower bound meaning "> 0"
 SWEEPABLE = {
-    "alpha": Sweepable("deg", -90.0, 90.0, _set_alpha, _get_alpha),
-    "Ri": Sweepable("mm", _POS, math.inf, *_field("Ri")),
-    "wall": Sweepable("mm", _POS, math.inf, *_field("wall")),
-    "mu": Sweepable("kPa", _POS, math.inf, *_field("mu", units.kpa_to_mpa, units.mpa_to_kpa)),
-    "E": Sweepable("MPa", _POS, math.inf, *_field("E")),
-    "fibre_density": Sweepable("-", 0.0, defaults.MAX_FIBRE_DENSITY, *_field("density")),
+    "alpha": Sweepable("deg", -90.0, 90.0, _set_alpha, _get_alpha, "fibre angle α from the hoop"),
+    "Ri": Sweepable("mm", _POS, math.inf, *_field("Ri"), "inner radius Ri"),
+    "wall": Sweepable("mm", _POS, math.inf, *_field("wall"), "wall thickness"),
+    "mu": Sweepable("kPa", _POS, math.inf, *_field("mu", units.kpa_to_mpa, units.mpa_to_kpa),
+                    "elastomer shear modulus μ"),
+    "E": Sweepable("MPa", _POS, math.inf, *_field("E"), "fibre modulus E"),
+    "fibre_density": Sweepable("-", 0.0, defaults.MAX_FIBRE_DENSITY, *_field("density"), "fibre density"),
 }
 """Parameters a sweep can vary, user units (contract :class:`softjax.core.contract.Sweepable`).
 
@@ -749,3 +795,34 @@ SWEEPABLE = {
 family one family at +alpha (``get`` returns |alpha| of the first family). "mu" is in kPa, "E" in
 MPa, "Ri" and "wall" in mm, "fibre_density" in fibres per family per unit sin|alpha|.
 """
+
+
+def describe(params: TubeParams, *, opts: Options | None = None, swept=()) -> list[str]:
+    """Caption lines naming a tube map's fixed parameters (user units); the ``swept`` ones (axis
+    names, keys of :data:`SWEEPABLE`) are named as such.
+
+    Parameters
+    ----------
+    params : TubeParams
+        Concrete parameters (internal units).
+    opts : Options, optional
+        A mode other than ``"free"`` adds a line.
+    swept : sequence of str
+        The swept axes.
+
+    Returns
+    -------
+    list of str
+        Elastomer (library name, neo-Hookean mu in kPa), geometry (Ri, wall in mm), fibres (library
+        name, E in GPa, the angles in deg) and the mode.
+    """
+    g = caption_number
+    el = material_name(LIBRARY, "neo-hookean", NeoHookean(float(params.mu))) or "custom elastomer"
+    lines = ["elastomer: " + ("μ swept" if "mu" in set(swept)
+                              else f"{el}, neo-Hookean μ = {g(float(params.mu) * 1e3)} kPa"),
+             "geometry: " + ", ".join([caption_value("Ri", f"Ri = {g(params.Ri)} mm", swept),
+                                       caption_value("wall", f"wall = {g(params.wall)} mm", swept)]),
+             fibre_caption(params, LIBRARY, swept)]
+    if opts is not None and getattr(opts, "mode", "free") != "free":
+        lines.append(f"mode: {opts.mode}")
+    return lines
