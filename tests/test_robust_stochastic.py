@@ -92,7 +92,7 @@ def test_robust_comparison_carries_the_stochastic_result(index, runs):
     x0 = np.asarray(to_bounded(pb.variables, u0))
     ev0 = jax.tree_util.tree_map(lambda a: a[0], evaluate_designs(pb, x0[None]))  # the start
     cmp = tolerance_report.compare(pb, ev0, st.evaluation, tol, robust=st.problem,
-                                   details=stochastic.report(st))
+                                   details=tolerance_report.stochastic_details(st))
     json.dumps(cmp, allow_nan=False)
     ro = cmp["robust_objective"]
     assert ro["mode"] == "stochastic" and ro["samples"] == BATCH and ro["seed"] == tol.robust_seed
@@ -112,7 +112,7 @@ def test_typed_settings_values_and_record_agree(index, runs):
     assert (s.batch, s.steps, s.seed, s.learning_rate) == (BATCH, STEPS, tol.robust_seed,
                                                            tol.robust_learning_rate)
     assert s.average_from_step == STEPS - max(1, round(stochastic.AVERAGE_TAIL * STEPS))
-    rep = stochastic.report(st)
+    rep = tolerance_report.stochastic_details(st)
     for k in ("batch", "steps", "learning_rate", "schedule", "final_rate", "clip_norm", "average_from_step"):
         assert rep[k] == getattr(s, k), k
     assert rep["loss_per_step"] == st.loss.tolist()

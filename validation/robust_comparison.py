@@ -54,6 +54,7 @@ from softjax.actuator.run import design
 from softjax.actuator.segments import ElastomerModels
 from softjax.actuator.tolerance import stochastic
 from softjax.core.transforms import to_bounded
+from softjax.reports import tolerance as tolerance_report
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 FILES = {"index finger": ROOT / "designs" / "index_finger.toml", "thumb": ROOT / "designs" / "thumb.toml"}
@@ -244,8 +245,8 @@ def main(argv=None) -> int:
         print(table(name, rows, S), flush=True)
         print(f"  ({time.perf_counter() - t0:.0f} s for {name})", flush=True)
         blob["designs"][name] = {"file": str(path.relative_to(ROOT)), "rows": rows, "on_bound_at_start": on,
-                                 "stochastic": {**stochastic.report(st), "message": st.opt.message[0],
-                                                "status": st.opt.status[0]},
+                                 "stochastic": {**tolerance_report.stochastic_details(st),
+                                                "message": st.opt.message[0], "status": st.opt.status[0]},
                                  "tolerances": tol.as_dict()}
     (out / "robust_comparison.json").write_text(json.dumps(blob, indent=1, allow_nan=False), encoding="utf-8")
     figure(blob, out / "robust_stochastic.png")

@@ -112,7 +112,6 @@ def run(args) -> int:
     printed is the ``RESULT:`` line)."""
     out = check_out(args.out, ("tube_demo.png",))
     # on use: `softjax --help` imports every command module (start-up time)
-    import jax
     import jax.numpy as jnp
     import matplotlib
 
@@ -129,7 +128,7 @@ def run(args) -> int:
     params = tube.make_params(alpha_deg=tuple(args.alpha), Ri=args.Ri, wall=args.wall,
                               elastomer=args.elastomer)
     p_kpa = np.linspace(0.0, args.pmax, args.steps)
-    states, lp = jax.jit(tube.ramp)(params, units.kpa_to_mpa(jnp.asarray(p_kpa)))
+    states, lp = tube.ramp(params, units.kpa_to_mpa(jnp.asarray(p_kpa)))  # jitted as a whole (contract)
     limit = float(units.mpa_to_kpa(lp.load)) if bool(lp.found) else None
     ok = np.asarray(states.ok)
     angles = " ".join(f"{a:+g}" for a in args.alpha)

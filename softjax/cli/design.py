@@ -118,6 +118,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args) -> int:
+    # on use: `softjax --help` imports every command module (start-up time)
     from softjax.actuator.designfile import read_toml
     from softjax.core.errors import DesignFileError
     from softjax.plots import use_agg
@@ -224,6 +225,7 @@ def _say(line: str) -> None:
 
 
 def _load_actuator(args):
+    # on use: `softjax --help` imports every command module (start-up time)
     from softjax.actuator import designfile
 
     df = designfile.load(args.file)
@@ -239,6 +241,7 @@ def run_actuator(args) -> int:
 def run_layout_search(args) -> int:
     """The layout search, then the chosen layout's actuator job (see module docstring)."""
     t0 = time.perf_counter()
+    # on use: `softjax --help` imports every command module (start-up time)
     from softjax import __version__
     from softjax.actuator.layout.search import layout_design_file, search
     from softjax.actuator.segments import ElastomerModels
@@ -255,6 +258,7 @@ def run_layout_search(args) -> int:
         raise DesignFileError(f"{args.file}: no target set {args.targets!r}; available: "
                               f"{', '.join(df.targets)}")
     if args.follow is not None:
+        # on use: `softjax --help` imports every command module (start-up time)
         import dataclasses
 
         df = dataclasses.replace(df, actuator=df.actuator.with_follow(args.follow))
@@ -296,6 +300,7 @@ def run_layout_search(args) -> int:
 
 def _actuator_job(args, df, t0, extra=None) -> int:
     """Design ``df`` and write its output set (``extra(tmp)`` writes further files into it)."""
+    # on use: `softjax --help` imports every command module (start-up time)
     from softjax import __version__
     from softjax.actuator.fabrication import rounded_check
     from softjax.actuator.run import design, evaluate_rounded
@@ -328,6 +333,7 @@ def _actuator_job(args, df, t0, extra=None) -> int:
     )
     tol_block = comparison = bands = None
     if getattr(args, "robust", False) or getattr(args, "tolerance", False):
+        # on use: `softjax --help` imports every command module (start-up time)
         from softjax.actuator import tolerance
         from softjax.actuator.run import robust, tolerance_of
         from softjax.plots import tolerance as tolerance_plot
@@ -338,6 +344,7 @@ def _actuator_job(args, df, t0, extra=None) -> int:
             ev_nom, res_nom = ev, res
             details = None
             if df.robust_mode == "stochastic":  # Adam on fresh samples: robust_steps, not --max-iter
+                # on use: `softjax --help` imports every command module (start-up time)
                 from softjax.actuator.run import simulation_of
                 from softjax.actuator.tolerance import stochastic
 
@@ -345,7 +352,7 @@ def _actuator_job(args, df, t0, extra=None) -> int:
                     say("robust design (stochastic) from the nominal optimum")
                 st = stochastic.robust_design(pb, res.u[res.best], tol, verbose=say)
                 rp, ev, res = st.problem, st.evaluation, st.opt
-                sim, details = simulation_of(pb, ev), stochastic.report(st)
+                sim, details = simulation_of(pb, ev), tolerance_report.stochastic_details(st)
             else:
                 rp, ev, sim, res = robust(pb, res, tol, df.robust_mode, args.max_iter, verbose=say)
             comparison = tolerance_report.compare(pb, ev_nom, ev, tol, robust=rp, details=details)

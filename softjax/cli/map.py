@@ -167,7 +167,7 @@ def _axis(spec, default, option):
     if n > MAX_AXIS_POINTS:
         raise ValueError(f"{option}: number of points N = {n:g} is outside the allowed range "
                          f"[1, {MAX_AXIS_POINTS}]")
-    import numpy as np
+    import numpy as np  # on use: `softjax --help` loads this module (start-up time)
 
     return np.linspace(lo, hi, int(n))
 
@@ -337,10 +337,11 @@ def run(args) -> int:
     _check_options(args, name, model, (xp, yp or "pressure"))
     params = _params(model, args, name)
     _check_ends(model, args, name, params, ((xp, xv), (yp, yv)))
+    # on use: `softjax --help` imports every command module (start-up time)
     from softjax import maps, plots
 
     plots.use_agg()
-    from softjax.maps import sweeps
+    from softjax.maps import sweeps  # on use, as above
 
     n_states = xv.size * (yv.size if yv is not None else 1)
     progress = False

@@ -54,6 +54,7 @@ def _number(option):
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    # on use: `softjax --help` imports every command module (start-up time)
     from softjax.motion.measures import DEFAULT_ORDER, DEFAULT_WINDOW
     from softjax.motion.recording import DIGITS
 
@@ -93,6 +94,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args) -> int:
     """Extract the targets and write DIR; returns 0."""
+    # on use: `softjax --help` imports every command module (start-up time)
     import re
 
     from softjax.motion.targets_file import NAME_PATTERN
@@ -105,6 +107,7 @@ def run(args) -> int:
     check_input_file(args.recording, "recording")
     if args.design:
         check_input_file(args.design, "--design")
+    # on use: `softjax --help` imports every command module (start-up time)
     from softjax.motion import DIGITS, digit_kind, read_csv, targets_from_recording
     from softjax.motion import targets_file as tf
 
@@ -131,11 +134,13 @@ def run(args) -> int:
     merged = tf.with_target_set(args.design, table, args.name) if args.design else None
     figs = []
     if not args.no_plots:
+        # on use: `softjax --help` imports every command module (start-up time)
         from softjax.plots import use_agg
         from softjax.plots.motion import plot_targets
 
         use_agg()
         figs = [("targets.png", plot_targets(mt, f"{args.finger}: targets from {Path(args.recording).name}"))]
+    # on use: `softjax --help` imports every command module (start-up time)
     from softjax.io import jsonio
     from softjax.io.outputs import OutputSet, write_text
     from softjax.reports import targets as targets_report
@@ -156,6 +161,7 @@ def run(args) -> int:
 def _result(mt, args, design_name) -> str:
     """The one ``RESULT:`` line: how many configurations for which digit, the range of their bends (deg),
     links (mm) and (thumb) twists (deg), at the precision of targets.toml, and where they were written."""
+    # on use: `softjax --help` imports every command module (start-up time)
     import numpy as np
 
     def span(a):

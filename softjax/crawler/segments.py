@@ -573,7 +573,6 @@ def design_segment(crawler: Crawler, seg: CrawlerSegment, max_iter=None, starts=
     if verbose is not None:
         verbose(f"segment {seg.name} ({seg.role}) at {seg.pressure_kpa:g} kPa:")
     sp = SegmentProblem(crawler, seg)
-    limit_j = memo(("pipe_crawler", "limit_pressure"), lambda: jax.jit(tube.limit_pressure))
     n = crawler.starts if starts is None else starts
     u0 = to_unconstrained(sp.variables, sp.x0(), margin=0.02)
     U0 = np.vstack([u0, random_starts(sp.variables, n - 1, seed=crawler.seed)]) if n > 1 else u0[None]
@@ -593,7 +592,7 @@ def design_segment(crawler: Crawler, seg: CrawlerSegment, max_iter=None, starts=
     xb = to_bounded(sp.variables, jnp.asarray(res.u[res.best]))
     x = np.asarray(xb)
     st = state_j(xb)
-    lp = limit_j(sp.params(xb))
+    lp = tube.limit_pressure(sp.params(xb))  # the contract's jitted program (one per shape)
     limit = float(units.mpa_to_kpa(lp.load)) if bool(lp.found) else None
     P = seg.pressure_kpa
     lam, tau = float(st.lambda_z), float(st.tau)

@@ -148,9 +148,7 @@ def _crit_of(W, base, opts):
 
 
 # module-level compiled functions (textile solves compile slowly: one compile each per process and Options)
-_state_jit = jax.jit(tx.solve, static_argnames="opts")
 _width_grad_jit = jax.jit(jax.value_and_grad(_w_star, argnums=(0, 1), has_aux=True), static_argnums=4)
-_crit_jit = jax.jit(tx.limit_pressure, static_argnames="opts")
 _omega_grad_jit = jax.jit(jax.value_and_grad(_omega_of, argnums=(0, 1), has_aux=True), static_argnums=4)
 _crit_grad_jit = jax.jit(jax.value_and_grad(_crit_of), static_argnums=2)
 
@@ -373,7 +371,7 @@ class TextileDesigner:
         """P_crit(W) (MPa), first maximum of the definition's pressure on the volume path."""
         W = float(W)
         if W not in self._crit:
-            lp = _crit_jit(self.base._replace(W=jnp.asarray(W)), opts=self.opts)
+            lp = tx.limit_pressure(self.base._replace(W=jnp.asarray(W)), opts=self.opts)
             if not bool(lp.found):
                 raise ConvergenceError(f"no ballooning maximum found for W = {W:g} mm on the volume path")
             self._crit[W] = float(lp.load)
@@ -401,7 +399,7 @@ class TextileDesigner:
         :func:`softjax.core.contract.raise_for` (ConvergenceError, InadmissibleError, UnstableError, or
         LimitPointError when it lies past the pressure maximum)."""
         y0 = self._lower_state() if y0 is None else y0
-        s = _state_jit(self.base._replace(W=jnp.asarray(float(W))), jnp.asarray(float(P_mpa)),
+        s = tx.solve(self.base._replace(W=jnp.asarray(float(W))), jnp.asarray(float(P_mpa)),
                        y0=jnp.asarray(y0, float), opts=self.opts)
         if not bool(s.ok):
             raise_for(s, what=f"textile actuator ({self.definition} pressure, W = {float(W):.4g} mm)",
@@ -430,7 +428,7 @@ class TextileDesigner:
         never raising (the caller reads ``ok``); ok states are kept as warm starts."""
         W = float(W)
         P = self.operating_mpa(W)
-        s = _state_jit(self.base._replace(W=jnp.asarray(W)), jnp.asarray(P),
+        s = tx.solve(self.base._replace(W=jnp.asarray(W)), jnp.asarray(P),
                        y0=jnp.asarray(self._near(W) if y0 is None else y0, float), opts=self.opts)
         om = float(bend_per_length(W, s.y))
         ok = bool(s.ok) and math.isfinite(om)

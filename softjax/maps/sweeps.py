@@ -268,7 +268,7 @@ def _put(host: np.ndarray, sharding: NamedSharding):
 def _get(arr) -> np.ndarray:
     if jax.process_count() == 1 or arr.is_fully_addressable:
         return np.asarray(arr)
-    from jax.experimental import multihost_utils
+    from jax.experimental import multihost_utils  # on use: only a multi-process run needs it
 
     return np.asarray(multihost_utils.process_allgather(arr, tiled=True))
 

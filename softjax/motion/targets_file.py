@@ -84,6 +84,7 @@ def with_target_set(design_path, table: str, name: str) -> str:
         The file already has ``[target_sets.NAME]``, or the table does not fit its segment layout
         (the loader's message names the key).
     """
+    # on use: reading the design file is the only part that needs the actuator package
     from softjax.actuator import designfile
     from softjax.io.outputs import write_text
 

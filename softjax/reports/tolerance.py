@@ -10,6 +10,8 @@ docs/physics.md section 5.8; the documents are described in docs/files.md.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from softjax.actuator.tolerance.analysis import Analysis
@@ -154,7 +156,7 @@ def compare(problem, nominal_ev, robust_ev, tol: Tolerances, samples: int | None
         The robust problem (its K and seed are reported).
     details : dict, optional
         More about the robust optimisation, merged into ``robust_objective`` (the ``"stochastic"``
-        mode's :func:`softjax.actuator.tolerance.stochastic.report`: its settings, loss per step and the
+        mode's :func:`stochastic_details`: its settings, loss per step and the
         independent-sample estimate).
 
     Returns
@@ -212,3 +214,37 @@ def summary_line(block: dict) -> str:
     return (f"tolerances: feasible fraction {block['feasible_fraction']:.3f} of {block['samples']} samples; "
             f"largest 1 sigma: link {sds['mm']:.3g} mm, angle {sds['deg']:.3g} deg; largest: {best[1]}")
 
+
+def stochastic_details(res) -> dict:
+    """JSON-ready details of a stochastic design
+    (:class:`softjax.actuator.tolerance.stochastic.StochasticResult`) for recipe.json's
+    ``robust_comparison.robust_objective`` (:func:`compare`'s ``details``).
+
+    Returns
+    -------
+    dict
+        ``optimiser`` (what ran), ``batch``, ``steps``, ``learning_rate``, ``schedule``, ``final_rate``
+        (of the initial step size at the last step), ``clip_norm``, ``average_from_step`` (the design is
+        the mean of the iterates from this step on), ``loss_per_step`` (batch mean of sum r^2, weighted
+        mm^2 / deg^2), ``reference_loss``, ``independent_estimate`` {samples, feasible_samples,
+        expected_sq_error, standard_error, key}, ``timing_s`` {compile, steps, estimate}.
+    """
+    def num(v):
+        v = float(v)
+        return v if math.isfinite(v) else None
+
+    return {
+        "optimiser": "optax: zero_nans, clip_by_global_norm (gradient / reference loss), adam with the "
+                     "schedule; Polyak-Ruppert tail average of the iterates",
+        **{k: getattr(res.settings, k) for k in ("batch", "steps", "learning_rate", "schedule", "final_rate",
+                                                  "clip_norm", "average_from_step")},
+        "loss_per_step": [num(v) for v in res.loss],
+        "reference_loss": num(res.reference_loss),
+        "independent_estimate": {
+            "samples": int(res.eval_samples), "feasible_samples": int(res.eval_feasible),
+            "expected_sq_error": num(res.expected_sq_error), "standard_error": num(res.standard_error),
+            "key": "jax.random.split(jax.random.PRNGKey(seed), 3)[2] (the steps use [1])",
+        },
+        "timing_s": {"compile": float(res.compile_s), "steps": float(res.run_s),
+                     "estimate": float(res.eval_s)},
+    }

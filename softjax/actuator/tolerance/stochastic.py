@@ -451,37 +451,3 @@ def robust_design(problem, U0, tol: Tolerances, verbose=None, batch: int | None 
     return StochasticResult(rp, opt, ev, out.u_last, F, G, out.learning_rate,
                             float(out.reference_loss), est, se, E, int(e.size), settings, compile_s,
                             run_s, eval_s)
-
-
-def report(res: StochasticResult) -> dict:
-    """JSON-ready details of a stochastic design for recipe.json's ``robust_comparison.robust_objective``
-    (:func:`softjax.reports.tolerance.compare`'s ``details``).
-
-    Returns
-    -------
-    dict
-        ``optimiser`` (what ran), ``batch``, ``steps``, ``learning_rate``, ``schedule``, ``final_rate``
-        (of the initial step size at the last step), ``clip_norm``, ``average_from_step`` (the design is
-        the mean of the iterates from this step on), ``loss_per_step`` (batch mean of sum r^2, weighted
-        mm^2 / deg^2), ``reference_loss``, ``independent_estimate`` {samples, feasible_samples,
-        expected_sq_error, standard_error, key}, ``timing_s`` {compile, steps, estimate}.
-    """
-    def num(v):
-        v = float(v)
-        return v if math.isfinite(v) else None
-
-    return {
-        "optimiser": "optax: zero_nans, clip_by_global_norm (gradient / reference loss), adam with the "
-                     "schedule; Polyak-Ruppert tail average of the iterates",
-        **{k: getattr(res.settings, k) for k in ("batch", "steps", "learning_rate", "schedule", "final_rate",
-                                                  "clip_norm", "average_from_step")},
-        "loss_per_step": [num(v) for v in res.loss],
-        "reference_loss": num(res.reference_loss),
-        "independent_estimate": {
-            "samples": int(res.eval_samples), "feasible_samples": int(res.eval_feasible),
-            "expected_sq_error": num(res.expected_sq_error), "standard_error": num(res.standard_error),
-            "key": "jax.random.split(jax.random.PRNGKey(seed), 3)[2] (the steps use [1])",
-        },
-        "timing_s": {"compile": float(res.compile_s), "steps": float(res.run_s),
-                     "estimate": float(res.eval_s)},
-    }
