@@ -2,7 +2,8 @@
 
 The equations softjax solves with ``Options(twist=False)`` (softjax/textile/model.py: the untwisted system,
 the same states as the twisting solve for knits on the axes), in plain NumPy, vectorised over every state
-and every Gauss-Legendre point of both textiles (the quadrature of softjax.core.quadrature.reference_rule):
+and every Gauss-Legendre point of both textiles (the quadrature of softjax.core.quadrature.reference_rule,
+folded onto its nodes x >= 0 as softjax folds it: the integrands are even in x):
 
     r_i = (du/dq_i)/(C_top + C_bot) - lam_hat dv/dq_i   (i: c, a, b, k; u = int W dTheta, v = a^2 b/(1+ac))
     r_4 = (P_hoop(q) - P)/P_s                            ("hoop")  |  lam_hat - P/P_s  ("energy")
@@ -53,8 +54,13 @@ class BatchedTextile:
     thickness) for many states at once; the width (``Ri``) and the pressure per state."""
 
     def __init__(self, params, n_quad=16, definition="hoop"):
+        # every integrand is even in x on each half and the rule is symmetric: its nodes x >= 0 with
+        # doubled weights (the middle node of an odd rule once) give the same sums on half the points
+        # (softjax.textile.kernel.folded_rule)
         X, WQ = reference_rule(n_quad)
-        top = np.arange(2 * n_quad) >= n_quad
+        keep = X >= 0.0
+        X, WQ = X[keep], np.where(X > 0.0, 2.0, 1.0)[keep] * WQ[keep]
+        top = np.arange(2 * len(X)) >= len(X)
         self.definition = definition
         self.x = np.concatenate([X, X])
         self.w = np.pi / 2 * np.concatenate([WQ, WQ])

@@ -44,7 +44,11 @@ twists): the API flags such states not admissible and its eager functions refuse
 
 The integrals over Theta use the ``n_quad``-point Gauss-Legendre rule of
 :func:`softjax.core.quadrature.reference_rule` on each textile half (a static Python int, default
-:data:`N_QUAD`). The pressure ``definition`` ("hoop" | "energy") is a static string.
+:data:`N_QUAD`), folded onto its nodes x >= 0 (every integrand is even in x on a half:
+:func:`softjax.textile.kernel.folded_rule`; :func:`section_stretches` still reports every point). The
+untwisted system's residual, Jacobian, hoop pressure and Hessian are the closed-form kernel of
+:mod:`softjax.textile.kernel` (:func:`untwisted_rule`). The pressure ``definition`` ("hoop" | "energy")
+is a static string.
 
 All functions here are pure JAX in internal units (mm, MPa, rad) and assume validated input. This
 module is private to :mod:`softjax.textile`: everything outside the package uses the public names of
@@ -60,8 +64,9 @@ import jax.numpy as jnp
 
 from softjax.core.contract import ok_flag
 from softjax.core.quadrature import reference_rule
-from softjax.materials import HGO, hgo
+from softjax.materials import HGO
 from softjax.materials.quantity import invariant_derivatives
+from softjax.textile import kernel
 
 N_QUAD = 16  # Gauss-Legendre points per textile half (the integrand is smooth in Theta)
 DEFINITIONS = ("hoop", "energy")
@@ -176,6 +181,11 @@ def stiff_direction(alpha, wale=0.0):
     return ca * cw + sa * sw, sa * cw - ca * sw
 
 
+def _two(bottom, top):
+    """(2,) float array (bottom, top) of two per-knit parameters."""
+    return jnp.stack([jnp.asarray(bottom, float), jnp.asarray(top, float)])
+
+
 def untwisted_layout(params: TextileParams):
     """Whether neither knit couples stretch and shear: ``m_theta m_z == 0`` exactly for both (bool array).
 
@@ -183,9 +193,8 @@ def untwisted_layout(params: TextileParams):
     :func:`stiff_direction`): then the twist is exactly 0 by symmetry and the untwisted system
     (``twist=False``) gives the same states as the twisting one. Jittable (the angles may be traced).
     """
-    two = lambda b, t: jnp.stack([jnp.asarray(b, float), jnp.asarray(t, float)])  # noqa: E731
-    m_theta, m_z = stiff_direction(two(params.bottom_alpha, params.top_alpha),
-                                   two(params.bottom_wale, params.top_wale))
+    m_theta, m_z = stiff_direction(_two(params.bottom_alpha, params.top_alpha),
+                                   _two(params.bottom_wale, params.top_wale))
     return jnp.all(m_theta * m_z == 0.0)
 
 
@@ -205,15 +214,46 @@ class _Halves(NamedTuple):
     m_z: jax.Array
 
 
-def _halves(params: TextileParams, n_quad: int = N_QUAD) -> _Halves:
-    """The :class:`_Halves` of ``params``: bottom Theta = (pi/2) x, top Theta = pi + (pi/2) x."""
-    X, WQ = reference_rule(n_quad)
-    x, w = jnp.asarray(X), (jnp.pi / 2.0) * jnp.asarray(WQ)
-    two = lambda b, t: jnp.stack([jnp.asarray(b, float), jnp.asarray(t, float)])  # noqa: E731
-    m_theta, m_z = stiff_direction(two(params.bottom_alpha, params.top_alpha),
-                                   two(params.bottom_wale, params.top_wale))
+def _halves(params: TextileParams, n_quad: int = N_QUAD, folded: bool = True) -> _Halves:
+    """The :class:`_Halves` of ``params``: bottom Theta = (pi/2) x, top Theta = pi + (pi/2) x.
+
+    ``folded`` (static, default): the rule of each half folded onto its nodes x >= 0 with doubled
+    weights (:func:`softjax.textile.kernel.folded_rule`: every integrand is even in x), half the points
+    for the same integrals; False: all ``n_quad`` points (:func:`section_stretches`)."""
+    if folded:
+        phi, w = kernel.folded_rule(n_quad)
+        x, w = jnp.asarray(phi / (jnp.pi / 2.0)), jnp.asarray(w)
+    else:
+        X, WQ = reference_rule(n_quad)
+        x, w = jnp.asarray(X), (jnp.pi / 2.0) * jnp.asarray(WQ)
+    m_theta, m_z = stiff_direction(_two(params.bottom_alpha, params.top_alpha),
+                                   _two(params.bottom_wale, params.top_wale))
     return _Halves(jnp.stack([x, x]), jnp.stack([w, w]), jnp.array([0.0, 1.0]), jnp.array([1.0, -1.0]),
-                   HGO(*(two(b, t) for b, t in zip(params.bottom, params.top))), m_theta, m_z)
+                   HGO(*(_two(b, t) for b, t in zip(params.bottom, params.top))), m_theta, m_z)
+
+
+def untwisted_rule(params: TextileParams, n_quad: int = N_QUAD) -> kernel.Rule:
+    """The parameter-only constants (:class:`softjax.textile.kernel.Rule`) of the untwisted kernel.
+
+    Parameters
+    ----------
+    params : TextileParams
+        Internal units (every leaf may be traced: the rule is differentiable in them).
+    n_quad : int
+        Gauss-Legendre points per textile half (static), folded onto ceil(n_quad/2) points.
+
+    Returns
+    -------
+    softjax.textile.kernel.Rule
+        Per-half leaves (2,) (bottom, top), the folded nodes and weights, C_top + C_bottom (MPa),
+        T/Ri and P_s (MPa).
+    """
+    m_theta, m_z = stiff_direction(_two(params.bottom_alpha, params.top_alpha),
+                                   _two(params.bottom_wale, params.top_wale))
+    Ri, _ = radii(params)
+    _, _, P_s = scales(params)
+    mat = HGO(*(_two(b, t) for b, t in zip(params.bottom, params.top)))
+    return kernel.make_rule(m_theta, m_z, mat, params.T / Ri, P_s, n_quad)
 
 
 def _half_kinematics(q, h: _Halves):
@@ -272,7 +312,7 @@ def section_stretches(q, params: TextileParams, n_quad: int = N_QUAD):
     (bottom, then top); q (4,) or (5,)."""
     q = jnp.asarray(q)
     lam = jax.vmap(lambda h: jnp.stack(jnp.broadcast_arrays(*_half_kinematics(q, h)[:3]), axis=-1))(
-        _halves(params, n_quad))
+        _halves(params, n_quad, folded=False))
     return jnp.reshape(lam, (-1, 3))
 
 
@@ -289,9 +329,7 @@ def _invariants(lam_r, lam_t, lam_z, gamma, m_theta, m_z):
     return I1, f_theta * f_theta + f_z * f_z
 
 
-def _law(I1, I4, p: HGO):
-    """The HGO law at one point (scalar ``I1``, ``I4``; one stiff direction)."""
-    return hgo(I1, I4[None], p)
+_law = kernel.law  # the HGO law at one point (scalar I1, I4; one stiff direction)
 
 
 def _half_energy(q, h: _Halves):
@@ -384,81 +422,20 @@ def hoop_pressure(q, params: TextileParams, n_quad: int = N_QUAD):
 
 
 # ------------------------------------------------------------------------------------------------
-# The untwisted kernel (t = 0, the twist equation dropped): the gradient written out by hand
+# The untwisted system (t = 0, the twist equation dropped): the closed-form kernel of kernel.py
 # ------------------------------------------------------------------------------------------------
-
-
-class _Untwisted(NamedTuple):
-    """Per-point terms of an untwisted shape q (4,) on both halves at once (arrays (2, n), or (2, 1) where
-    uniform over a half): the stretches, ``W_4 = dW/dI4`` of the HGO law, the reduced stretch derivatives
-    ``W_lt = dW/dlam_theta``, ``W_lz = dW/dlam_z`` (lam_r = 1/(lam_theta lam_z) eliminated) and the
-    kinematic derivatives of lam_theta and lam_z in (c, a, b, k)."""
-
-    w: jax.Array
-    lam_r: jax.Array
-    lam_t: jax.Array
-    lam_z: jax.Array
-    W4: jax.Array
-    W_lt: jax.Array
-    W_lz: jax.Array
-    dlt: tuple
-    dlz: tuple
-    C: jax.Array
-    m_theta: jax.Array
-    m_z: jax.Array
-
-
-def _untwisted_terms(q, params: TextileParams, n_quad: int = N_QUAD) -> _Untwisted:
-    """The :class:`_Untwisted` terms of q = (c, a, b, k): the kinematics of :func:`_half_kinematics` and the
-    HGO law of :func:`_law` (``W_1 = C``, ``W_4 = k1 (I4 - 1) exp(k2 (I4 - 1)^2)``) by hand, elementwise
-    over both halves, so that the residual is one forward pass (no reverse pass inside a Jacobian)."""
-    h = _halves(params, n_quad)
-    c, a, b, k = q[0], q[1], q[2], q[3]
-    col = lambda v: v[:, None]  # noqa: E731  (2,) -> (2, 1): one value per half
-    top, sgn = col(h.top), col(h.sgn)
-    share = 2.0 * top + sgn * k
-    theta = jnp.pi * top + share * (jnp.pi / 2.0) * h.x
-    cth = jnp.cos(theta)
-    D = 1.0 + a * c
-    lam_t = share * a
-    num = 1.0 - a * c * cth
-    lam_z = b * num / D
-    lam_r = 1.0 / (lam_t * lam_z)
-    m_theta, m_z = col(h.m_theta), col(h.m_z)
-    C, k1, k2 = col(h.mat.C), col(h.mat.k1), col(h.mat.k2)
-    f_t, f_z = m_theta * lam_t, m_z * lam_z
-    e = f_t * f_t + f_z * f_z - 1.0
-    W4 = k1 * e * jnp.exp(k2 * e * e)
-    lr2 = lam_r * lam_r
-    W_lt = 2.0 * C * (lam_t - lr2 / lam_t) + 2.0 * W4 * m_theta * f_t
-    W_lz = 2.0 * C * (lam_z - lr2 / lam_z) + 2.0 * W4 * m_z * f_z
-    one_c = (1.0 + cth) / (D * D)
-    dth_dk = sgn * (jnp.pi / 2.0) * h.x
-    dlt = (0.0, share, 0.0, a * sgn)
-    dlz = (-a * b * one_c, -b * c * one_c, num / D, b * a * c * jnp.sin(theta) * dth_dk / D)
-    return _Untwisted(h.w, lam_r, lam_t, lam_z, W4, W_lt, W_lz, dlt, dlz, C, m_theta, m_z)
 
 
 def _untwisted_stationarity(y, params: TextileParams, n_quad: int = N_QUAD):
     """:func:`stationarity` of the untwisted unknowns y = (c, a, b, k, lam_hat) (4,): grad U/U_s on
-    (c, a, b, k) by the chain rule through the stretches, less lam_hat grad V/V_s (closed form)."""
-    c, a, b = y[0], y[1], y[2]
-    u = _untwisted_terms(y[:4], params, n_quad)
-    wt, wz = u.w * u.W_lt, u.w * u.W_lz
-    csum = params.top.C + params.bottom.C  # U_s/(L (Ro^2 - Ri^2)/2)
-    gU = jnp.stack([jnp.sum(wt * dt + wz * dz) for dt, dz in zip(u.dlt, u.dlz)]) / csum
-    D = 1.0 + a * c
-    gV = jnp.stack([-a * a * a * b / (D * D), a * b * (2.0 + a * c) / (D * D), a * a / D, jnp.zeros_like(a)])
-    return gU - y[4] * gV
+    (c, a, b, k) by the chain rule through the stretches, less lam_hat grad V/V_s (closed form), with
+    the closed-form Jacobian (:func:`softjax.textile.kernel.system`)."""
+    return kernel.system(y, untwisted_rule(params, n_quad), 0.0, "energy")[:4]
 
 
 def _untwisted_hoop_pressure(q, params: TextileParams, n_quad: int = N_QUAD):
-    """:func:`hoop_pressure` of an untwisted shape q (4,), the stress of :func:`_hoop_stress` by hand."""
-    Ri, _ = radii(params)
-    u = _untwisted_terms(q, params, n_quad)
-    f_t = u.m_theta * u.lam_t
-    sig = 2.0 * u.C * (u.lam_t * u.lam_t - u.lam_r * u.lam_r) + 2.0 * u.W4 * f_t * f_t
-    return jnp.sum(u.w * sig * jnp.log1p(u.lam_r * params.T / (q[1] * Ri))) / (2.0 * jnp.pi)
+    """:func:`hoop_pressure` of an untwisted shape q (4,) (:func:`softjax.textile.kernel.terms`)."""
+    return kernel.terms(q, untwisted_rule(params, n_quad), second=False).p_hoop
 
 
 def _untwisted_twist_stiffness(q, params: TextileParams, n_quad: int = N_QUAD):
@@ -467,11 +444,19 @@ def _untwisted_twist_stiffness(q, params: TextileParams, n_quad: int = N_QUAD):
 
     ``gamma = a t b/(1 + a c)``; at gamma = 0 and m_theta m_z = 0, dI1/dgamma = dI4/dgamma = 0,
     d^2I1/dgamma^2 = 2 and d^2I4/dgamma^2 = 2 m_z^2, so d^2W/dt^2 = (2 W_1 + 2 W_4 m_z^2) (ab/(1+ac))^2."""
-    c, a, b = q[0], q[1], q[2]
-    u = _untwisted_terms(q, params, n_quad)
-    g_t = a * b / (1.0 + a * c)
-    csum = params.top.C + params.bottom.C
-    return g_t * g_t * jnp.sum(u.w * (2.0 * u.C + 2.0 * u.W4 * u.m_z * u.m_z)) / csum
+    return kernel.terms(q, untwisted_rule(params, n_quad)).twist
+
+
+def _untwisted_hessian(y, params: TextileParams, n_quad: int = N_QUAD):
+    """(H (5, 5) symmetric, g (5,)) of the untwisted unknowns y (5,): the Hessian of (U - lam V)/U_s on
+    (c, a, b, k, t) at t = 0 (the (c, a, b, k) block in closed form, the twist stiffness, exact zeros
+    between) and grad V/V_s (t entry 0); :func:`kernel.terms` once for both."""
+    q, lam = y[:4], y[4]
+    t = kernel.terms(q, untwisted_rule(params, n_quad))
+    _, gV, HV = kernel.volume_ratio_derivatives(q)
+    H4 = t.HU - lam * HV
+    H = jnp.zeros((N_SHAPE, N_SHAPE), H4.dtype).at[:4, :4].set(0.5 * (H4 + H4.T)).at[4, 4].set(t.twist)
+    return H, jnp.concatenate([gV, jnp.zeros(1, H4.dtype)]), t
 
 
 # ------------------------------------------------------------------------------------------------
@@ -510,9 +495,12 @@ def stationarity(y, params: TextileParams, n_quad: int = N_QUAD, twist: bool = T
 
 def volume_residual(y, args, n_quad: int = N_QUAD, twist: bool = True):
     """Volume control, args = (params, v0): stationarity and V/(pi Ri^2 L) = v0. (6,); ``twist=False``
-    (static): the untwisted system (5,) in y (5,) (:func:`stationarity`)."""
+    (static): the untwisted system (5,) in y (5,) (:func:`stationarity`), its Jacobian in closed form
+    (:func:`softjax.textile.kernel.system`)."""
     params, v0 = args
     y = _checked(y, twist)
+    if not twist:
+        return kernel.system(y, untwisted_rule(params, n_quad), v0, "volume")
     _, V_s, _ = scales(params)
     last = volume(y[:-1], params) / V_s - v0
     return jnp.concatenate([stationarity(y, params, n_quad, twist), last[None]])
@@ -520,17 +508,20 @@ def volume_residual(y, args, n_quad: int = N_QUAD, twist: bool = True):
 
 def pressure_residual(y, args, definition: str = "hoop", n_quad: int = N_QUAD, twist: bool = True):
     """Pressure control, args = (params, P MPa); ``definition`` static. (6,); ``twist=False`` (static):
-    the untwisted system (5,) in y (5,) (:func:`stationarity`).
+    the untwisted system (5,) in y (5,) (:func:`stationarity`), its Jacobian in closed form
+    (:func:`softjax.textile.kernel.system`).
 
     "hoop": stationarity (the volume-path equations) and P_hoop(q) = P, the volume free;
     "energy": stationarity and lam = P, i.e. grad (U - P V) = 0.
     """
     params, P = args
     y = _checked(y, twist)
+    check_definition(definition)
+    if not twist:
+        return kernel.system(y, untwisted_rule(params, n_quad), P, definition)
     _, _, P_s = scales(params)
-    if check_definition(definition) == "hoop":
-        hoop = hoop_pressure if twist else _untwisted_hoop_pressure
-        last = (hoop(y[:-1], params, n_quad) - P) / P_s
+    if definition == "hoop":
+        last = (hoop_pressure(y[:-1], params, n_quad) - P) / P_s
     else:
         last = y[-1] - P / P_s
     return jnp.concatenate([stationarity(y, params, n_quad, twist), last[None]])
@@ -552,6 +543,27 @@ def load(y, params: TextileParams, definition: str = "hoop", n_quad: int = N_QUA
     return y[N_SHAPE] * P_s
 
 
+def _stability_matrices(y, params: TextileParams, n_quad: int, twist: bool):
+    """(H (5, 5) symmetrised, g (5,) unit normal of the volume constraint) of :func:`stability`."""
+    _, V_s, _ = scales(params)
+    if twist:
+        y = unknowns(y)
+        lam = y[N_SHAPE:]
+        H = jax.jacfwd(lambda q: stationarity(jnp.concatenate([q, lam]), params, n_quad))(y[:N_SHAPE])
+        H = 0.5 * (H + H.T)
+        g = jax.grad(volume)(y[:N_SHAPE], params) / V_s
+    else:
+        H, g, _ = _untwisted_hessian(_checked(y, False), params, n_quad)
+    return H, g / jnp.linalg.norm(g)
+
+
+def _projected(H, g):
+    """(H projected on g^perp plus ``shift g g^T``, the eigenvalue tolerance) of :func:`stability`."""
+    Pm = jnp.eye(N_SHAPE) - jnp.outer(g, g)
+    shift = 1.0 + jnp.linalg.norm(H)
+    return Pm @ H @ Pm + shift * jnp.outer(g, g), 1e-9 * shift
+
+
 def stability(y, params: TextileParams, n_quad: int = N_QUAD, twist: bool = True):
     """(constrained_min, stable_pc, min_eig_projected, min_eig_full) of a state y (6,) (or (5,)).
 
@@ -562,31 +574,39 @@ def stability(y, params: TextileParams, n_quad: int = N_QUAD, twist: bool = True
     work-conjugate pressure lam; on a path it is constrained_min plus dlam/dV > 0).
 
     ``twist=False`` (static): y the untwisted (5,) on a layout without shear coupling; the same 5 x 5 H,
-    assembled from the untwisted kernel's Jacobian on (c, a, b, k) and the twist stiffness
+    assembled from the untwisted kernel's closed-form Hessian on (c, a, b, k) and the twist stiffness
     (:func:`_untwisted_twist_stiffness`; the t row and column are exactly 0 otherwise), so the twist
     direction is still tested.
     """
-    _, V_s, _ = scales(params)
-    if twist:
-        y = unknowns(y)
-        lam = y[N_SHAPE:]
-        H = jax.jacfwd(lambda q: stationarity(jnp.concatenate([q, lam]), params, n_quad))(y[:N_SHAPE])
-        g = jax.grad(volume)(y[:N_SHAPE], params) / V_s
-    else:
-        y = _checked(y, False)
-        lam = y[4:]
-        H4 = jax.jacfwd(lambda q: _untwisted_stationarity(jnp.concatenate([q, lam]), params, n_quad))(y[:4])
-        H = jnp.zeros((N_SHAPE, N_SHAPE), H4.dtype).at[:4, :4].set(H4)
-        H = H.at[4, 4].set(_untwisted_twist_stiffness(y[:4], params, n_quad))
-        g = jnp.concatenate([jax.grad(volume)(y[:4], params) / V_s, jnp.zeros(1, H4.dtype)])
-    H = 0.5 * (H + H.T)
-    g = g / jnp.linalg.norm(g)
-    Pm = jnp.eye(N_SHAPE) - jnp.outer(g, g)
-    shift = 1.0 + jnp.linalg.norm(H)
-    e_proj = jnp.linalg.eigvalsh(Pm @ H @ Pm + shift * jnp.outer(g, g))
+    H, g = _stability_matrices(y, params, n_quad, twist)
+    Hp, tol = _projected(H, g)
+    e_proj = jnp.linalg.eigvalsh(Hp)
     e_full = jnp.linalg.eigvalsh(H)
-    tol = 1e-9 * shift
     return e_proj[0] > tol, e_full[0] > tol, e_proj[0], e_full[0]
+
+
+def _smallest_eigenvalue_above(M, tol):
+    """Whether the smallest eigenvalue of the symmetric M (n, n) exceeds ``tol`` (bool): M - tol I is
+    positive definite, i.e. every pivot of its unpivoted Cholesky (LDL^T) elimination is positive
+    (Sylvester). The flags of :func:`stability` without an eigensolver: a few dozen flops against a
+    LAPACK call per matrix (they can differ only where the smallest eigenvalue equals ``tol`` to
+    rounding)."""
+    A = M - tol * jnp.eye(M.shape[-1], dtype=M.dtype)
+    ok = jnp.asarray(True)
+    for j in range(M.shape[-1]):  # static size: unrolled
+        d = A[j, j]
+        ok = ok & (d > 0.0)
+        l = A[j + 1:, j] / jnp.where(d > 0.0, d, 1.0)  # noqa: E741
+        A = A.at[j + 1:, j + 1:].add(-l[:, None] * A[j, j + 1:][None, :])
+    return ok
+
+
+def _stability_flags(y, params: TextileParams, n_quad: int, twist: bool):
+    """(constrained_min, stable_pc) of :func:`stability` (the same tests), by
+    :func:`_smallest_eigenvalue_above`."""
+    H, g = _stability_matrices(y, params, n_quad, twist)
+    Hp, tol = _projected(H, g)
+    return _smallest_eigenvalue_above(Hp, tol), _smallest_eigenvalue_above(H, tol)
 
 
 def admissible(y, params: TextileParams, v_max=jnp.inf, n_quad: int = N_QUAD):
@@ -598,10 +618,17 @@ def admissible(y, params: TextileParams, v_max=jnp.inf, n_quad: int = N_QUAD):
     """
     y = unknowns(y)
     q = y[:N_SHAPE]
-    lam = section_stretches(q, params, n_quad)
-    a, b, k = q[1], q[2], q[3]
-    return (jnp.all(jnp.isfinite(y)) & jnp.all(lam > 0.0) & (a > 0.0) & (b > 0.0) & (k > 0.0) & (k < 2.0)
-            & (volume_ratio(q) <= v_max))
+    # the stretches are even in x on each half (the folded rule): its points are all the points' values
+    lam = jax.vmap(lambda h: jnp.stack(jnp.broadcast_arrays(*_half_kinematics(q, h)[:3]), axis=-1))(
+        _halves(params, n_quad))
+    return _admissible(y, jnp.all(lam > 0.0), v_max)
+
+
+def _admissible(y, positive, v_max):
+    """:func:`admissible` of y (6,) given whether every stretch is positive at every point."""
+    a, b, k = y[1], y[2], y[3]
+    return (jnp.all(jnp.isfinite(y)) & positive & (a > 0.0) & (b > 0.0) & (k > 0.0) & (k < 2.0)
+            & (volume_ratio(y) <= v_max))
 
 
 class TextileState(NamedTuple):
@@ -692,13 +719,20 @@ def make_state(y, params: TextileParams, converged, residual_norm, iterations, b
     turn = b * params.L * t / (Ri * (1.0 + a * c))  # torsion t/Ri times the centre-line length
     if twist:
         p_h, p_e = pressures(y, params, n_quad)
-        cmin, stable_pc, _, _ = stability(y, params, n_quad)
+        cmin, stable_pc = _stability_flags(y, params, n_quad, True)
+        positive = None
     else:
-        p_h, p_e = _untwisted_hoop_pressure(y5[:4], params, n_quad), y5[4] * scales(params)[2]
-        cmin, stable_pc, _, _ = stability(y5, params, n_quad, twist=False)
+        # one pass of the untwisted kernel: the Hessian, the twist stiffness, the hoop pressure and the
+        # stretches' signs
+        H, g, terms = _untwisted_hessian(y5, params, n_quad)
+        p_h, p_e = terms.p_hoop, y5[4] * scales(params)[2]
+        Hp, tol = _projected(H, g / jnp.linalg.norm(g))
+        cmin, stable_pc = _smallest_eigenvalue_above(Hp, tol), _smallest_eigenvalue_above(H, tol)
+        positive = terms.positive
     stable = stable_pc & cmin
     converged = jnp.asarray(converged, bool)
-    adm = admissible(y, params, v_max, n_quad) & jnp.asarray(covered, bool)
+    adm = (admissible(y, params, v_max, n_quad) if positive is None else _admissible(y, positive, v_max)) \
+        & jnp.asarray(covered, bool)
     if not twist:
         adm = adm & untwisted_layout(params)
     ok = ok_flag(converged, stable, adm, below_limit)
