@@ -14,7 +14,7 @@ import pytest
 from softjax import bending, textile, tube
 from softjax.actuator import designfile
 from softjax.core.errors import DesignFileError
-from softjax.crawler import segments as crawler_file
+from softjax.crawler import file as crawler_file
 from softjax.glove import file as glove_file
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -16,14 +16,14 @@ import pytest
 
 from softjax import tube
 from softjax.core.errors import DesignFileError
+from softjax.crawler import file as crawler_file
 from softjax.crawler import gait as W
 from softjax.crawler import plan as cp
-from softjax.crawler import segments as pc
 from softjax.crawler.grip import segment_params
 
 ROOT = Path(__file__).resolve().parents[1]
 FILE = ROOT / "designs" / "pipe_crawler_published.toml"
-C = pc.load(FILE)
+C = crawler_file.load(FILE)
 SETUP, ALPHA, P, GAIT = cp.setup_of(C)
 MECH = cp.mechanics_program()  # the compiled program the CLI uses too
 CYCLE = jax.jit(W.cycle, static_argnames="final")
@@ -246,5 +246,5 @@ def test_gait_table_is_validated(tmp_path):
                       ("load_n = 0.0", "load_n = 0.0\nspeed = 1.0", r"unknown key 'gait.speed'|speed")):
         bad.write_text(text.replace(a, b, 1))
         with pytest.raises(DesignFileError, match=msg):
-            pc.load(bad)
-    assert pc.load(ROOT / "designs" / "pipe_crawler.toml").gait is None  # the table is optional
+            crawler_file.load(bad)
+    assert crawler_file.load(ROOT / "designs" / "pipe_crawler.toml").gait is None  # the table is optional

@@ -17,6 +17,7 @@ from softjax import tube
 from softjax.actuator import designfile
 from softjax.cli.design import main
 from softjax.core.errors import DesignFileError
+from softjax.crawler import file as crawler_file
 from softjax.crawler import segments as pc
 from softjax.plots import crawler as pcf
 from softjax.reports import crawler as pcr
@@ -45,11 +46,11 @@ KEYS = {
 def run(tmp_path_factory):
     out = tmp_path_factory.mktemp("crawler")
     rc = main([str(FILE), "--out", str(out), "--quiet"])
-    return rc, json.loads((out / "recipe.json").read_text()), out, pc.load(FILE)
+    return rc, json.loads((out / "recipe.json").read_text()), out, crawler_file.load(FILE)
 
 
 def test_file_parses_and_errors_name_the_key(tmp_path):
-    c = pc.load(FILE)
+    c = crawler_file.load(FILE)
     assert [s.role for s in c.segments] == ["anchor", "extender", "anchor", "rotator"]
     assert c.pipe_diameter_mm == 13.0
     bad = tmp_path / "bad.toml"
@@ -66,7 +67,7 @@ def test_file_parses_and_errors_name_the_key(tmp_path):
     for (a, b), msg in cases:
         bad.write_text(text.replace(a, b, 1))
         with pytest.raises(DesignFileError, match=msg):
-            pc.load(bad)
+            crawler_file.load(bad)
     bad.write_text(text)  # an actuator loader refuses a crawler file by its kind
     with pytest.raises(DesignFileError, match=r"key 'kind' = 'pipe_crawler'"):
         designfile.load(bad)
@@ -140,7 +141,7 @@ def test_rotator_turns_the_prongs_by_the_target_angle(run):
 
 
 def test_a_missed_requirement_names_segment_need_and_achievement():
-    c = pc.load(FILE)
+    c = crawler_file.load(FILE)
     seg = dataclasses.replace(c.segments[0], alpha_bounds_deg=(20.0, 30.0), alpha_deg=30.0)
     # an anchor that reaches no wall (check reads only these fields of a SegmentResult)
     r = SimpleNamespace(below_limit=True, touches_wall=False, ro_mm=4.5, alpha_deg=30.0, wall_mm=2.5,

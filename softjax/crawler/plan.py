@@ -1,7 +1,7 @@
 """The crawler file's gait, evaluated and designed (eager, user units; :mod:`softjax.crawler.gait`
 underneath).
 
-* :func:`setup_of`: a pipe-crawler file (:func:`softjax.crawler.segments.load`, its ``[gait]``
+* :func:`setup_of`: a pipe-crawler file (:func:`softjax.crawler.file.load`, its ``[gait]``
   table) to the internal :class:`~softjax.crawler.grip.GripSetup`, fibre angles and pressures;
 * :func:`evaluate`: every number of the gait in user units (a :class:`GaitEvaluation`), each segment
   checked ``ok`` and below its limit pressure (raising softjax errors otherwise);
@@ -32,9 +32,9 @@ from softjax.core.cache import memo
 from softjax.core.errors import DesignFileError
 from softjax.core.problem import LeastSquaresObjective
 from softjax.core.transforms import Var, to_bounded, to_unconstrained
+from softjax.crawler.file import Crawler, Gait
 from softjax.crawler.gait import cycle, cycles_for, grip_margin
 from softjax.crawler.grip import ROLES, GripSetup, holding_force, mechanics, segment_params
-from softjax.crawler.segments import Crawler, Gait
 
 __all__ = ["setup_of", "mechanics_program", "evaluate", "published_anchor", "design_gait", "gait_problem",
            "GaitProblem", "SOURCE_OD_MM", "GaitEvaluation", "PublishedAnchor", "SegmentCheck", "AnchorGrip",

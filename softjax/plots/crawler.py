@@ -25,7 +25,7 @@ def figure(crawler, results):
 
     Parameters
     ----------
-    crawler : softjax.crawler.segments.Crawler
+    crawler : softjax.crawler.file.Crawler
         The parsed crawler file.
     results : sequence of softjax.crawler.segments.SegmentResult
         :func:`softjax.crawler.segments.design` (one per segment, user units).

@@ -85,7 +85,7 @@ def build(crawler, results, version: str, total_s: float, wall_s) -> dict:
 
     Parameters
     ----------
-    crawler : softjax.crawler.segments.Crawler
+    crawler : softjax.crawler.file.Crawler
         The parsed crawler file.
     results : sequence of softjax.crawler.segments.SegmentResult
         :func:`softjax.crawler.segments.design`, one per segment in the file's order.
@@ -222,7 +222,7 @@ def build_gait(crawler, design_file: str, version: str, anchor, ev, optimised=No
 
     Parameters
     ----------
-    crawler : softjax.crawler.segments.Crawler
+    crawler : softjax.crawler.file.Crawler
         The crawler (its name).
     design_file : str
         The file as given on the command line.
