@@ -103,7 +103,6 @@ def design(df, models, targets="default", follow=None, objective=None, method=No
         Objective weights that are negative, not finite, or all zero (an identically zero objective).
     """
 
-
     pb = df.problem(models, targets, follow, objective)
     n_starts = df.starts if starts is None else starts
     u0 = pb.u_from_x(pb.x0_source())
@@ -170,7 +169,6 @@ def evaluate_rounded(pb, ev, fab=None):
         The problem with whole-fibre models, the rounded design's Evaluation (NumPy, internal units;
         ``feasible`` the ``ok`` of every state) and its Simulation (mm, degrees, kPa).
     """
-
 
     # on use: not loaded by `import softjax` (start-up time)
     from softjax.actuator.fabrication import fabricated
@@ -242,7 +240,6 @@ def robust(pb, res, tol=None, mode="linearised", max_iter=None, method="lm", ver
         The robust problem, the robust design's nominal evaluation (delta = 0) and simulation (mm,
         degrees, kPa), and the optimiser's result (objective: the robust one).
     """
-
 
     tol = tol or tolerance.Tolerances()
     if verbose is not None:
