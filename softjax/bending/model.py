@@ -360,38 +360,56 @@ def moment_integrand(sec: Section, kappa):
 
 
 def _stretch_derivatives(law, lam, S, params):
-    """``dW/dlambda`` and ``d2W/dlambda2`` (MPa) per point of ``W(lambda) = law(I1(lambda), I4(lambda))``
+    """``dW/dlambda`` and ``d2W/dlambda2`` (MPa) at ONE point of ``W(lambda) = law(I1(lambda), I4(lambda))``
     along ``F = diag(1/lambda, 1, lambda)`` (docs/physics.md section 3.2).
 
     ``I1 = lambda^-2 + 1 + lambda^2`` and ``I4_k = cos^2 alpha_k + lambda^2 sin^2 alpha_k`` (fibres in
     the wall, ``S = (0, cos alpha, sin alpha)``, :func:`hoop_axial_direction`) with their
-    lambda-derivatives in closed form; ``(W_1, W_4)`` by ``jax.grad`` of the scalar law
-    (:func:`softjax.materials.quantity.invariant_derivatives`) and their derivatives along
-    ``(dI1/dlambda, dI4/dlambda)`` by one forward-mode pass through that gradient. Arguments as
-    :func:`axial_stress` (``S`` with ``S_r = 0``); returns two arrays of shape (N,).
-    ``lambda dW/dlambda = sigma_zz - sigma_rr``
-    (the stress of :func:`axial_stress`), so ``w d dW/dlambda`` is the moment integrand and
-    ``w d^2 d2W/dlambda2`` its kappa-derivative.
+    lambda-derivatives in closed form; ``(W_1, W_4k)`` by ``jax.grad`` of the scalar law (every ``I4_k``
+    its own scalar argument, so no family axis is formed) and their derivatives along
+    ``(dI1/dlambda, dI4/dlambda)`` by one forward-mode pass through that gradient.
+
+    Parameters
+    ----------
+    law : callable
+        ``law(I1, I4, p) -> W`` (MPa) at one point, ``I4`` shape (n_fam,).
+    lam : jax.Array
+        Axial stretch at the point (scalar; :func:`moment_and_slope` vmaps over the points).
+    S : jax.Array, shape (n_fam, 3)
+        Reference fibre directions in (r, theta, z) with ``S_r = 0`` (``n_fam`` may be 0).
+    params : pytree
+        The law's parameters at the point.
+
+    Returns
+    -------
+    first, second : jax.Array
+        ``dW/dlambda`` and ``d2W/dlambda2``, MPa. ``lambda dW/dlambda = sigma_zz - sigma_rr`` (the
+        stress of :func:`axial_stress`), so ``w d dW/dlambda`` is the moment integrand and
+        ``w d^2 d2W/dlambda2`` its kappa-derivative.
     """
+    n_fam = S.shape[0]
     il = 1.0 / lam
     il2 = il * il
     l2 = lam * lam
     I1 = il2 + 1.0 + l2
     dI1 = 2.0 * (lam - il2 * il)
     d2I1 = 2.0 + 6.0 * il2 * il2
-    t2, z2 = S[:, 1:2] ** 2, S[:, 2:3] ** 2  # the fibres lie in the wall (S_r = 0)
-    I4 = t2 + z2 * l2
-    dI4 = 2.0 * z2 * lam
-    d2I4 = 2.0 * z2
+    z2 = [S[k, 2] ** 2 for k in range(n_fam)]  # the fibres lie in the wall (S_r = 0)
+    I4 = [S[k, 1] ** 2 + z2[k] * l2 for k in range(n_fam)]
+    dI4 = [2.0 * z2[k] * lam for k in range(n_fam)]
 
-    def point(i1, i4, di1, di4, p):
-        return jax.jvp(lambda a, b: invariant_derivatives(law, a, b, p), (i1, i4), (di1, di4))
+    def energy(i1, *i4):
+        return law(i1, jnp.stack(i4) if n_fam else jnp.zeros((0,)), params)
 
-    axes = jax.tree_util.tree_map(lambda x: 0 if jnp.ndim(x) else None, params)
-    (W1, W4), (dW1, dW4) = jax.vmap(point, in_axes=(0, 1, 0, 1, axes), out_axes=((0, 1), (0, 1)))(
-        I1, I4, dI1, dI4, params)
-    first = W1 * dI1 + jnp.sum(W4 * dI4, axis=0)
-    second = W1 * d2I1 + dW1 * dI1 + jnp.sum(W4 * d2I4 + dW4 * dI4, axis=0)
+    def grads(*x):
+        return jax.grad(energy, argnums=tuple(range(n_fam + 1)))(*x)
+
+    W, dW = jax.jvp(grads, (I1, *I4), (dI1, *dI4))
+    first = W[0] * dI1
+    second = W[0] * d2I1 + dW[0] * dI1
+    for k in range(n_fam):
+        first = first + W[k + 1] * dI4[k]
+        second = second + W[k + 1] * (2.0 * z2[k]) + dW[k + 1] * dI4[k]
     return first, second
 
 
@@ -400,13 +418,21 @@ def moment_and_slope(sec: Section, kappa):
     derivative of the section's strain energy, ``M = dPi/dkappa = sum w d dW/dlambda`` and
     ``dM/dkappa = sum w d^2 d2W/dlambda2`` (:func:`_stretch_derivatives`; the same quadrature as
     :func:`section_moment`, equal to it to rounding). The compact kernel of the map solves
-    (:func:`softjax.bending.ramp`)."""
+    (:func:`softjax.bending.ramp`).
+
+    Written for XLA on CPU: every point's work is elementwise (no family axis, no 3 x 3 F), the sums
+    are plain reductions (no ``dot``, which would materialise each integrand), and the weights
+    ``w d`` and ``w d^2`` depend only on the :class:`Section` (computed once per section, also under
+    ``vmap`` over ``kappa``)."""
+    axes = jax.tree_util.tree_map(lambda x: 0 if jnp.ndim(x) else None, sec.layer)
     lam = 1.0 + kappa * sec.d_wall
-    fw, sw = _stretch_derivatives(_elastomer_law, lam, jnp.zeros((0, 3)), sec.mu_wall)
+    fw, sw = jax.vmap(lambda lm, mu: _stretch_derivatives(_elastomer_law, lm, jnp.zeros((0, 3)), mu))(
+        lam, sec.mu_wall)
     lam = 1.0 + kappa * sec.d_layer
-    fl, sl = _stretch_derivatives(_layer_law, lam, sec.S, sec.layer)
-    m = jnp.dot(sec.wd_wall, fw) + jnp.dot(sec.wd_layer, fl)
-    dm = jnp.dot(sec.wd_wall * sec.d_wall, sw) + jnp.dot(sec.wd_layer * sec.d_layer, sl)
+    fl, sl = jax.vmap(lambda lm, p: _stretch_derivatives(_layer_law, lm, sec.S, p), in_axes=(0, axes))(
+        lam, sec.layer)
+    m = jnp.sum(sec.wd_wall * fw) + jnp.sum(sec.wd_layer * fl)
+    dm = jnp.sum((sec.wd_wall * sec.d_wall) * sw) + jnp.sum((sec.wd_layer * sec.d_layer) * sl)
     return m, dm
 
 
