@@ -535,9 +535,12 @@ def pressures(y, params: TextileParams, n_quad: int = N_QUAD):
 
 
 def load(y, params: TextileParams, definition: str = "hoop", n_quad: int = N_QUAD):
-    """The pressure (MPa) of state y (6,) (or the untwisted (5,)) under ``definition`` (static)."""
+    """The pressure (MPa) of state y (6,) (or the untwisted (5,): the hoop pressure by its closed-form
+    kernel, :func:`_untwisted_hoop_pressure`) under ``definition`` (static)."""
+    if check_definition(definition) == "hoop" and jnp.shape(y)[-1] == N_SHAPE:
+        return _untwisted_hoop_pressure(jnp.asarray(y)[:4], params, n_quad)
     y = unknowns(y)
-    if check_definition(definition) == "hoop":
+    if definition == "hoop":
         return hoop_pressure(y[:N_SHAPE], params, n_quad)
     _, _, P_s = scales(params)
     return y[N_SHAPE] * P_s
