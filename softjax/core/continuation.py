@@ -19,7 +19,7 @@ from typing import Any, NamedTuple
 import jax
 import jax.numpy as jnp
 
-from softjax.core.solver import Residual, Solution, SolverOptions, attach, solve, tangent
+from softjax.core.solver import Residual, Solution, SolverOptions, attach, solve, solve_along
 
 
 def _predict(y1, s1, t1, y2, s2, n_ok, s):
@@ -46,8 +46,9 @@ def path(
 
     Each solve starts from a quadratic predictor (``predictor``, static; else from the last converged
     state ``y1``): the tangent ``t1 = dy/ds`` at the last converged state (the implicit function
-    theorem with the solve's own Jacobian, :func:`softjax.core.solver.tangent`: one residual JVP, no
-    further Jacobian) and the curvature that makes the parabola pass through the state before it,
+    theorem with the solve's own Jacobian and dR/ds from the same forward-mode pass,
+    :func:`softjax.core.solver.solve_along`: no further evaluation of the model) and the curvature
+    that makes the parabola pass through the state before it,
 
         y(s) = y1 + t1 h + c h^2,   h = s - s1,   c = (y2 - y1 - t1 (s2 - s1)) / (s2 - s1)^2,
 
@@ -61,10 +62,11 @@ def path(
     def step(carry, s):
         y1, s1, t1, y2, s2, n_ok = carry
         guess = _predict(y1, s1, t1, y2, s2, n_ok, s) if predictor else y1
-        a = set_param(args, s)
-        sol = solve(residual, guess, a, opts)
+        if predictor:  # the state and its tangent from one Newton iteration (dR/ds with the Jacobian)
+            sol, t = solve_along(residual, guess, args, set_param, s, opts)
+        else:
+            sol, t = solve(residual, guess, set_param(args, s), opts), t1
         ok = sol.converged
-        t = tangent(residual, sol, lambda s_: set_param(args, s_), s) if predictor else t1
         ok_t = ok & jnp.all(jnp.isfinite(t))
         new = (jnp.where(ok, sol.y, y1), jnp.where(ok, s, s1), jnp.where(ok_t, t, jnp.where(ok, 0.0, t1)),
                jnp.where(ok, y1, y2), jnp.where(ok, s1, s2), n_ok + ok.astype(jnp.int32))
@@ -242,9 +244,9 @@ def march_to_maximum(
     the work of :func:`path` followed by :func:`first_maximum`, in one loop with one solve per trip.
 
     **March**: the controls ``controls`` (m,), rising, one after the other from ``y0``, each solve
-    started from the quadratic predictor of :func:`path` (the tangent from the solve's own Jacobian,
-    :func:`softjax.core.solver.tangent`, and the curvature through the state before), until the load
-    first decreases, a solve fails (the path ends there) or the controls run out. The slope
+    started from the quadratic predictor of :func:`path` (the tangent from the solve's own Jacobian
+    pass, :func:`softjax.core.solver.solve_along`, and the curvature through the state before), until
+    the load first decreases, a solve fails (the path ends there) or the controls run out. The slope
     ``g = d load/ds`` of every march state comes from the same tangent (no further solve).
 
     **Refine**: a decrease between samples ``k-1`` and ``k`` brackets the maximum by
@@ -259,7 +261,8 @@ def march_to_maximum(
     its control (:func:`softjax.core.solver.attach`): dP_max/dtheta = dP/dtheta at fixed s* (g = 0
     there). The loop stops past the maximum instead of marching the whole range, so a trip count of
     about (samples up to the maximum) + 6-10 replaces m + 8-12 solves, and the program holds one
-    solve and one tangent instead of two of each.
+    Newton solve whose Jacobian pass (of the augmented unknowns (y, s)) also gives the tangent: one
+    copy of the model's JVP (a separate tangent JVP was a second one, ~1/3 of the program).
 
     Parameters
     ----------
@@ -292,7 +295,6 @@ def march_to_maximum(
     y0 = jax.lax.stop_gradient(jnp.asarray(y0, float))
     args_ng = jax.lax.stop_gradient(args)
     m = controls.shape[0]
-    at = lambda s_: set_param(args_ng, s_)  # noqa: E731
     z = jnp.zeros((), float)
     zy = jnp.zeros_like(y0)
     i0 = jnp.asarray(0, jnp.int32)
@@ -309,8 +311,8 @@ def march_to_maximum(
         lin = lambda s, sl, yl, sh, yh: yl + (yh - yl) * ((s - sl) / jnp.where(sh > sl, sh - sl, 1.0))  # noqa: E731
         guess_r = jnp.where(s_r <= c.sm, lin(s_r, c.sa, c.ya, c.sm, c.ym), lin(s_r, c.sm, c.ym, c.sb, c.yb))
         s = jnp.where(march, s_m, s_r)
-        sol = solve(residual, jnp.where(march, guess_m, guess_r), at(s), opts)
-        t = tangent(residual, sol, at, s)
+        # one Newton iteration gives the state and its tangent (dR/ds from the same Jacobian pass)
+        sol, t = solve_along(residual, jnp.where(march, guess_m, guess_r), args_ng, set_param, s, opts)
         load, g = jax.jvp(lambda y: load_of(y, args_ng), (sol.y,), (t,))
         g = jnp.where(jnp.isfinite(g), g, 0.0)
         ok = sol.converged & jnp.all(jnp.isfinite(t))

@@ -100,6 +100,16 @@ def _value_and_jacobian(f, y):
     return r, J
 
 
+def _along(residual: Residual, args_of):
+    """``f(x) = residual(x[:n], args_of(x[n]))`` of the augmented unknowns ``x = (y, s)``: its
+    forward-mode Jacobian (n, n + 1) is ``[dR/dy, dR/ds]`` from one pass (one more tangent
+    direction instead of a second JVP of the model for the tangent)."""
+    def f(x):
+        return residual(x[:-1], args_of(x[-1]))
+
+    return f
+
+
 def _norm(r):
     return jnp.sqrt(jnp.sum(r * r))
 
@@ -116,7 +126,7 @@ class _Newton(NamedTuple):
     phase: jax.Array   # 0: start, 1: Newton, 2: polishing step pending, 3: done
 
 
-def _newton(f, y0, opts: SolverOptions):
+def _newton(f, y0, opts: SolverOptions, control=None):
     """Damped Newton with one evaluation of (residual, Jacobian) per loop trip.
 
     Every trip evaluates ``r, J`` at the trial point ``y + t dy`` (one forward-mode pass, so the
@@ -126,22 +136,30 @@ def _newton(f, y0, opts: SolverOptions):
     tried and kept only if it lowers the residual (it brings the residual close to machine
     precision); it is skipped when no Newton step was taken. The Jacobian of the accepted iterate is
     kept (``Solution.jacobian``).
+
+    ``control`` (scalar, optional): ``f`` is then ``f(x)`` of the augmented ``x = (y, s)``
+    (:func:`_along`) and the kept Jacobian is (n, n + 1), its last column dR/ds at the accepted
+    iterate (the Newton steps use the first n columns).
     """
     n = y0.shape[0]
+    k = 0 if control is None else 1
     z = jnp.zeros((), y0.dtype)
-    s0 = _Newton(y0, jnp.zeros(n, y0.dtype), jnp.zeros((n, n), y0.dtype), z + jnp.inf, jnp.zeros_like(y0),
-                 z + 1.0, jnp.zeros((), jnp.int32), jnp.zeros((), jnp.int32), jnp.zeros((), jnp.int32))
+    s0 = _Newton(y0, jnp.zeros(n, y0.dtype), jnp.zeros((n, n + k), y0.dtype), z + jnp.inf,
+                 jnp.zeros_like(y0), z + 1.0, jnp.zeros((), jnp.int32), jnp.zeros((), jnp.int32),
+                 jnp.zeros((), jnp.int32))
+    ev = (lambda y_: _value_and_jacobian(f, y_)) if control is None else (
+        lambda y_: _value_and_jacobian(f, jnp.concatenate([y_, jnp.reshape(control, (1,))])))
 
     def body(s):
         y_try = s.y + s.t * s.dy
-        r_try, J = _value_and_jacobian(f, y_try)
+        r_try, J = ev(y_try)
         rn_try = _norm(r_try)
         fin = jnp.isfinite(rn_try)
         start, polish = s.phase == 0, s.phase == 2
         armijo = fin & (rn_try <= (1.0 - 1e-4 * s.t) * s.rn)
         accept = jnp.where(start, True, jnp.where(polish, fin & (rn_try < s.rn),
                                                  armijo | (s.k >= opts.max_halvings)))
-        dy = -linear_solve(J, r_try)
+        dy = -linear_solve(J if k == 0 else J[:, :n], r_try)
         dy = jnp.where(jnp.all(jnp.isfinite(dy)), dy, jnp.zeros_like(dy))
         it = jnp.where(accept & (s.phase == 1), s.it + 1, s.it)
         rn = jnp.where(accept, rn_try, s.rn)
@@ -223,6 +241,48 @@ def solve(residual: Residual, y0, args, opts: SolverOptions = SolverOptions()) -
     fixed = jax.lax.stop_gradient(args)
     y, conv, rn, it, J = _newton(lambda y_: residual(y_, fixed), y0, opts)
     return Solution(_implicit(residual, y, J, args), conv, rn, it, J)
+
+
+def solve_along(residual: Residual, y0, args, set_param, s, opts: SolverOptions = SolverOptions()):
+    """:func:`solve` at ``set_param(args, s)`` and the tangent dy/ds there of the family of roots
+    ``residual(y(s), set_param(args, s)) = 0``, from the same Newton iteration.
+
+    Every Newton trip evaluates the Jacobian of the augmented unknowns ``(y, s)`` in one forward-mode
+    pass (n + 1 tangent directions, :func:`_along`), so dR/ds at the root comes with dR/dy and the
+    tangent solves ``J dy/ds = -dR/ds`` with no further evaluation of the model: the value of
+    :func:`tangent` after :func:`solve`, from a program holding one copy of the model's JVP instead of
+    two. ``s`` scalar. The returned ``y`` is differentiable w.r.t. ``args`` and ``s`` implicitly (as
+    :func:`solve`); the tangent carries no derivatives.
+
+    Parameters
+    ----------
+    residual : Residual
+        ``residual(y, args) -> r`` (n,).
+    y0 : array (n,)
+        Start of the Newton iteration.
+    args : pytree
+        The residual's arguments before the control is set.
+    set_param : callable
+        ``set_param(args, s) -> args`` with the control ``s`` set.
+    s : scalar
+        The control.
+    opts : SolverOptions
+        Newton options.
+
+    Returns
+    -------
+    (Solution, jax.Array)
+        The solve (``jacobian`` the (n, n) dR/dy at ``y``) and the tangent (n,).
+    """
+    _refuse_traced_closure(residual)
+    y0 = jax.lax.stop_gradient(jnp.asarray(y0, dtype=float))
+    fixed = jax.lax.stop_gradient(args)
+    s_fixed = jax.lax.stop_gradient(jnp.asarray(s, dtype=float))
+    n = y0.shape[0]
+    y, conv, rn, it, Jx = _newton(_along(residual, lambda s_: set_param(fixed, s_)), y0, opts, s_fixed)
+    J, dR = Jx[:, :n], Jx[:, n]
+    t = -linear_solve(J, dR)
+    return Solution(_implicit(residual, y, J, set_param(args, s)), conv, rn, it, J), t
 
 
 def tangent(residual: Residual, sol: Solution, args_of, s) -> jax.Array:
