@@ -78,6 +78,7 @@ from softjax.bending.options import OPTION_RULES
 from softjax.core import defaults, units
 from softjax.core.continuation import LimitPoint, first_maximum
 from softjax.core.contract import (
+    POSITIVE,
     EagerCall,
     EagerHooks,
     Output,
@@ -85,7 +86,9 @@ from softjax.core.contract import (
     caption_number,
     caption_value,
     eager_state,
+    fibre_angle_access,
     fibre_caption,
+    field_access,
     jit_with_options,
     ok_flag,
     raise_not_ok,
@@ -1068,21 +1071,12 @@ OUTPUTS = {
 """User-unit outputs of a :class:`BendState` (contract :class:`softjax.core.contract.Output`)."""
 
 
-def _signs(alpha):
-    return jnp.where(alpha < 0, -1.0, 1.0)
 
 
-def _set_alpha(params, value_deg):
-    return params._replace(alpha=_signs(params.alpha) * units.deg_to_rad(jnp.asarray(value_deg, float)))
 
 
-def _get_alpha(params):
-    return float(units.rad_to_deg(abs(float(np.asarray(params.alpha)[0]))))
 
 
-def _field(name, to_internal=lambda v: v, to_user=lambda v: v):
-    return (lambda p, v: p._replace(**{name: to_internal(jnp.asarray(v, float))}),
-            lambda p: float(to_user(np.asarray(getattr(p, name), float))))
 
 
 def _set_mu(params, value_kpa):
@@ -1094,16 +1088,16 @@ def _get_mu(params):
     return float(units.mpa_to_kpa(0.5 * (float(params.mu_limited) + float(params.mu_extensible))))
 
 
-_POS = math.ulp(0.0)  # smallest positive float: an inclusive lower bound meaning "> 0"
 SWEEPABLE = {
-    "alpha": Sweepable(unit="deg", lo=-90.0, hi=90.0, set=_set_alpha, get=_get_alpha,
+    "alpha": Sweepable("deg", -90.0, 90.0, *fibre_angle_access(),
                        label="fibre angle α from the hoop"),
-    "Ri": Sweepable("mm", _POS, math.inf, *_field("Ri"), "inner radius Ri"),
-    "Ro": Sweepable("mm", _POS, math.inf, *_field("Ro"), "outer radius Ro"),
-    "mu": Sweepable(unit="kPa", lo=_POS, hi=math.inf, set=_set_mu, get=_get_mu, label="effective modulus μ̄"),
-    "phi_bar": Sweepable("deg", _POS, math.nextafter(90.0, 0.0),
-                         *_field("phi_bar", units.deg_to_rad, units.rad_to_deg), "neutral-axis angle φ̄"),
-    "E": Sweepable("MPa", _POS, math.inf, *_field("E"), "fibre modulus E"),
+    "Ri": Sweepable("mm", POSITIVE, math.inf, *field_access("Ri"), "inner radius Ri"),
+    "Ro": Sweepable("mm", POSITIVE, math.inf, *field_access("Ro"), "outer radius Ro"),
+    "mu": Sweepable("kPa", POSITIVE, math.inf, _set_mu, _get_mu, "effective modulus μ̄"),
+    "phi_bar": Sweepable("deg", POSITIVE, math.nextafter(90.0, 0.0),
+                         *field_access("phi_bar", units.deg_to_rad, units.rad_to_deg),
+                         "neutral-axis angle φ̄"),
+    "E": Sweepable("MPa", POSITIVE, math.inf, *field_access("E"), "fibre modulus E"),
 }
 """Parameters a sweep can vary, user units (contract :class:`softjax.core.contract.Sweepable`).
 

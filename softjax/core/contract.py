@@ -140,6 +140,37 @@ class Sweepable(NamedTuple):
     label: str = ""
 
 
+POSITIVE = math.ulp(0.0)
+"""The smallest positive float: a :class:`Sweepable`'s inclusive lower bound that means "> 0"."""
+
+
+def field_access(name: str, to_internal: Callable | None = None, to_user: Callable | None = None):
+    """``(set, get)`` of a :class:`Sweepable` for the params field ``name``.
+
+    ``set(params, value)`` stores ``to_internal(value)`` (a user-unit value, possibly traced);
+    ``get(params)`` returns ``to_user`` of the concrete field as a float. Both conversions default to
+    the identity (a field already in user units)."""
+    ti = (lambda v: v) if to_internal is None else to_internal
+    tu = (lambda v: v) if to_user is None else to_user
+    return (lambda p, v: p._replace(**{name: ti(jnp.asarray(v, float))}),
+            lambda p: float(tu(np.asarray(getattr(p, name), float))))
+
+
+def fibre_angle_access():
+    """``(set, get)`` of a :class:`Sweepable` for the fibre angle ``params.alpha`` (rad, one per
+    family) in degrees: ``set`` keeps the sign pattern of the base params (a +-40 deg base gives
+    +-alpha, a single +40 deg family one family at +alpha); ``get`` returns |alpha| of the first
+    family."""
+    def set_(p, value_deg):
+        signs = jnp.where(p.alpha < 0, -1.0, 1.0)
+        return p._replace(alpha=signs * units.deg_to_rad(jnp.asarray(value_deg, float)))
+
+    def get(p):
+        return float(units.rad_to_deg(abs(float(np.asarray(p.alpha)[0]))))
+
+    return set_, get
+
+
 @runtime_checkable
 class Model(Protocol):
     """Structural type of a model package (see the module docstring)."""

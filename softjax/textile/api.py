@@ -66,6 +66,7 @@ import numpy as np
 from softjax.core import contract, defaults, units
 from softjax.core.continuation import LimitPoint, first_maximum, path
 from softjax.core.contract import (
+    POSITIVE,
     EagerCall,
     EagerHooks,
     Output,
@@ -73,6 +74,7 @@ from softjax.core.contract import (
     caption_number,
     caption_value,
     eager_state,
+    field_access,
     jit_with_options,
     material_name,
 )
@@ -834,18 +836,10 @@ reference length l bends by psi_per_L l and turns by twist_per_L l); ``tau`` is 
 deformed centre line (the torsion, as the tube's tau); ``twist`` the turn of the far end section."""
 
 
-def _field(name):
-    return (lambda p, v: p._replace(**{name: jnp.asarray(v, float)}),
-            lambda p: float(np.asarray(getattr(p, name), float)))
 
 
-_POS = math.ulp(0.0)  # smallest positive float: an inclusive lower bound meaning "> 0"
 
 
-def _wale_field(name):
-    """(set, get) of one knit's wale angle, degrees at the boundary (``params.<name>`` in rad)."""
-    return (lambda p, v: p._replace(**{name: units.deg_to_rad(jnp.asarray(v, float))}),
-            lambda p: float(units.rad_to_deg(np.asarray(getattr(p, name), float))))
 
 
 def _set_wale(p, v):
@@ -870,14 +864,15 @@ def map_options(params: TextileParams, opts: Options, swept=()) -> Options:
     return opts._replace(twist=False) if bool(untwisted_layout(params)) else opts
 
 
+_DEG, _TO_DEG = units.deg_to_rad, units.rad_to_deg  # a knit's wale angle: rad inside, deg at the boundary
 SWEEPABLE = {
-    "width": Sweepable("mm", _POS, math.inf, *_field("W"), "width W"),
-    "length": Sweepable("mm", _POS, math.inf, *_field("L"), "length L"),
-    "thickness": Sweepable("mm", _POS, math.inf, *_field("T"), "thickness T"),
+    "width": Sweepable("mm", POSITIVE, math.inf, *field_access("W"), "width W"),
+    "length": Sweepable("mm", POSITIVE, math.inf, *field_access("L"), "length L"),
+    "thickness": Sweepable("mm", POSITIVE, math.inf, *field_access("T"), "thickness T"),
     "wale": Sweepable("deg", -90.0, 90.0, _set_wale, _get_wale, "wale angle θ of both knits from the axis"),
-    "top_wale": Sweepable("deg", -90.0, 90.0, *_wale_field("top_wale"),
+    "top_wale": Sweepable("deg", -90.0, 90.0, *field_access("top_wale", _DEG, _TO_DEG),
                           "top knit's wale angle from the axis"),
-    "bottom_wale": Sweepable("deg", -90.0, 90.0, *_wale_field("bottom_wale"),
+    "bottom_wale": Sweepable("deg", -90.0, 90.0, *field_access("bottom_wale", _DEG, _TO_DEG),
                              "bottom knit's wale angle from the axis"),
 }
 """Parameters a sweep can vary, user units (contract :class:`softjax.core.contract.Sweepable`):

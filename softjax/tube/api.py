@@ -40,6 +40,7 @@ import numpy as np
 from softjax.core import defaults, units
 from softjax.core.continuation import LimitPoint, march_to_maximum, path
 from softjax.core.contract import (
+    POSITIVE,
     EagerCall,
     EagerHooks,
     Output,
@@ -48,7 +49,9 @@ from softjax.core.contract import (
     caption_number,
     caption_value,
     eager_state,
+    fibre_angle_access,
     fibre_caption,
+    field_access,
     jit_with_options,
     material_name,
     ok_flag,
@@ -762,32 +765,23 @@ about 250,000 states per second on two CPU cores (4 us each), so one chunk of 16
 second (no progress needed) and a large chunk keeps each sequential Newton trip busy over many states."""
 
 
-def _signs(alpha):
-    return jnp.where(alpha < 0, -1.0, 1.0)
 
 
-def _set_alpha(params, value_deg):
-    return params._replace(alpha=_signs(params.alpha) * units.deg_to_rad(jnp.asarray(value_deg, float)))
 
 
-def _get_alpha(params):
-    return float(units.rad_to_deg(abs(float(np.asarray(params.alpha)[0]))))
 
 
-def _field(name, to_internal=lambda v: v, to_user=lambda v: v):
-    return (lambda p, v: p._replace(**{name: to_internal(jnp.asarray(v, float))}),
-            lambda p: float(to_user(np.asarray(getattr(p, name), float))))
 
 
-_POS = math.ulp(0.0)  # smallest positive float: an inclusive lower bound meaning "> 0"
 SWEEPABLE = {
-    "alpha": Sweepable("deg", -90.0, 90.0, _set_alpha, _get_alpha, "fibre angle α from the hoop"),
-    "Ri": Sweepable("mm", _POS, math.inf, *_field("Ri"), "inner radius Ri"),
-    "wall": Sweepable("mm", _POS, math.inf, *_field("wall"), "wall thickness"),
-    "mu": Sweepable("kPa", _POS, math.inf, *_field("mu", units.kpa_to_mpa, units.mpa_to_kpa),
+    "alpha": Sweepable("deg", -90.0, 90.0, *fibre_angle_access(), "fibre angle α from the hoop"),
+    "Ri": Sweepable("mm", POSITIVE, math.inf, *field_access("Ri"), "inner radius Ri"),
+    "wall": Sweepable("mm", POSITIVE, math.inf, *field_access("wall"), "wall thickness"),
+    "mu": Sweepable("kPa", POSITIVE, math.inf, *field_access("mu", units.kpa_to_mpa, units.mpa_to_kpa),
                     "elastomer shear modulus μ"),
-    "E": Sweepable("MPa", _POS, math.inf, *_field("E"), "fibre modulus E"),
-    "fibre_density": Sweepable("-", 0.0, defaults.MAX_FIBRE_DENSITY, *_field("density"), "fibre density"),
+    "E": Sweepable("MPa", POSITIVE, math.inf, *field_access("E"), "fibre modulus E"),
+    "fibre_density": Sweepable("-", 0.0, defaults.MAX_FIBRE_DENSITY, *field_access("density"),
+                               "fibre density"),
 }
 """Parameters a sweep can vary, user units (contract :class:`softjax.core.contract.Sweepable`).
 
