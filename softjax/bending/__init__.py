@@ -1,10 +1,20 @@
 """Fibre-reinforced bending tube (strain-limited side, neutral axis, effective modulus; docs/physics.md
 section 3).
 
-Physics in :mod:`softjax.bending.model`; the static configuration in :mod:`softjax.bending.options`;
-solves, ramps, the limit search and the eager API in :mod:`softjax.bending.api`; the effective-modulus
-fit in :mod:`softjax.bending.fit`. The package implements the model contract of
-:mod:`softjax.core.contract`.
+The package implements the model contract of :mod:`softjax.core.contract`, one concept per module:
+
+* :mod:`softjax.bending.model` -- the physics; :mod:`softjax.bending.options` -- the static
+  configuration;
+* :mod:`softjax.bending.params` -- parameters from user units (:func:`make_params`,
+  :func:`validate_params`);
+* :mod:`softjax.bending.equilibrium` -- solves, ramps, the limit search and batched solves in internal
+  units (their Newton starts in :mod:`softjax.bending.starts`);
+* :mod:`softjax.bending.segment` -- the checked internal-unit helpers of a bent segment;
+* :mod:`softjax.bending.api` -- the contract's names in one place and the eager user-unit API
+  (:func:`state` and the segment answers below);
+* :mod:`softjax.bending.sweep` -- what maps show and sweep (:data:`OUTPUTS`, :data:`SWEEPABLE`,
+  :func:`describe`);
+* :mod:`softjax.bending.fit` -- the effective-modulus fit.
 
 ``__all__`` holds the contract's names (:data:`softjax.core.contract.CONTRACT_NAMES`) and these extras:
 
@@ -25,50 +35,47 @@ importable from here but are not part of ``__all__``.
 
 from softjax import _config  # noqa: F401  (float64 and the cache, whichever part is imported first)
 from softjax.bending.api import (  # noqa: F401  (the names outside __all__ stay importable)
-    CAPS,
-    OUTPUTS,
-    QUAD,
-    SWEEPABLE,
-    BendingParams,
     BendResult,
     BendSegment,
-    BendState,
     Curvature,
-    Options,
     Params,
-    Quadrature,
     Result,
     State,
-    admissible_curvature,
     bend_angle_deg,
     bend_segment,
-    bottom_line_length,
+    curvature,
+    pressure_for_bend_kpa,
+    state,
+)
+from softjax.bending.equilibrium import BendState, limit_pressure, ramp, solve, solve_batch  # noqa: F401
+from softjax.bending.fit import BendFit, fit_modulus
+from softjax.bending.model import (  # noqa: F401  (the names outside __all__ stay importable)
+    CAPS,
+    QUAD,
+    BendingParams,
+    Options,
+    Quadrature,
+    admissible_curvature,
     cap_integral,
     cap_moment,
-    curvature,
-    describe,
     fibre_fractions,
     inverse_pressure,
     lever_arm,
-    limit_pressure,
-    make_params,
     material_moment,
     max_curvature,
     min_stretch,
     mu_bar,
-    pressure_for_bend_kpa,
-    pressure_of_curvature,
     quadrature_points,
-    ramp,
     sigma_zz_elastomer,
     sigma_zz_fibre_layer,
-    solve,
-    solve_batch,
-    state,
-    top_line_length,
-    validate_params,
 )
-from softjax.bending.fit import BendFit, fit_modulus
+from softjax.bending.params import make_params, validate_params
+from softjax.bending.segment import (  # noqa: F401  (the names outside __all__ stay importable)
+    bottom_line_length,
+    pressure_of_curvature,
+    top_line_length,
+)
+from softjax.bending.sweep import OUTPUTS, SWEEPABLE, describe
 
 __all__ = [
     # the model contract (softjax.core.contract.CONTRACT_NAMES)

@@ -1,9 +1,20 @@
 """Textile bending actuator of two anisotropic knit layers (HGO energy), with its ballooning limit.
 
-Implements the model contract of :mod:`softjax.core.contract`, in :mod:`softjax.textile.api` (the static
-configuration in :mod:`softjax.textile.options`). The physics lives in :mod:`softjax.textile.model`,
-private to this package (use the names exported here); HGO fits to sheet tests in
-:mod:`softjax.textile.fit`.
+Implements the model contract of :mod:`softjax.core.contract`, one concept per module:
+
+* :mod:`softjax.textile.model` -- the physics, private to this package (use the names exported here;
+  its kernels in :mod:`softjax.textile.kernel`); :mod:`softjax.textile.options` -- the static
+  configuration;
+* :mod:`softjax.textile.params` -- parameters from user units (:func:`make_params`,
+  :func:`validate_params`);
+* :mod:`softjax.textile.equilibrium` -- the volume path, the ballooning limit and the
+  pressure-controlled states in internal units (jittable);
+* :mod:`softjax.textile.width` -- the width solve;
+* :mod:`softjax.textile.api` -- the contract's names in one place and the eager user-unit API
+  (:func:`state`, :func:`critical_pressure_kpa`);
+* :mod:`softjax.textile.sweep` -- what maps show and sweep (:data:`OUTPUTS`, :data:`SWEEPABLE`,
+  :func:`map_options`, :func:`describe`);
+* :mod:`softjax.textile.fit` -- HGO fits to sheet tests.
 
 ``__all__`` holds the contract's names (:data:`softjax.core.contract.CONTRACT_NAMES`), its optional map
 hook :func:`map_options`, and these extras:
@@ -22,55 +33,46 @@ The model-named types (``TextileParams``, ``TextileState``, ``TextileResult``), 
 
 from softjax import _config  # noqa: F401  (float64 and the cache, whichever part is imported first)
 from softjax.textile.api import (  # noqa: F401  (the names outside __all__ stay importable)
-    DEFINITIONS,
-    N_BISECT,
-    N_QUAD,
-    OUTPUTS,
-    REFERENCE,
-    SWEEPABLE,
-    V_PATH,
-    Options,
     Params,
     Result,
     State,
-    TextileParams,
     TextileResult,
+    critical_pressure_kpa,
+    state,
+)
+from softjax.textile.equilibrium import REFERENCE, limit_pressure, ramp, solve, volume_path  # noqa: F401
+from softjax.textile.fit import HGOFit, SheetData, fit_hgo
+from softjax.textile.model import (  # noqa: F401  (the names outside __all__ stay importable)
+    DEFINITIONS,
+    N_QUAD,
+    TextileParams,
     TextileState,
-    WidthState,
     admissible,
     bend_per_length,
-    critical_pressure_kpa,
-    describe,
     energy,
     hoop_pressure,
     hoop_stress,
-    limit_pressure,
-    make_params,
     make_state,
-    map_options,
     pressure_residual,
     pressures,
     radii,
-    ramp,
     scales,
     section_stretches,
     shear,
-    solve,
-    solve_width,
     stability,
-    state,
     stiff_direction,
     stretches,
     unknowns,
     untwisted_layout,
     untwisted_unknowns,
-    validate_params,
     volume,
-    volume_path,
     volume_ratio,
     volume_residual,
 )
-from softjax.textile.fit import HGOFit, SheetData, fit_hgo
+from softjax.textile.options import N_BISECT, V_PATH, Options  # noqa: F401
+from softjax.textile.params import make_params, validate_params
+from softjax.textile.sweep import OUTPUTS, SWEEPABLE, describe, map_options
+from softjax.textile.width import WidthState, solve_width
 
 __all__ = [
     # the model contract (softjax.core.contract.CONTRACT_NAMES) and its optional map hook

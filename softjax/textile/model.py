@@ -649,7 +649,7 @@ class TextileState(NamedTuple):
     warm starts; and the status fields of :data:`softjax.core.contract.STATUS_FIELDS`: converged,
     residual_norm, iterations (of the root solve), stable (stable under pressure control, see
     :func:`stability`), admissible (:func:`admissible`, and inside the range the limit search
-    covered), ok (all of these and below the limit point, see :mod:`softjax.textile.api`).
+    covered), ok (all of these and below the limit point, see :mod:`softjax.textile.equilibrium`).
     """
 
     c: jax.Array
