@@ -16,7 +16,10 @@ Sections (one concept each):
 5. tube limit curve: ``ri`` prescribed (unknowns lambda_z, tau, P), first pressure maximum refined as
    the root of dP/dri by regula falsi (Illinois), all angles at once (softjax.core.continuation);
 6. tube stability (Hessian = M J at equilibrium, Sylvester) and admissibility, and the map driver;
-7. bending kappa(P): all states at once, Newton with the analytic dM/dkappa (cache-sized chunks).
+7. bending kappa(P), the work of softjax.bending.ramp: per-angle limit search (samples of P(kappa),
+   a first maximum refined by Newton on dM/dkappa = 0 with the analytic d2M/dkappa2; all angles at
+   once), then all states at once by Newton with the analytic dM/dkappa from Hermite predictors
+   (cache-sized chunks), with softjax's flags including below_limit.
 
 Not yet here: the textile map (its row still uses the per-state baseline of benchmarks/textile.py).
 
@@ -25,7 +28,8 @@ points, two families): about 650 flops per state (neo-Hookean part of both layer
 with two log1p and three divisions -- it was ~340 with 6 + 2 Gauss points --, fibre part ~100 per
 fibre row x 4 rows plus one (4,) x (12, 4, n) mat-mul); a map cell costs 2-3 evaluations plus a 3x3
 Cramer solve (~60 flops) per Newton step. Bending (:func:`bend_moment`, 144 + 48
-points): about 3500 flops per evaluation.
+points): about 3500 flops per evaluation; its limit search evaluates the 48 fibre-term points per
+(angle, sample) and the angle-free rest once per sample (48 samples).
 
 Run ``python benchmarks/_numpy_batched.py`` to check the baselines against softjax: :func:`tube_eval`
 against softjax's residual and Jacobian and central differences at random states
@@ -748,13 +752,17 @@ def tube_map(params, alpha_rad, pressures_mpa, with_limit=True, stride=8, ri_max
 
 
 # ============================================================================ 7. bending kappa(P)
+RTOL_BEND = 1e-9  # softjax.bending.equilibrium.RTOL: rounding allowance of the covered-range comparisons
+
+
 class BendConsts(NamedTuple):
     """Per-design constants of the +-alpha bending tube (softjax.bending.model), angle-free.
 
     d_e, wm_e: (Ne, 1) lever arms and weights w rho mu d of the elastomer points; d_f, wm_f, wd_f:
     (Nf, 1) the fibre-layer points, weights w rho c1 mu d and w rho d; E2: 2 c2 E; cap: 2 Ri^3 J (N mm
     per MPa); mu_bar: residual scale; k0: kappa_0; k_cov: (1 - margin) kappa_0; d_lo, d_hi: lever arms
-    of the outer fibre-layer surface at phi = 0 and pi (min_stretch).
+    of the outer fibre-layer surface at phi = 0 and pi (min_stretch); margin, n_limit: the limit
+    search's ``Options.kappa_margin`` and ``Options.n_limit``.
     """
 
     d_e: np.ndarray
@@ -769,6 +777,8 @@ class BendConsts(NamedTuple):
     k_cov: float
     d_lo: float
     d_hi: float
+    margin: float
+    n_limit: int
 
 
 def bend_consts(params, opts=None) -> BendConsts:
@@ -792,7 +802,8 @@ def bend_consts(params, opts=None) -> BendConsts:
     arm = float(p.Ri) * math.cos(float(p.phi_bar))
     return BendConsts(col(d_e), col(w_e * mu_e * d_e), col(d_f), col(w_f * c1 * mu_f * d_f), col(w_f * d_f),
                       2.0 * c2 * float(p.E), cap, 0.5 * (float(p.mu_limited) + float(p.mu_extensible)), k0,
-                      k0 * (1.0 - float(opts.kappa_margin)), arm - rho, arm + rho)
+                      k0 * (1.0 - float(opts.kappa_margin)), arm - rho, arm + rho, float(opts.kappa_margin),
+                      int(opts.n_limit))
 
 
 def bend_moment(bc: BendConsts, kappa, c2a, s2, chunk=256):
@@ -830,51 +841,247 @@ def _bend_moment(bc: BendConsts, kappa, c2a, s2):
     return m, dm
 
 
-def _bend_newton(bc, k, P, c2a, s2, tol=TOL, max_iter=MAX_ITER):
+def bend_slope_curvature(bc: BendConsts, kappa, c2a, s2):
+    """(dM_mat/dkappa, d2M_mat/dkappa2) at many states (n,), analytic: with ``q = c2a + lam^2 s2``,
+    ``dM = sum wm d (1 + 3 lam^-4) + E2 s2 sum wd d (1 - c2a q^-3/2)`` and
+    ``d2M = -12 sum wm d^2 lam^-5 + 3 E2 s2^2 c2a sum wd d^2 lam q^-5/2`` (the limit refinement's
+    Newton on dM/dkappa = 0, only at angles whose samples decrease; and the quintic predictor's
+    d2kappa/dP2 at the coarse cells of :func:`_bend_march`)."""
+    wd_e = (bc.wm_e * bc.d_e)[:, 0]
+    lam = 1.0 + kappa * bc.d_e
+    il = 1.0 / lam
+    il4 = (il * il) ** 2
+    dm = wd_e @ (1.0 + 3.0 * il4)
+    d2 = -12.0 * ((wd_e * bc.d_e[:, 0]) @ (il4 * il))
+    wd_m, wd_p = (bc.wm_f * bc.d_f)[:, 0], (bc.wd_f * bc.d_f)[:, 0]
+    lam = 1.0 + kappa * bc.d_f
+    il = 1.0 / lam
+    il4 = (il * il) ** 2
+    isq = 1.0 / np.sqrt(c2a + lam * lam * s2)
+    i3 = isq * isq * isq
+    dm += wd_m @ (1.0 + 3.0 * il4) + bc.E2 * s2 * (wd_p @ (1.0 - c2a * i3))
+    d2 += (-12.0 * ((wd_m * bc.d_f[:, 0]) @ (il4 * il))
+           + 3.0 * bc.E2 * s2 * s2 * c2a * ((wd_p * bc.d_f[:, 0]) @ (lam * i3 * isq * isq)))
+    return dm, d2
+
+
+class BendLimit(NamedTuple):
+    """Limit search of every angle (softjax.bending.limit_pressure; fields (n_alpha,) unless noted).
+
+    found: P(kappa) has a first maximum on the covered range; control: kappa there (else the end of
+    the covered range); load: P there (else the largest sample, P at the covered end); kappa_lim,
+    kappa_cov, p_cov: what the states are checked against (softjax.bending.equilibrium._bounds);
+    kappas (m,), loads, slopes (n_alpha, m): the samples of P(kappa) and dP/dkappa; iterations: Newton
+    steps of the refinement (0 where nothing decreases)."""
+
+    found: np.ndarray
+    control: np.ndarray
+    load: np.ndarray
+    kappa_lim: np.ndarray
+    kappa_cov: np.ndarray
+    p_cov: np.ndarray
+    kappas: np.ndarray
+    loads: np.ndarray
+    slopes: np.ndarray
+    iterations: np.ndarray
+
+
+def bend_limit(bc: BendConsts, c2a, s2, max_iter=MAX_ITER) -> BendLimit:
+    """First maximum of P(kappa) on ``kappa in [0, k_cov]`` for every angle at once (c2a, s2 (n_alpha,)).
+
+    softjax's rule (softjax.bending.equilibrium._limit_search): ``n_limit`` samples at
+    ``k0 (1 - margin^t)``, t equally spaced in [0, 1] (the covered end last), valid up to the first
+    non-finite one; no decrease among them: not found, ``load`` the largest sample, ``control`` the last
+    valid sample. The samples' curvatures are the same for every angle, so the angle-free terms (the
+    elastomer and the fibre layer's matrix, 3/4 of the points) are evaluated once per sample and only the
+    fibre term per (angle, sample). Where the samples decrease, the maximum is bracketed by the samples
+    around the first decrease (as softjax.core.continuation.first_maximum) and refined by Newton on
+    dM/dkappa = 0 with the analytic d2M/dkappa2 (:func:`bend_slope_curvature`), bisection when a step
+    leaves the bracket or the curve is not concave, to rounding (softjax: regula falsi to 1e-12 of the
+    bracket); those angles only.
+    """
+    na = c2a.size
+    kap = bc.k0 * (1.0 - bc.margin ** np.linspace(0.0, 1.0, bc.n_limit))  # (m,)
+    lam = 1.0 + kap * bc.d_e  # (Ne, m)
+    il = 1.0 / lam
+    il3 = il * il * il
+    m0 = bc.wm_e[:, 0] @ (lam - il3)
+    dm0 = (bc.wm_e * bc.d_e)[:, 0] @ (1.0 + 3.0 * il3 * il)
+    lam = 1.0 + kap * bc.d_f  # (Nf, m)
+    il = 1.0 / lam
+    il3 = il * il * il
+    m0 += bc.wm_f[:, 0] @ (lam - il3)
+    dm0 += (bc.wm_f * bc.d_f)[:, 0] @ (1.0 + 3.0 * il3 * il)
+    isq = 1.0 / np.sqrt(c2a[:, None, None] + (lam * lam) * s2[:, None, None])  # (na, Nf, m)
+    es = bc.E2 * s2[:, None]
+    loads = (m0 + es * np.einsum("f,afm->am", bc.wd_f[:, 0], lam * (1.0 - isq))) / bc.cap
+    slopes = (dm0 + es * np.einsum("f,afm->am", (bc.wd_f * bc.d_f)[:, 0],
+                                   1.0 - c2a[:, None, None] * isq * isq * isq)) / bc.cap
+    n = kap.size
+    valid = np.cumprod(np.isfinite(loads), axis=1).astype(bool)
+    dec = (loads[:, 1:] < loads[:, :-1]) & valid[:, 1:]
+    found = dec.any(axis=1)
+    control = kap[np.max(np.where(valid, np.arange(n), 0), axis=1)]
+    load = np.max(np.where(valid, loads, -np.inf), axis=1)
+    iters = np.zeros(na, int)
+    sel = np.flatnonzero(found)
+    if sel.size:
+        i_dec = np.argmax(dec[sel], axis=1)  # first i with P_{i+1} < P_i
+        a, b = kap[np.maximum(i_dec - 1, 0)], kap[np.minimum(i_dec + 1, n - 1)]
+        x, ca, sa = kap[i_dec], c2a[sel], s2[sel]  # start: the peak sample
+        act = np.arange(sel.size)
+        while act.size:
+            g, h = bend_slope_curvature(bc, x[act], ca[act], sa[act])
+            up = g > 0
+            a[act], b[act] = np.where(up, x[act], a[act]), np.where(up, b[act], x[act])
+            step = g / h
+            xn = x[act] - step
+            newton = (xn >= a[act]) & (xn <= b[act]) & (h < 0)
+            tol = 4.0 * np.finfo(float).eps * np.abs(x[act])
+            done = (newton & (np.abs(step) <= tol)) | (g == 0.0) | (b[act] - a[act] <= tol)
+            x[act] = np.where(g == 0.0, x[act], np.where(newton, xn, 0.5 * (a[act] + b[act])))
+            iters[sel[act]] += 1
+            act = act[~done & (iters[sel[act]] < max_iter)]
+        control[sel] = x
+        load[sel] = bend_moment(bc, x, ca, sa)[0] / bc.cap
+    kappa_lim = np.where(found, control, np.inf)
+    kappa_cov = np.where(found, bc.k_cov, np.minimum(bc.k_cov, control))
+    p_cov = np.where(found, np.inf, load)
+    return BendLimit(found, control, load, kappa_lim, kappa_cov, p_cov, kap, loads, slopes, iters)
+
+
+def _bend_newton(bc, k, P, c2a, s2, k_hi=None, tol=TOL, max_iter=MAX_ITER):
     """Newton on (P(kappa) - P)/mu_bar = 0 for many states at once (analytic slope), every iterate kept
-    inside (-, kappa_0) by halving towards the bound. Returns (kappa, slope, converged, iterations)."""
+    inside [0, k_hi) (default kappa_0) by halving towards the bound; a converged state takes the
+    polishing step of softjax.core.solver (from the evaluation that converged: no extra one).
+    Returns (kappa, slope at the converged iterate, converged, iterations)."""
     k = np.array(k, float)
+    hi = np.full(k.size, bc.k0) if k_hi is None else k_hi
     sc = 1.0 / (bc.cap * bc.mu_bar)
     m, dm = bend_moment(bc, k, c2a, s2)
     r = m * sc - P / bc.mu_bar
     it = np.zeros(k.size, int)
     act = np.flatnonzero(np.abs(r) > tol)
     while act.size:
-        step = r[act] / (dm[act] * sc)
-        kn = k[act] - step
-        kn = np.where(kn < bc.k0, kn, 0.5 * (k[act] + bc.k0))
+        ka = k[act]
+        kn = ka - r[act] / (dm[act] * sc)
+        kn = np.where(kn < hi[act], kn, 0.5 * (ka + hi[act]))
+        kn = np.where(kn >= 0.0, kn, 0.5 * ka)
         mm, dd = bend_moment(bc, kn, c2a[act], s2[act])
         k[act], m[act], dm[act] = kn, mm, dd
         r[act] = mm * sc - P[act] / bc.mu_bar
         it[act] += 1
         act = act[(np.abs(r[act]) > tol) & (it[act] < max_iter) & np.isfinite(r[act])]
-    return k, dm, np.abs(r) <= tol, it
+    conv = np.abs(r) <= tol
+    return np.where(conv, k - r / (dm * sc), k), dm, conv, it
+
+
+def _bend_predict(lim: BendLimit, P):
+    """kappa at every (angle, pressure) from the limit search's samples that bracket P on their rising
+    part: the cubic Hermite interpolant of kappa(P) with the tangents 1 / (dP/dkappa) of the samples,
+    linear where a bracketing slope is not positive; past the rising part the last rising sample;
+    clamped to the covered range (softjax.bending.starts.guess_from_samples, all cells at once)."""
+    kap, L, S = lim.kappas, lim.loads, lim.slopes
+    n = kap.size
+    up = np.concatenate([np.ones((L.shape[0], 1), bool), L[:, 1:] >= L[:, :-1]], axis=1)
+    rising = np.cumprod(np.isfinite(L) & up, axis=1).astype(bool)
+    n_rise = rising.sum(axis=1)  # the rising samples are a prefix, nondecreasing
+    j = np.sum(rising[:, None, :] & (L[:, None, :] < P[None, :, None]), axis=2)  # first rising sample >= P
+    inside = j < n_rise[:, None]
+    j = np.minimum(j, n - 1)
+    i = np.maximum(j - 1, 0)
+    li, lj = np.take_along_axis(L, i, 1), np.take_along_axis(L, j, 1)
+    si, sj = np.take_along_axis(S, i, 1), np.take_along_axis(S, j, 1)
+    ki, kj = kap[i], kap[j]
+    dp = lj - li
+    pos = dp > 0
+    t = np.clip(np.where(pos, (P[None, :] - li) / np.where(pos, dp, 1.0), 1.0), 0.0, 1.0)
+    herm = (si > 0) & (sj > 0) & np.isfinite(si) & np.isfinite(sj) & pos
+    ti = np.where(herm, dp / np.where(herm, si, 1.0), 0.0)
+    tj = np.where(herm, dp / np.where(herm, sj, 1.0), 0.0)
+    k = ki + t * t * (3.0 - 2.0 * t) * (kj - ki) + t * (1.0 - t) * ((1.0 - t) * ti - t * tj)
+    k = np.where(herm & np.isfinite(k), k, ki + t * (kj - ki))
+    k = np.where(inside, k, kap[np.maximum(n_rise - 1, 0)][:, None])
+    return np.minimum(k, lim.kappa_cov[:, None])
 
 
 class BendMap(NamedTuple):
     """Bending map, fields (n_alpha, n_p): kappa (rad/mm, NaN where not ok), ok, converged, stable,
-    admissible, iterations."""
+    admissible, below_limit, iterations; limit: the :class:`BendLimit` of every angle (None without the
+    limit search)."""
 
     kappa: np.ndarray
     ok: np.ndarray
     converged: np.ndarray
     stable: np.ndarray
     admissible: np.ndarray
+    below_limit: np.ndarray
     iterations: np.ndarray
+    limit: BendLimit | None
 
 
-def bend_map(bc: BendConsts, alpha_rad, pressures_mpa, stride=8):
-    """kappa(P) of every (angle, pressure) at once, with softjax.bending.solve's flags (no limit).
+def bend_map(bc: BendConsts, alpha_rad, pressures_mpa, stride=None, limit=True):
+    """kappa(P) of every (angle, pressure) at once, with softjax.bending.ramp's limit search and flags.
 
-    Coarse march every ``stride``-th pressure (all angles together, tangent predictor dkappa/dP =
-    cap / M'), then one Newton over all remaining cells from the cubic Hermite predictor. Flags:
-    stable = dM/dkappa > 0; admissible = finite, min stretch > 0, kappa <= kappa_cov (1 + 1e-9) and
-    P <= P(kappa_cov) (1 + 1e-9); ok = converged & stable & admissible.
+    ``limit=True`` (the benchmark's baseline, the work of softjax.bending.ramp): the limit search of
+    every angle (:func:`bend_limit`); the coarse pressures (every ``stride``-th, default 16, and the
+    last) all at once by Newton from the cubic Hermite inverse of the search's samples
+    (:func:`_bend_predict`), then ONE Newton over all remaining cells from the quintic Hermite
+    predictor between the coarse neighbours (kappa, dkappa/dP = cap / M' and
+    d2kappa/dP2 = -M'' cap^2 / M'^3 there, :func:`_bend_march`); about 0.33 Newton steps per state on
+    the benchmark grid. Newton's iterates stay below the limit curvature where a maximum was found
+    and P is at most its load (else below kappa_0). Flags as softjax: stable = dM/dkappa > 0 at the
+    converged iterate; admissible = finite, min stretch > 0, kappa <= kappa_cov (1 + 1e-9) and
+    P <= p_cov (1 + 1e-9) (:class:`BendLimit`: with no maximum found p_cov is the largest sample, P at
+    the covered end); below_limit = no maximum found, or stable and kappa <= kappa_lim; ok = converged
+    & stable & admissible & below_limit.
+
+    ``limit=False`` (the baseline before the limit search, softjax.bending.solve without ``limit=``):
+    no limit search, the coarse pressures (default every 8th) by a march (tangent predictor), the rest
+    from the cubic Hermite predictor, admissible against P(kappa_cov), below_limit all True.
     """
     a = np.asarray(alpha_rad, float)
     P = np.asarray(pressures_mpa, float)
     na, npr = a.size, P.size
     c2a, s2 = np.cos(a) ** 2, np.sin(a) ** 2
+    stride = (16 if limit else 8) if stride is None else stride
+    if limit:
+        lim = bend_limit(bc, c2a, s2)
+        k_cov, p_cov, k_lim = lim.kappa_cov[:, None], lim.p_cov[:, None], lim.kappa_lim[:, None]
+        # Newton's upper bound per cell: the limit curvature below a found maximum, else kappa_0
+        k_hi = np.where(lim.found[:, None] & (P[None, :] <= lim.load[:, None]), k_lim, bc.k0)
+    else:
+        lim = None
+        k_cov = np.full((na, 1), bc.k_cov)
+        p_cov = (bend_moment(bc, np.full(na, bc.k_cov), c2a, s2)[0] / bc.cap)[:, None]
+        k_lim = np.full((na, 1), np.inf)
+        k_hi = np.full((na, npr), bc.k0)
+    K, D, conv, iters = _bend_march(bc, P, c2a, s2, stride, k_cov[:, 0], k_hi, lim)
+    stable = D > 0
+    smin = 1.0 + np.minimum(K * bc.d_lo, K * bc.d_hi)
+    adm = (np.isfinite(K) & (smin > 0) & (K <= k_cov * (1.0 + RTOL_BEND))
+           & (P[None, :] <= p_cov * (1.0 + RTOL_BEND)))
+    below = ~np.isfinite(k_lim) | (stable & (K <= k_lim))
+    ok = conv & stable & adm & below
+    return BendMap(np.where(ok, K, np.nan), ok, conv, stable, adm, below, iters, lim)
+
+
+def _below(g, k_lo, k_hi):
+    """The predictor ``g`` kept strictly below Newton's bound ``k_hi``: half-way from ``k_lo`` (the last
+    converged curvature) where it reaches it."""
+    return np.where(g < k_hi, g, 0.5 * (k_lo + k_hi))
+
+
+def _bend_march(bc, P, c2a, s2, stride, k_cov, k_hi, lim=None):
+    """Every cell from predictors: the coarse pressures (every ``stride``-th and the last) by a march
+    over them (all angles together, tangent predictor dkappa/dP = cap / M' from the last converged
+    state) -- or, with ``lim``, all at once from the limit search's samples (:func:`_bend_predict`) --,
+    then ONE Newton over all remaining cells from the Hermite predictor between the coarse neighbours:
+    cubic (values and tangents), or with ``lim`` quintic (also the analytic second derivatives,
+    :func:`bend_slope_curvature`). ``k_cov`` (n_alpha,): the predictors' clamp; ``k_hi``
+    (n_alpha, n_p): Newton's bound.
+    Returns (kappa, dM/dkappa, converged, iterations), each (n_alpha, n_p)."""
+    na, npr = c2a.size, P.size
     K = np.zeros((na, npr))
     D = np.zeros((na, npr))
     conv = np.zeros((na, npr), bool)
@@ -882,14 +1089,24 @@ def bend_map(bc: BendConsts, alpha_rad, pressures_mpa, stride=8):
     coarse = list(range(0, npr, stride))
     if coarse[-1] != npr - 1:
         coarse.append(npr - 1)
-    k1, p1 = np.zeros(na), np.zeros(na)
-    t1 = bc.cap / bend_moment(bc, np.zeros(na), c2a, s2)[1]
-    for j in coarse:
-        guess = np.minimum(k1 + t1 * (P[j] - p1), bc.k_cov)
-        k, dm, c, it = _bend_newton(bc, guess, np.full(na, P[j]), c2a, s2)
-        K[:, j], D[:, j], conv[:, j], iters[:, j] = k, dm, c, it
-        k1, p1, t1 = np.where(c, k, k1), np.where(c, P[j], p1), np.where(c, bc.cap / dm, t1)
     cj = np.array(coarse)
+    if lim is not None:
+        nc = cj.size
+        rep = lambda x: np.broadcast_to(x[:, None], (na, nc)).ravel()  # noqa: E731
+        g = _bend_predict(lim, P[cj])
+        k, dm, c, it = _bend_newton(bc, _below(g, 0.0, k_hi[:, cj]).ravel(),
+                                    np.broadcast_to(P[cj], (na, nc)).ravel(), rep(c2a), rep(s2),
+                                    k_hi=k_hi[:, cj].ravel())
+        K[:, cj], D[:, cj] = k.reshape(na, nc), dm.reshape(na, nc)
+        conv[:, cj], iters[:, cj] = c.reshape(na, nc), it.reshape(na, nc)
+    else:
+        k1, p1 = np.zeros(na), np.zeros(na)
+        t1 = bc.cap / bend_moment(bc, np.zeros(na), c2a, s2)[1]
+        for j in coarse:
+            guess = _below(np.minimum(k1 + t1 * (P[j] - p1), k_cov), k1, k_hi[:, j])
+            k, dm, c, it = _bend_newton(bc, guess, np.full(na, P[j]), c2a, s2, k_hi=k_hi[:, j])
+            K[:, j], D[:, j], conv[:, j], iters[:, j] = k, dm, c, it
+            k1, p1, t1 = np.where(c, k, k1), np.where(c, P[j], p1), np.where(c, bc.cap / dm, t1)
     fine = np.setdiff1d(np.arange(npr), cj)
     if fine.size:
         kR = np.searchsorted(cj, fine)
@@ -899,22 +1116,32 @@ def bend_map(bc: BendConsts, alpha_rad, pressures_mpa, stride=8):
         th2, th3 = th * th, th * th * th
         kl, kr = K[:, jL], K[:, jR]
         tl, tr = bc.cap / D[:, jL], bc.cap / D[:, jR]
-        g = ((2 * th3 - 3 * th2 + 1) * kl + (th3 - 2 * th2 + th) * H * tl + (3 * th2 - 2 * th3) * kr
-             + (th3 - th2) * H * tr)
+        if lim is not None:
+            # quintic Hermite: also d2kappa/dP2 = -M'' cap^2 / M'^3 at the coarse cells (analytic)
+            nc = cj.size
+            rep = lambda x: np.broadcast_to(x[:, None], (na, nc)).ravel()  # noqa: E731
+            dmc, d2c = bend_slope_curvature(bc, K[:, cj].ravel(), rep(c2a), rep(s2))
+            cc = np.zeros((na, npr))
+            cc[:, cj] = (-d2c * bc.cap**2 / dmc**3).reshape(na, nc)
+            cl, cr = cc[:, jL], cc[:, jR]
+            th4, th5 = th3 * th, th3 * th2
+            H2 = H * H
+            g = ((1 - 10 * th3 + 15 * th4 - 6 * th5) * kl + (th - 6 * th3 + 8 * th4 - 3 * th5) * H * tl
+                 + 0.5 * (th2 - 3 * th3 + 3 * th4 - th5) * H2 * cl + (10 * th3 - 15 * th4 + 6 * th5) * kr
+                 + (-4 * th3 + 7 * th4 - 3 * th5) * H * tr + 0.5 * (th3 - 2 * th4 + th5) * H2 * cr)
+        else:
+            g = ((2 * th3 - 3 * th2 + 1) * kl + (th3 - 2 * th2 + th) * H * tl + (3 * th2 - 2 * th3) * kr
+                 + (th3 - th2) * H * tr)
         good = conv[:, jL] & conv[:, jR]
-        g = np.where(good & np.isfinite(g), g, np.minimum(kl + tl * (P[fine] - P[jL]), bc.k_cov))
+        g = np.where(good & np.isfinite(g), g, np.minimum(kl + tl * (P[fine] - P[jL]), k_cov[:, None]))
+        hi = k_hi[:, fine]
         rep = lambda x: np.broadcast_to(x[:, None], (na, fine.size)).ravel()  # noqa: E731
-        k, dm, c, it = _bend_newton(bc, g.ravel(), np.broadcast_to(P[fine], (na, fine.size)).ravel(),
-                                    rep(c2a), rep(s2))
+        k, dm, c, it = _bend_newton(bc, _below(g, kl, hi).ravel(),
+                                    np.broadcast_to(P[fine], (na, fine.size)).ravel(), rep(c2a), rep(s2),
+                                    k_hi=hi.ravel())
         K[:, fine], D[:, fine] = k.reshape(na, -1), dm.reshape(na, -1)
         conv[:, fine], iters[:, fine] = c.reshape(na, -1), it.reshape(na, -1)
-    stable = D > 0
-    p_cov = bend_moment(bc, np.full(na, bc.k_cov), c2a, s2)[0] / bc.cap
-    smin = 1.0 + np.minimum(K * bc.d_lo, K * bc.d_hi)
-    adm = (np.isfinite(K) & (smin > 0) & (K <= bc.k_cov * (1.0 + 1e-9))
-           & (P[None, :] <= p_cov[:, None] * (1.0 + 1e-9)))
-    ok = conv & stable & adm
-    return BendMap(np.where(ok, K, np.nan), ok, conv, stable, adm, iters)
+    return K, D, conv, iters
 
 
 # ============================================================================ self-check
@@ -977,18 +1204,28 @@ def main():
           f"max |lambda_z diff| {np.max(np.abs(m.lambda_z[both] - res.outputs['lambda_z'][both])):.1e}, "
           f"limit set equal {np.array_equal(np.isfinite(lc), np.isfinite(m.limit_kpa))}, max |limit diff| "
           f"{np.max(np.abs(lc[f] - m.limit_kpa[f])) if f.any() else 0.0:.1e} kPa")
-    bp = bending.make_params()
-    al, pr = np.deg2rad(np.linspace(0.0, 90.0, 19)), np.linspace(0.0, 80.0, 81) / 1e3
-    bm = bend_map(bend_consts(bp), al, pr)
+    import jax
     import jax.numpy as jnp
 
-    AA, PP = (x.ravel() for x in np.meshgrid(al, pr, indexing="ij"))
-    st = bending.solve_batch(bp._replace(alpha=jnp.stack([AA, -AA], axis=1)), PP)
-    kj, okj = np.asarray(st.kappa).reshape(bm.ok.shape), np.asarray(st.ok).reshape(bm.ok.shape)
-    bo = okj & bm.ok
-    print(f"bending 19x81: ok differ {int(np.sum(okj != bm.ok))}, max |kappa diff| "
-          f"{np.max(np.abs(kj[bo] - bm.kappa[bo])):.1e} rad/mm")
-
+    # bending: the thesis tube on 0..80 kPa (no maximum) and a tube whose P(kappa) has maxima
+    # (phi_bar 89 deg, mu_limited 1 kPa) on 0..20 MPa, with states above the limits and the covered range
+    al = np.deg2rad(np.linspace(0.0, 90.0, 19))
+    cases = (("thesis tube, 0..80 kPa", bending.make_params(), np.linspace(0.0, 80.0, 81) / 1e3),
+             ("phi_bar 89 deg, mu_limited 1 kPa, 0..20 MPa",
+              bending.make_params(phi_bar_deg=89.0, mu_limited_kpa=1.0), np.linspace(0.0, 20.0, 81)))
+    for name, bp, pr in cases:
+        bm = bend_map(bend_consts(bp), al, pr)
+        ramps = jax.jit(lambda a, p, bp=bp: jax.lax.map(  # noqa: E731
+            lambda x: bending.ramp(bp._replace(alpha=jnp.stack([x, -x])), p), a))
+        st, lp = jax.tree_util.tree_map(np.asarray, ramps(jnp.asarray(al), jnp.asarray(pr)))
+        bo = st.ok & bm.ok & (pr[None, :] > 0)
+        lim = bm.limit
+        print(f"bending 19x81 ({name}): limits found {int(lim.found.sum())} (softjax {int(lp.found.sum())}, "
+              f"same {np.array_equal(lim.found, lp.found)}), max rel limit diff kappa "
+              f"{np.max(np.abs(lim.control / lp.control - 1)):.1e} P "
+              f"{np.max(np.abs(lim.load / lp.load - 1)):.1e}; "
+              f"ok {int(bm.ok.sum())} (softjax {int(st.ok.sum())}, {int(np.sum(st.ok != bm.ok))} differ), "
+              f"max rel kappa diff {np.max(np.abs(bm.kappa[bo] / st.kappa[bo] - 1)):.1e}")
 
 if __name__ == "__main__":
     main()

@@ -1,4 +1,4 @@
-"""Bending tube kappa(P): softjax batched (implicit-differentiable solve) vs SciPy brentq per point.
+"""Bending tube kappa(P): softjax bending.ramp per angle vs batched NumPy (same limit search and flags).
 
 Grid: 91 fibre angles (0..90 deg, symmetric +-alpha) x 81 pressures (0..80 kPa), thesis geometry, mu_bar =
 78 kPa. softjax: the map path, one :func:`softjax.bending.ramp` per angle (``lax.map``; what
@@ -17,10 +17,18 @@ the pressures of each angle (no status checks), two ways, the faster being the b
 
 The pre-issue-13 baseline (brentq from a cold bracket [0, 2 M/slope]) is timed too, for reference.
 
-Since issue 24 the row's baseline is the batched NumPy one (benchmarks/_numpy_batched.py ``bend_map``):
-every state at once, Newton with the analytic dM/dkappa from a coarse pressure march (every 8th
-pressure) and a cubic Hermite predictor, the same flags as softjax (converged, stable, admissible), full
-grid, best of 3. The per-state loops above stay in the note column.
+Since issue 24 the row's baseline is the batched NumPy one (benchmarks/_numpy_batched.py ``bend_map``),
+doing the work of ``bending.ramp``: the limit search of every angle (48 samples of P(kappa) on the
+covered range, the angle-free terms once per sample; a first maximum refined by Newton on
+dM/dkappa = 0 with the analytic d2M/dkappa2; all angles at once), then every state at once by Newton
+with the analytic dM/dkappa, the coarse pressures (every 16th and the last) from the cubic Hermite
+inverse of the limit samples and the rest from the quintic Hermite predictor between them (analytic
+dkappa/dP and d2kappa/dP2; ~0.3 Newton steps per state); softjax's
+flags (converged, stable, admissible against the covered range and its largest pressure, below the
+limit, ok); full grid, best of 3. The row compares the limits (found flags, curvature and pressure),
+kappa on the ok cells and the ok masks. The pre-limit batched baseline (``bend_map(limit=False)``: no
+limit search, no below-limit flag, a sequential coarse march) is timed too and printed beside it;
+the per-state loops above stay in the note column.
 
     python benchmarks/bending.py             # brentq on every angle
     python benchmarks/bending.py --quick     # brentq on every 10th angle, extrapolated per state
@@ -31,6 +39,7 @@ from __future__ import annotations
 import argparse
 import copy
 import math
+import os
 import sys
 import time
 from pathlib import Path
@@ -206,24 +215,25 @@ def bending_row(quick=False, subset=None, repeat=5, batch_size=16, verbose=True)
     # the map path (what softjax map bending computes): one bending.ramp per angle (per-angle limit
     # search, every pressure from the Chebyshev start, one checked evaluation per state)
     ramp_map = jax.jit(lambda al, pr: jax.lax.map(
-        lambda a: bending.ramp(params._replace(alpha=jnp.stack([a, -a])), pr)[0], al))
+        lambda a: bending.ramp(params._replace(alpha=jnp.stack([a, -a])), pr), al))
 
     def ramps(al, pr):
         return jax.block_until_ready(ramp_map(al, pr))
 
     t0 = time.perf_counter()
-    st = ramps(jnp.asarray(alphas), jnp.asarray(pressures))
+    st, lp = ramps(jnp.asarray(alphas), jnp.asarray(pressures))
     t_first = time.perf_counter() - t0
     t0 = time.perf_counter()
     st_old = grid(AA, PP)
     t_first_old = time.perf_counter() - t0
     t_jax, t_old = float("inf"), float("inf")
     for _ in range(2 if quick else repeat):  # interleaved: the machine's load hits both alike
-        t, st = best_of(lambda: ramps(jnp.asarray(alphas), jnp.asarray(pressures)), 1)
+        t, (st, lp) = best_of(lambda: ramps(jnp.asarray(alphas), jnp.asarray(pressures)), 1)
         t_jax = min(t_jax, t)
         t, st_old = best_of(lambda: grid(AA, PP), 1)
         t_old = min(t_old, t)
     st = jax.tree_util.tree_map(lambda v: np.asarray(v).ravel(), st)
+    lp = jax.tree_util.tree_map(np.asarray, lp)
     n = AA.size
     old_us = 1e6 * t_old / n
     okj_old = np.asarray(st_old.ok)
@@ -246,22 +256,36 @@ def bending_row(quick=False, subset=None, repeat=5, batch_size=16, verbose=True)
     best = "brentq" if times["brentq"] <= times["newton"] else "newton"
     other = "newton" if best == "brentq" else "brentq"
     labels = {"brentq": "brentq (warm bracket)", "newton": "Newton (analytic slope)"}
-    # the batched NumPy baseline: every state at once (tables built outside the timing)
+    # the batched NumPy baseline, the work of bending.ramp: limit search of every angle, then every state
+    # at once, softjax's flags (tables built outside the timing); the pre-limit one (no limit search)
+    # interleaved with it
     bc = nb.bend_consts(params)
-    t_np, bm = best_of(lambda: nb.bend_map(bc, alphas, pressures), 3)
-    np_us = 1e6 * t_np / n
+    t_np = t_np_old = float("inf")
+    for _ in range(3):
+        t, bm = best_of(lambda: nb.bend_map(bc, alphas, pressures), 1)
+        t_np = min(t_np, t)
+        t, _ = best_of(lambda: nb.bend_map(bc, alphas, pressures, limit=False), 1)
+        t_np_old = min(t_np_old, t)
+    np_us, np_old_us = 1e6 * t_np / n, 1e6 * t_np_old / n
     okj = np.asarray(st.ok).reshape(N_ALPHA, N_P)
     both = okj & bm.ok
     diff = float(np.max(np.abs(kj[both] - bm.kappa[both]))) if both.any() else float("nan")
     n_ok_diff = int(np.sum(okj != bm.ok))
-    note = (f"batched NumPy (all states, Hermite fill, flags); ok differ {n_ok_diff}; old solve_batch "
+    lim = bm.limit
+    lim_same = bool(np.array_equal(lim.found, lp.found))
+    lim_rel = float(max(np.max(np.abs(lim.control / lp.control - 1.0)),
+                        np.max(np.abs(lim.load / lp.load - 1.0))))
+    note = (f"batched NumPy (limit search + all states, Hermite predictors, flags); limits found "
+            f"{int(lim.found.sum())} (same {lim_same}, rel diff {lim_rel:.0e}); ok differ {n_ok_diff}; "
+            f"NumPy without the limit search {np_old_us:.1f} us/state; old solve_batch "
             f"{old_us:.1f} us/state; per-state loops: "
             f"{labels[best]} {times[best]:.0f} us, {labels[other]} {times[other]:.0f} us, old cold brentq "
             f"{times['cold']:.0f} us ({len(idx)}/{N_ALPHA} angles)")
     r = row(f"bending kappa(P) {N_ALPHA}x{N_P}", t_jax, n, np_us, diff, note, first_s=t_first,
             brentq_us=times["brentq"], newton_us=times["newton"], cold_us=times["cold"], loop_us=times[best],
             loop_diff=loop_diff, ok_differ=n_ok_diff, old_us=old_us, old_first_s=t_first_old,
-            old_rel_diff=rel_old, old_flags_same=flags_same)
+            old_rel_diff=rel_old, old_flags_same=flags_same, np_nolimit_us=np_old_us, limit_same=lim_same,
+            limit_rel_diff=lim_rel)
     if verbose:
         print(f"bending: {N_ALPHA} x {N_P} = {n} states, quadrature {bending.Options().quad}, device "
               f"{jax.devices()[0].platform}, bending.ramp per angle (lax.map); compile+first "
@@ -269,8 +293,14 @@ def bending_row(quick=False, subset=None, repeat=5, batch_size=16, verbose=True)
               f"{bool(np.all(st.ok))}, max iterations {int(np.max(st.iterations))}")
         print(f"  old path solve_batch(batch_size={batch_size}): compile+first {t_first_old:.1f} s, "
               f"{old_us:.2f} us/state; max rel kappa diff {rel_old:.1e}, flags identical {flags_same}")
-        print(f"  batched NumPy: {t_np * 1e3:.1f} ms ({np_us:.2f} us/state), ok {int(bm.ok.sum())} (softjax "
-              f"{int(okj.sum())}, {n_ok_diff} differ), max |kappa diff| {diff:.1e} rad/mm")
+        load = " ".join(f"{x:.2f}" for x in os.getloadavg())
+        print(f"  per state: softjax {r['sj_us']:.2f} us, batched NumPy {np_us:.2f} us (limit search + "
+              f"states, {t_np * 1e3:.1f} ms), batched NumPy without the limit search {np_old_us:.2f} us "
+              f"({t_np_old * 1e3:.1f} ms); load average {load}")
+        print(f"  batched NumPy vs softjax: limits found {int(lim.found.sum())} (softjax "
+              f"{int(lp.found.sum())}, same {lim_same}), max rel limit diff (kappa, P) {lim_rel:.1e}; ok "
+              f"{int(bm.ok.sum())} (softjax {int(okj.sum())}, {n_ok_diff} differ), max |kappa diff| "
+              f"{diff:.1e} rad/mm")
         print(f"  per-state loops: brentq warm {times['brentq']:.1f} us, Newton {times['newton']:.1f} us, "
               f"old brentq cold {times['cold']:.1f} us; max |kappa diff| {loop_diff:.1e} rad/mm")
     return r

@@ -6,10 +6,18 @@ state), timed after compilation (best of 3). The knits lie on the axes (the stan
 the untwisted system is solved, ``Options(twist=False)``: the same states as the twisting solve
 (tests/test_textile_untwisted.py); ``--twist`` times the twisting 6-unknown solve instead.
 
-Batched NumPy baseline (benchmarks/_numpy_textile.py, issue 24): the same untwisted equations for all
-3000 states at once, analytic Jacobian, batched 5 x 5 solves, a coarse pressure march (all widths at
-once) and a Hermite predictor, softjax's stopping rule and the same flags (stability, admissibility, the
-branch test dP/dV > 0); checked against softjax (psi/L and the ok masks).
+Batched NumPy baseline (benchmarks/_numpy_textile.py ``solve_grid``, issue 24): the same work for all
+widths at once, in the same untwisted equations with their analytic Jacobian and batched 5 x 5 solves --
+the volume path at softjax's samples (``Options().v_path``, quadratic predictor from the tangent, each
+width until its first decrease of the pressure), P_crit per width (the first sampled decrease, then the
+root of dP/dv from cubic Hermite / secant steps to softjax's XTOL), then every pressure state from the
+cubic Hermite of the path in v and one batched Newton, flagged as softjax's ``_solve_on_branch`` (above
+P_crit or past the limit's volume: not ok, the limit state reported). Checked against softjax: P_crit
+and its volume per width, psi/L and y, and the ok / converged / stable / admissible masks, on the
+benchmark grid (every pressure below P_crit of the widest actuator) and on a 0-300 kPa grid of the same
+size (the standard textile map's range, above P_crit of most widths: there the limit decides the masks),
+timed on both. The earlier NumPy baseline (``solve_grid_march``: a pressure march + Hermite fill with the
+local test dP/dV > 0, no volume path or P_crit) is timed beside it on the benchmark grid for reference.
 
 Per-state baseline (as careful as the softjax side): the same five equations softjax solves (stationarity of
 U - lam V in q = (c, a, b, k), and P_hoop(q) = P; softjax/textile/model.py) in NumPy, vectorised over the
@@ -21,6 +29,8 @@ path, P_crit or stability checks: its per-state time is a lower bound. Timed on 
 extrapolated per state. The pre-issue-13 baseline (SLSQP at fixed V inside a secant on V) is timed on a
 few states for reference (``--old``; always in the full run).
 
+Every timing line carries the load average (the machine may be shared).
+
     python benchmarks/textile.py
     python benchmarks/textile.py --quick
 """
@@ -29,6 +39,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import sys
 import time
 from pathlib import Path
@@ -41,7 +52,7 @@ from scipy import optimize
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from _common import best_of, damped_newton, print_table, row  # noqa: E402
-from _numpy_textile import BatchedTextile, solve_grid  # noqa: E402
+from _numpy_textile import BatchedTextile, solve_grid, solve_grid_march  # noqa: E402
 
 from softjax import textile as tx  # noqa: E402
 from softjax.core import defaults  # noqa: E402
@@ -51,6 +62,9 @@ N_QUAD = tx.Options().n_quad
 N_W, N_P = 50, 60
 WIDTHS = np.linspace(10.0, 30.0, N_W)
 P_KPA = np.linspace(2.0, 85.0, N_P)  # below P_crit of the widest (W = 30 mm: 91.9 kPa)
+P_WIDE_KPA = np.linspace(0.0, 300.0, N_P)  # the standard textile map's range (softjax.maps.textile_map:
+# 0..300 kPa), above P_crit of most widths (91.9 kPa at 30 mm .. 271.7 kPa at 10 mm); N_P points so that
+# softjax's compiled program is reused
 _H = 1e-30  # complex-step size
 _sum = np.add.reduce
 
@@ -211,33 +225,75 @@ def slsqp_states(W, pressures_mpa, T=defaults.TEXTILE_THICKNESS_MM):
     return np.array(out)
 
 
+def _load_avg():
+    try:
+        return "load average " + " ".join(f"{x:.2f}" for x in os.getloadavg())
+    except OSError:
+        return "load average n/a"
+
+
+def compare(g, s, lp):
+    """The batched NumPy grid ``g`` (:func:`_numpy_textile.solve_grid`) against softjax's states ``s`` and
+    limit points ``lp`` (batched over widths): a dict of max |P_crit| relative and |v_crit| differences,
+    max |psi/L| difference on the cells ok for both, max relative |y| difference on every cell, whether
+    the found flags and the ok / converged / stable / admissible masks are equal, and the ok count."""
+    ok = np.asarray(s.ok)
+    pc = np.asarray(lp.load)
+    both = ok & g["ok"]
+    y_sj = np.delete(np.asarray(s.y), 4, axis=-1)
+    masks = all(np.array_equal(g[f], np.asarray(getattr(s, f)))
+                for f in ("ok", "converged", "stable", "admissible"))
+    return dict(pcrit_rel=float(np.max(np.abs(g["p_crit"] / pc - 1.0))),
+                vcrit=float(np.max(np.abs(g["v_crit"] - np.asarray(lp.control)))),
+                found=bool(np.array_equal(g["found"], np.asarray(lp.found))),
+                psi=float(np.max(np.abs(g["psi_per_L"] - np.asarray(s.psi_per_L))[both], initial=0.0)),
+                y=float(np.max(np.abs(g["y"] - y_sj) / np.maximum(np.abs(y_sj), 1.0))),
+                masks=masks, ok=int(ok.sum()), numpy_ok=int(g["ok"].sum()))
+
+
+def _check_line(c):
+    return (f"P_crit max rel diff {c['pcrit_rel']:.1e} (v_crit {c['vcrit']:.1e}, found "
+            f"{'equal' if c['found'] else 'DIFFER'}), masks {'equal' if c['masks'] else 'DIFFER'} (ok "
+            f"{c['numpy_ok']} vs {c['ok']}), max |psi/L diff| on ok {np.degrees(c['psi']):.1e} deg/mm, "
+            f"max |y diff| {c['y']:.1e}")
+
+
 # ------------------------------------------------------------------------------------------ row
 def textile_row(quick=False, old=None, verbose=True, twist=False):
-    """50 x 60 hoop states: softjax ramp grid vs the batched NumPy baseline (and the per-state Newton
-    one). ``twist``: softjax solves the twisting 6-unknown system (else the untwisted one, the same states
-    for these knits). Returns a row dict."""
+    """50 x 60 hoop states: softjax ramp grid vs the batched NumPy baseline doing the same work (and the
+    earlier pressure-march NumPy baseline, the per-state Newton one); both checked on the benchmark grid
+    and on the 0-300 kPa grid. ``twist``: softjax solves the twisting 6-unknown system (else the untwisted
+    one, the same states for these knits). Returns a row dict."""
     old = (not quick) if old is None else old
     base = tx.make_params()
     params = base._replace(W=jnp.asarray(WIDTHS))
     axes = jax.tree_util.tree_map(lambda _: None, base)._replace(W=0)
     opts = tx.Options(definition="hoop", twist=twist)
-    sweep = jax.jit(jax.vmap(lambda p, P: tx.ramp(p, P, opts=opts)[0], in_axes=(axes, None)))
-    P = jnp.asarray(P_KPA / 1000.0)
+    sweep = jax.jit(jax.vmap(lambda p, P: tx.ramp(p, P, opts=opts), in_axes=(axes, None)))
+    P, P_wide = jnp.asarray(P_KPA / 1000.0), jnp.asarray(P_WIDE_KPA / 1000.0)
     t0 = time.perf_counter()
     jax.block_until_ready(sweep(params, P))
     t_first = time.perf_counter() - t0
-    t_grid, s = best_of(lambda: jax.block_until_ready(sweep(params, P)), 2 if quick else 3)
+    load_sj = _load_avg()
+    t_grid, (s, lp) = best_of(lambda: jax.block_until_ready(sweep(params, P)), 2 if quick else 3)
+    t_wide, (s_w, lp_w) = best_of(lambda: jax.block_until_ready(sweep(params, P_wide)), 2 if quick else 3)
     ok = np.asarray(s.ok)
     psi = np.asarray(s.psi_per_L)
 
     bt = BatchedTextile(base, N_QUAD, "hoop")  # constants built outside the timing
+    load_np = _load_avg()
     t_np, g = best_of(lambda: solve_grid(bt, WIDTHS, P_KPA / 1000.0), 3)
-    np_us = 1e6 * t_np / (N_W * N_P)
-    np_diff = float(np.max(np.abs(g["psi_per_L"] - psi)))
-    y_sj = np.delete(np.asarray(s.y), 4, axis=-1)
-    np_ydiff = float(np.max(np.abs(g["y"] - y_sj) / np.maximum(np.abs(y_sj), 1.0)))
-    np_masks = all(np.array_equal(g[f], np.asarray(getattr(s, f))) for f in ("ok", "converged", "stable",
-                                                                              "admissible"))
+    t_np_w, g_w = best_of(lambda: solve_grid(bt, WIDTHS, P_WIDE_KPA / 1000.0), 3)
+    t_np_full, _ = best_of(lambda: solve_grid(bt, WIDTHS, P_KPA / 1000.0, full_path=True), 3)
+    t_np_old, g_old = best_of(lambda: solve_grid_march(bt, WIDTHS, P_KPA / 1000.0), 3)
+    n_states = N_W * N_P
+    np_us, np_w_us, np_full_us, np_old_us = (1e6 * t / n_states for t in (t_np, t_np_w, t_np_full, t_np_old))
+    chk, chk_w = compare(g, s, lp), compare(g_w, s_w, lp_w)
+    old_masks = all(np.array_equal(g_old[f], np.asarray(getattr(s, f)))
+                    for f in ("ok", "converged", "stable", "admissible"))
+    np_diff = max(chk["psi"], chk_w["psi"])
+    agree = (chk["masks"] and chk_w["masks"] and chk["found"] and chk_w["found"]
+             and max(chk["pcrit_rel"], chk_w["pcrit_rel"]) < 1e-9)
 
     sub_w = [0, 49] if quick else [0, 12, 24, 36, 49]
     t_b, diff, n_b, n_fail = 0.0, 0.0, 0, 0
@@ -257,24 +313,41 @@ def textile_row(quick=False, old=None, verbose=True, twist=False):
         for i in (0, 49):
             slsqp_states(WIDTHS[i], P_KPA[sub_p] / 1000.0)
         old_us = 1e6 * (time.perf_counter() - t0) / (2 * len(sub_p))
-    same = "same flags" if np_masks else "flags DIFFER"
-    note = (f"batched NumPy (analytic J, march + Hermite predictor, {same}); "
-            f"per-state Newton {base_us:.0f} us ({n_b} states)"
+    same = "same P_crit and flags" if agree else "P_crit/flags DIFFER"
+    note = (f"batched NumPy (volume path, P_crit, states; analytic J; {same}, also 0-300 kPa); "
+            f"its pressure-march-only predecessor {np_old_us:.0f} us; per-state Newton {base_us:.0f} us "
+            f"({n_b} states)"
             + (f"; old SLSQP+secant {old_us / 1e3:.0f} ms/state" if old_us else "")
             + ("; softjax twisting solve" if twist else ""))
-    r = row(f"textile {N_W}x{N_P} (hoop)", t_grid, N_W * N_P, np_us, max(np_diff, diff), note,
+    r = row(f"textile {N_W}x{N_P} (hoop)", t_grid, n_states, np_us, max(np_diff, diff), note,
             first_s=t_first, old_us=old_us, ok=int(ok.sum()), baseline_failures=n_fail, newton_us=base_us,
-            numpy_ok=int(g["ok"].sum()), numpy_masks_equal=np_masks, numpy_y_diff=np_ydiff)
+            numpy_ok=chk["numpy_ok"], numpy_masks_equal=chk["masks"] and chk_w["masks"],
+            numpy_y_diff=max(chk["y"], chk_w["y"]),
+            numpy_pcrit_rel_diff=max(chk["pcrit_rel"], chk_w["pcrit_rel"]),
+            numpy_march_us=np_old_us, numpy_full_path_us=np_full_us, sj_wide_us=1e6 * t_wide / n_states,
+            numpy_wide_us=np_w_us,
+            numpy_work=g["work"])
     if verbose:
+        wk = g["work"]
         print(f"textile: {N_W} widths x {N_P} pressures ({'twisting' if twist else 'untwisted'} solve), ok "
               f"{ok.sum()}/{ok.size}; compile+first {t_first:.1f} s, timed {t_grid:.3f} s "
-              f"({r['sj_us']:.1f} us/state)")
-        print(f"  batched NumPy {np_us:.0f} us/state (all {N_W * N_P} states, ok {int(g['ok'].sum())}, masks "
-              f"{'equal' if np_masks else 'DIFFER'}; max |psi/L diff| {np.degrees(np_diff):.1e} deg/mm, "
-              f"max |y diff| {np_ydiff:.1e})")
+              f"({r['sj_us']:.1f} us/state; {load_sj})")
+        print(f"  batched NumPy, same work: {np_us:.1f} us/state ({load_np}); volume path "
+              f"{wk['path_samples']} samples / {wk['path_iterations']} Newton steps, P_crit "
+              f"{wk['refine_trips']} trips, {wk['states_solved']} states / {wk['state_iterations']} Newton "
+              f"steps ({np_full_us:.1f} us/state marching the whole path to v = {tx.Options().v_path[1]:g} "
+              f"as softjax's scan does)")
+        print(f"    vs softjax on {P_KPA[0]:g}-{P_KPA[-1]:g} kPa: {_check_line(chk)}")
+        print(f"  0-300 kPa grid ({N_W} x {N_P}, ok {chk_w['ok']}/{ok.size}): softjax "
+              f"{1e6 * t_wide / n_states:.1f} us/state, batched NumPy {np_w_us:.1f} us/state "
+              f"({g_w['work']['states_solved']} states below P_crit solved)")
+        print(f"    vs softjax: {_check_line(chk_w)}")
+        print(f"  earlier batched NumPy (pressure march + Hermite fill, no volume path / P_crit) "
+              f"{np_old_us:.1f} us/state on {P_KPA[0]:g}-{P_KPA[-1]:g} kPa, masks "
+              f"{'equal' if old_masks else 'DIFFER'}")
         print(f"  per-state Newton {base_us:.0f} us ({n_b} states, {n_fail} not converged)"
               + (f", old SLSQP+secant {old_us:.0f} us" if old_us else "")
-              + f"; max |psi/L diff| {np.degrees(diff):.1e} deg/mm")
+              + f"; max |psi/L diff| {np.degrees(diff):.1e} deg/mm ({_load_avg()})")
     return r
 
 
