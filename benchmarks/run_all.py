@@ -8,7 +8,8 @@ Rows (each from the benchmark module named, see its docstring for what exactly i
 2. tube ramp alone 181 x 81 (Elastosil, 0..40 kPa) vs the same batched NumPy, states only
    (benchmarks/tube.py ``ramp_row``);
 3. bending kappa(P) 91 x 81 vs batched NumPy doing the same work: the per-angle limit search, then Newton
-   with the analytic dM/dkappa from a Hermite fill (benchmarks/_numpy_batched.py ``bend_map``, benchmarks/bending.py);
+   with the analytic dM/dkappa from a Hermite fill (benchmarks/_numpy_batched.py ``bend_map``,
+   benchmarks/bending.py);
 4. index-finger design optimisation, after compilation and including it, vs SciPy least_squares with
    finite differences; and the cost of the design gradient over one forward evaluation (benchmarks/design.py);
 5. textile 50 x 60 hoop states (the untwisted system, ``Options(twist=False)``, as the textile map solves
