@@ -127,6 +127,10 @@ def test_map_result_line(capsys, tmp_path):
                                                 (nconv, "not converged")) if c)
     assert masked == f"{int(mask.sum())} cells masked ({reasons})"
     assert int(mask.sum()) == int(n) - int(k)
+    # the seconds are the command's (measured around the map), written beside the states as before
+    keys = list(meta)
+    assert keys.index("seconds") + 1 == keys.index("states") == keys.index("states_per_second") - 1
+    assert meta["seconds"] > 0 and np.isclose(meta["states_per_second"], meta["states"] / meta["seconds"])
 
 
 # ----------------------------------------------------------------------------------------------- glove
@@ -150,6 +154,7 @@ def test_glove_result_line(capsys, tmp_path):
         assert name == f["name"]
         _close(got, f["bend_per_length_deg_per_mm"], 3)
         _close(need, f["required_bend_per_length_deg_per_mm"], 3)
+    assert g["thumb_twist"]["optimiser"]["wall_s"] > 0  # timed by the glove's driver, not the thumb's
     cmp = g["thumb_twist"]["comparison"]  # the twisting thumb's max errors, then the plain thumb's
     for k, key in enumerate(("max_twist_error_deg", "max_bend_error_deg")):
         _close(gr[-5 + k], cmp[key]["twisting"], 1)

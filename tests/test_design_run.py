@@ -35,6 +35,22 @@ def test_design_file_from_the_source_guess_matches_targets(tmp_path):
     assert json.loads(path.read_text())["objective"]["value"] == rec["objective"]["value"]
 
 
+def test_the_optimisation_is_timed_by_its_caller():
+    """The numerical result carries no timing: design_timed measures the optimiser's call, and
+    recipe.json's solver.wall_s and total_s are the seconds the caller passes in."""
+    from softjax.actuator.run import Timing, design_timed
+    from softjax.actuator.segments import ElastomerModels
+    from softjax.core.optim import OptResult
+
+    assert "wall_s" not in OptResult._fields
+    df = designfile.load(FILE)
+    pb, ev, sim, res, timing = design_timed(df, ElastomerModels(df.actuator.materials), starts=1, max_iter=3,
+                                            verbose=None)
+    assert isinstance(timing, Timing) and timing.optimisation > 0
+    rec = recipe_report.build(pb, df, ev, sim, res, "default", "t", 2.5, timing.optimisation)
+    assert rec["solver"]["wall_s"] == timing.optimisation and rec["solver"]["total_s"] == 2.5
+
+
 def test_design_file_rejects_a_missing_file(tmp_path):
     with pytest.raises((DesignFileError, FileNotFoundError)):
         softjax.actuator.design_file(tmp_path / "none.toml")

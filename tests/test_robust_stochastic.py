@@ -43,18 +43,26 @@ def index():
 
 
 @pytest.fixture(scope="module")
-def runs(index):
+def timed_runs(index):
+    """Two runs of the driver: (StochasticResult, Timing) each."""
     df, pb, tol, u0 = index
-    return stochastic.robust_design(pb, u0, tol), stochastic.robust_design(pb, u0, tol)
+    return stochastic.timed_design(pb, u0, tol), stochastic.timed_design(pb, u0, tol)
 
 
-def test_a_seed_gives_the_same_design_to_the_last_bit(index, runs):
+@pytest.fixture(scope="module")
+def runs(timed_runs):
+    return tuple(r for r, _ in timed_runs)
+
+
+def test_a_seed_gives_the_same_design_to_the_last_bit(index, runs, timed_runs):
     df, pb, tol, u0 = index
     a, b = runs
     assert a.loss.shape == (STEPS,) and a.grad.shape == (STEPS, u0.size)
     assert np.array_equal(a.opt.u, b.opt.u) and np.array_equal(a.u_last, b.u_last)
     assert np.array_equal(a.loss, b.loss) and a.expected_sq_error == b.expected_sq_error
-    assert b.compile_s == 0.0  # the second run reused the compiled loop
+    (_, ta), (_, tb) = timed_runs
+    assert tb.compile == 0.0  # the second run reused the compiled loop
+    assert all(t >= 0.0 for t in (*ta, *tb)) and ta.total >= ta.compile + ta.steps + ta.estimate
     # another seed draws other samples: another path
     c = stochastic.robust_design(pb, u0, tol, seed=tol.robust_seed + 1)
     assert not np.array_equal(c.loss, a.loss)
@@ -86,13 +94,13 @@ def test_not_worse_on_fresh_samples_than_the_fixed_sample_design(index, runs):
     assert abs(st.expected_sq_error - e_s.mean()) < 3.0 * np.hypot(st.standard_error, se_s)
 
 
-def test_robust_comparison_carries_the_stochastic_result(index, runs):
+def test_robust_comparison_carries_the_stochastic_result(index, timed_runs):
     df, pb, tol, u0 = index
-    st = runs[0]
+    st, timing = timed_runs[0]
     x0 = np.asarray(to_bounded(pb.variables, u0))
     ev0 = jax.tree_util.tree_map(lambda a: a[0], evaluate_designs(pb, x0[None]))  # the start
     cmp = tolerance_report.compare(pb, ev0, st.evaluation, tol, robust=st.problem,
-                                   details=tolerance_report.stochastic_details(st))
+                                   details=tolerance_report.stochastic_details(st, timing))
     json.dumps(cmp, allow_nan=False)
     ro = cmp["robust_objective"]
     assert ro["mode"] == "stochastic" and ro["samples"] == BATCH and ro["seed"] == tol.robust_seed
@@ -100,6 +108,11 @@ def test_robust_comparison_carries_the_stochastic_result(index, runs):
     est = ro["independent_estimate"]
     assert est["samples"] == tol.samples and est["standard_error"] > 0
     assert {"nominal", "robust", "price_nominal_sq_error", "expected_sq_error_ratio"} <= set(cmp)
+    # the seconds are the driver's, passed to the report beside the numerical result (which has none)
+    assert ro["timing_s"] == {"compile": timing.compile, "steps": timing.steps, "estimate": timing.estimate}
+    assert "timing_s" not in tolerance_report.stochastic_details(st)
+    assert not {"compile_s", "run_s", "eval_s", "wall_s"} & set(stochastic.StochasticResult._fields)
+    assert "wall_s" not in type(st.opt)._fields
 
 
 def test_typed_settings_values_and_record_agree(index, runs):

@@ -85,7 +85,7 @@ def _timed(f, repeat: bool):
 
 def designs(path, repeat: bool, steps: int | None, say):
     """The four designs of one file: {mode: (evaluation, wall s first, wall s warm)} and the stochastic
-    result."""
+    result with its timing (stochastic.Timing)."""
     df = designfile.load(path)
     tol = df.tolerances or tolerance.Tolerances()
     if steps is not None:
@@ -100,7 +100,7 @@ def designs(path, repeat: bool, steps: int | None, say):
         (rp, r, e), t1, t2 = _timed(run, repeat)
         say(f"  {mode}: {r.message[r.best]} ({t1:.1f} s)")
         out[mode] = (e, t1, t2)
-    st, t1, t2 = _timed(lambda: stochastic.robust_design(pb, u0, tol), repeat)
+    (st, st_timing), t1, t2 = _timed(lambda: stochastic.timed_design(pb, u0, tol), repeat)
     say(f"  stochastic: {st.opt.message[0]} ({t1:.1f} s)")
     out["stochastic"] = (st.evaluation, t1, t2)
     x = np.asarray(to_bounded(pb.variables, u0[0]))
@@ -111,7 +111,7 @@ def designs(path, repeat: bool, steps: int | None, say):
     (rp, r, e), t1, t2 = _timed(run, repeat)
     say(f"  linearised, from {100 * INSIDE:g} % inside the bounds: {r.message[r.best]} ({t1:.1f} s)")
     out["linearised_inside"] = (e, t1, t2)
-    return df, pb, tol, out, st, on
+    return df, pb, tol, out, (st, st_timing), on
 
 
 def design_values(pb, ev) -> dict:
@@ -240,12 +240,12 @@ def main(argv=None) -> int:
         print(f"{name} ({path.relative_to(ROOT)}):", flush=True)
         t0 = time.perf_counter()
         say = lambda s: print(s, flush=True)
-        df, pb, tol, des, st, on = designs(path, args.repeat, 40 if args.quick else None, say)
+        df, pb, tol, des, (st, st_timing), on = designs(path, args.repeat, 40 if args.quick else None, say)
         rows = evaluate(pb, tol, des, S)
         print(table(name, rows, S), flush=True)
         print(f"  ({time.perf_counter() - t0:.0f} s for {name})", flush=True)
         blob["designs"][name] = {"file": str(path.relative_to(ROOT)), "rows": rows, "on_bound_at_start": on,
-                                 "stochastic": {**tolerance_report.stochastic_details(st),
+                                 "stochastic": {**tolerance_report.stochastic_details(st, st_timing),
                                                 "message": st.opt.message[0], "status": st.opt.status[0]},
                                  "tolerances": tol.as_dict()}
     (out / "robust_comparison.json").write_text(json.dumps(blob, indent=1, allow_nan=False), encoding="utf-8")

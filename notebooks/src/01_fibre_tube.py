@@ -154,8 +154,10 @@ plt.show()
 # %%
 alphas = np.linspace(5.0, 80.0, 25)
 pressures = np.linspace(0.0, 60.0, 21)
+t0 = time.perf_counter()
 ext = maps.extension_map(alphas, pressures, progress=False)   # symmetric ±α tube
-print(f"{ext.meta['states']} states in {ext.meta['seconds']:.1f} s (compilation included)")
+seconds = time.perf_counter() - t0   # the map call's wall time, timed here
+print(f"{ext.meta['states']} states in {seconds:.1f} s (compilation included)")
 fig = plots.plot_map(ext, "lambda_z", highlight=(40.0, 40.0, "±40° at 40 kPa"))
 plt.show()
 
@@ -168,8 +170,10 @@ plt.show()
 # 17 cells), outside the colour scale, and no contour line crosses them.
 
 # %%
+t0 = time.perf_counter()
 tw = maps.twist_map(alphas, pressures, progress=False)        # single family at +α
-print(f"{tw.meta['states']} states in {tw.meta['seconds']:.1f} s (compilation included)")
+seconds = time.perf_counter() - t0   # the map call's wall time, timed here
+print(f"{tw.meta['states']} states in {seconds:.1f} s (compilation included)")
 fig = plots.plot_map(tw, "tau")
 plt.show()
 

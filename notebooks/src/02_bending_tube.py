@@ -142,8 +142,10 @@ plt.show()
 # 22 mm segment's 90° design from above.
 
 # %%
+t0 = time.perf_counter()
 bmap = maps.bending_map(np.linspace(5.0, 50.0, 19), np.linspace(0.0, 100.0, 21), progress=False)
-print(f"{bmap.meta['states']} states in {bmap.meta['seconds']:.1f} s (compilation included)")
+seconds = time.perf_counter() - t0   # the map call's wall time, timed here
+print(f"{bmap.meta['states']} states in {seconds:.1f} s (compilation included)")
 fig = plots.plot_map(bmap, "kappa", highlight=(5.0, P90, f"±5°, 90° over {l0:g} mm"))
 plt.show()
 

@@ -131,8 +131,10 @@ except LimitPointError as err:
 # "hoop" definition as in the source) and hatches the region without a state.
 
 # %%
+t0 = time.perf_counter()
 tmap = maps.textile_map(np.linspace(10.0, 30.0, 11), np.linspace(0.0, 300.0, 16), progress=False)
-print(f"{tmap.meta['states']} states in {tmap.meta['seconds']:.1f} s (compilation included)")
+seconds = time.perf_counter() - t0   # the map call's wall time, timed here
+print(f"{tmap.meta['states']} states in {seconds:.1f} s (compilation included)")
 fig = plots.plot_map(tmap, "psi_per_L", highlight=(20.0, 100.0, "W = 20 mm at 100 kPa"))
 plt.show()
 

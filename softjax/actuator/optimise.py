@@ -15,7 +15,8 @@ Both return :class:`softjax.core.optim.OptResult` (:data:`OptimiseResult`), with
 the start with the smallest objective and, per start, an explicit outcome: ``status`` one of
 :data:`softjax.core.optim.STATUSES` (``"converged"``, ``"iteration_limit"``, ``"stalled"``,
 ``"infeasible"``: the point reached still has penalised configurations, ``"nonfinite"``), the
-``criterion`` that decided it, and a one-line ``message`` with the numbers. Adam was offered once and
+``criterion`` that decided it, and a one-line ``message`` with the numbers; no timing (the caller times
+the call where it reports a time: :func:`softjax.actuator.run.design_timed`). Adam was offered once and
 is gone: a first-order method with a fixed step does not reach the least-squares optimum in a useful
 number of iterations.
 """
@@ -303,7 +304,7 @@ def lbfgsb(problem, U0, max_iter: int = 500, tol: float = 1e-9, verbose: Callabl
         ``relative_change`` the relative decrease of the objective at its last improvement.
     """
 
-    t0 = time.perf_counter()
+    t0 = time.perf_counter()  # the progress lines' elapsed seconds only: the result carries no timing
     fun = fun or residual_jacobian(problem)
     V = problem.variables
     offset, scale, lower, upper = unit_scaling(V)
@@ -363,7 +364,7 @@ def lbfgsb(problem, U0, max_iter: int = 500, tol: float = 1e-9, verbose: Callabl
             verbose(f"  L-BFGS-B start {k}: {msg[-1]} ({time.perf_counter() - t0:.1f} s)")
     val = np.array(val)
     return OptResult(
-        np.array(U), val, np.array(gn), max(its), evals[0], history, time.perf_counter() - t0, "lbfgsb",
+        np.array(U), val, np.array(gn), max(its), evals[0], history, "lbfgsb",
         int(np.argmin(val)), np.array([s == "converged" for s in status]), tuple(why), tuple(status),
         tuple(crit), np.array(rel), np.array(its), tuple(msg), None,
     )

@@ -2,13 +2,18 @@
 
 :func:`design_file` loads a TOML design file and optimises it; :func:`design` takes an already loaded
 file and models. Both return ``(problem, evaluation, simulation, OptimiseResult)``; units of the
-simulation: mm, degrees, kPa. :func:`evaluate_rounded` re-evaluates the fabrication-rounded recipe of
-a design (whole fibre counts) with the forward model.
+simulation: mm, degrees, kPa. :func:`design_timed` (what ``softjax design`` runs) returns the same and
+the :class:`Timing` of the run: the seconds are measured here, around the optimiser's call, not by the
+optimiser (its result carries no timing); :func:`robust` / :func:`robust_timed` likewise for the robust
+design. :func:`evaluate_rounded` re-evaluates the fabrication-rounded recipe of a design (whole fibre
+counts) with the forward model.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import time
+from typing import NamedTuple
 
 import jax
 import jax.numpy as jnp
@@ -22,6 +27,14 @@ from softjax.core import units
 from softjax.core.cache import Program
 from softjax.core.optim import Heartbeat
 from softjax.core.transforms import random_starts, to_bounded
+
+
+class Timing(NamedTuple):
+    """Seconds of a design run (:func:`design_timed`, :func:`robust_timed`), measured there around the
+    optimiser's call: ``optimisation`` (compilation included where it happened inside; recipe.json's
+    ``solver.wall_s``)."""
+
+    optimisation: float
 
 
 def design_file(path, targets="default", follow=None, objective=None, method=None, starts=None,
@@ -74,6 +87,8 @@ def design(df, models, targets="default", follow=None, objective=None, method=No
            max_iter=None, verbose=print):
     """Optimise a loaded design file with ``models`` and evaluate the best design. Eager.
 
+    :func:`design_timed` without its :class:`Timing` (the same run).
+
     Parameters
     ----------
     df : DesignFile
@@ -102,21 +117,40 @@ def design(df, models, targets="default", follow=None, objective=None, method=No
     ValueError
         Objective weights that are negative, not finite, or all zero (an identically zero objective).
     """
+    return design_timed(df, models, targets, follow, objective, method, starts, max_iter, verbose)[:4]
+
+
+def design_timed(df, models, targets="default", follow=None, objective=None, method=None, starts=None,
+                 max_iter=None, verbose=print):
+    """:func:`design`, and the seconds its optimisation took, measured here around the optimiser's call.
+
+    Parameters
+    ----------
+    df, models, targets, follow, objective, method, starts, max_iter, verbose
+        As in :func:`design`.
+
+    Returns
+    -------
+    (Problem, Evaluation, Simulation, OptResult, Timing)
+        :func:`design`'s four, then the run's :class:`Timing`.
+    """
 
     pb = df.problem(models, targets, follow, objective)
     n_starts = df.starts if starts is None else starts
     u0 = pb.u_from_x(pb.x0_source())
     U0 = np.vstack([u0, random_starts(pb.variables, n_starts - 1, df.seed)]) if n_starts > 1 else u0[None]
     max_iter = df.max_iter if max_iter is None else max_iter
+    t0 = time.perf_counter()
     res = optimise(pb, U0, method or df.method, max_iter=max_iter, verbose=verbose)
+    timing = Timing(time.perf_counter() - t0)
     x = to_bounded(pb.variables, jnp.asarray(res.u[res.best]))
-    with Heartbeat(verbose, f"optimiser done ({res.wall_s:.1f} s); evaluating the best design and its "
-                   "3-D poses (compiles on the first run)", "evaluated in {s:.1f} s",
+    with Heartbeat(verbose, f"optimiser done ({timing.optimisation:.1f} s); evaluating the best design "
+                   "and its 3-D poses (compiles on the first run)", "evaluated in {s:.1f} s",
                    short="compiling / evaluating"):
         ev = evaluate_designs(pb, np.asarray(x)[None])  # the optimiser's own compiled program
         ev = jax.tree_util.tree_map(lambda a: np.asarray(a)[0], ev)
         sim = simulation_of(pb, ev)
-    return pb, ev, sim, res
+    return pb, ev, sim, res, timing
 
 
 def simulation_of(pb, ev):
@@ -240,10 +274,30 @@ def robust(pb, res, tol=None, mode="linearised", max_iter=None, method="lm", ver
         The robust problem, the robust design's nominal evaluation (delta = 0) and simulation (mm,
         degrees, kPa), and the optimiser's result (objective: the robust one).
     """
+    return robust_timed(pb, res, tol, mode, max_iter, method, verbose)[:4]
+
+
+def robust_timed(pb, res, tol=None, mode="linearised", max_iter=None, method="lm", verbose=None):
+    """:func:`robust`, and the seconds the robust design took, measured here around its call
+    (:func:`softjax.actuator.tolerance.robust_design`: the robust optimisation and the nominal
+    evaluation of its optimum).
+
+    Parameters
+    ----------
+    pb, res, tol, mode, max_iter, method, verbose
+        As in :func:`robust`.
+
+    Returns
+    -------
+    (RobustProblem, Evaluation, Simulation, OptResult, Timing)
+        :func:`robust`'s four, then the run's :class:`Timing`.
+    """
 
     tol = tol or tolerance.Tolerances()
     if verbose is not None:
         verbose(f"robust design ({mode}) from the nominal optimum")
+    t0 = time.perf_counter()
     rp, r_res, ev = tolerance.robust_design(pb, np.asarray(res.u[res.best])[None], tol,
                                             60 if max_iter is None else max_iter, method, verbose, mode)
-    return rp, ev, simulation_of(pb, ev), r_res
+    timing = Timing(time.perf_counter() - t0)
+    return rp, ev, simulation_of(pb, ev), r_res, timing

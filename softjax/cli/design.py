@@ -303,7 +303,7 @@ def _actuator_job(args, df, t0, extra=None) -> int:
     # on use: `softjax --help` imports every command module (start-up time)
     from softjax import __version__
     from softjax.actuator.fabrication import rounded_check
-    from softjax.actuator.run import design, evaluate_rounded
+    from softjax.actuator.run import design_timed, evaluate_rounded
     from softjax.actuator.segments import ElastomerModels
     from softjax.actuator.targets import max_errors
     from softjax.actuator.verdict import design_verdict, result_line
@@ -320,7 +320,7 @@ def _actuator_job(args, df, t0, extra=None) -> int:
         f"softjax design: {df.name} ({args.file}), targets '{args.targets}', follow "
         f"{args.follow or df.actuator.follow}", flush=True
     )
-    pb, ev, sim, res = design(
+    pb, ev, sim, res, timing = design_timed(  # the optimiser's seconds measured there, around its call
         df,
         models,
         args.targets,
@@ -335,29 +335,30 @@ def _actuator_job(args, df, t0, extra=None) -> int:
     if getattr(args, "robust", False) or getattr(args, "tolerance", False):
         # on use: `softjax --help` imports every command module (start-up time)
         from softjax.actuator import tolerance
-        from softjax.actuator.run import robust, tolerance_of
+        from softjax.actuator.run import robust_timed, tolerance_of
         from softjax.plots import tolerance as tolerance_plot
         from softjax.reports import tolerance as tolerance_report
 
         tol = df.tolerances or tolerance.Tolerances()
         if getattr(args, "robust", False):
-            ev_nom, res_nom = ev, res
+            ev_nom, nominal_s = ev, timing.optimisation
             details = None
             if df.robust_mode == "stochastic":  # Adam on fresh samples: robust_steps, not --max-iter
                 # on use: `softjax --help` imports every command module (start-up time)
-                from softjax.actuator.run import simulation_of
+                from softjax.actuator.run import Timing, simulation_of
                 from softjax.actuator.tolerance import stochastic
 
                 if say is not None:
                     say("robust design (stochastic) from the nominal optimum")
-                st = stochastic.robust_design(pb, res.u[res.best], tol, verbose=say)
-                rp, ev, res = st.problem, st.evaluation, st.opt
-                sim, details = simulation_of(pb, ev), tolerance_report.stochastic_details(st)
+                st, st_timing = stochastic.timed_design(pb, res.u[res.best], tol, verbose=say)
+                rp, ev, res, timing = st.problem, st.evaluation, st.opt, Timing(st_timing.total)
+                sim, details = simulation_of(pb, ev), tolerance_report.stochastic_details(st, st_timing)
             else:
-                rp, ev, sim, res = robust(pb, res, tol, df.robust_mode, args.max_iter, verbose=say)
+                rp, ev, sim, res, timing = robust_timed(pb, res, tol, df.robust_mode, args.max_iter,
+                                                        verbose=say)
             comparison = tolerance_report.compare(pb, ev_nom, ev, tol, robust=rp, details=details)
-            comparison["cost_s"] = {"nominal_optimisation": float(res_nom.wall_s),
-                                    "robust_optimisation": float(res.wall_s)}
+            comparison["cost_s"] = {"nominal_optimisation": float(nominal_s),
+                                    "robust_optimisation": float(timing.optimisation)}
             a, b = comparison["nominal"], comparison["robust"]
             print(f"robust ({df.robust_mode}) vs nominal under the same {comparison['samples']} samples: "
                   f"expected squared error {b['expected_sq_error']:.4g} vs {a['expected_sq_error']:.4g}, "
@@ -372,8 +373,8 @@ def _actuator_job(args, df, t0, extra=None) -> int:
                    "rounded recipe evaluated in {s:.1f} s", short="evaluating"):
         rounded = evaluate_rounded(pb, ev, df.fabrication)
     total = time.perf_counter() - t0
-    rec = recipe_report.build(pb, df, ev, sim, res, args.targets, __version__, total, rounded=rounded,
-                       tolerance=tol_block, robust_comparison=comparison)
+    rec = recipe_report.build(pb, df, ev, sim, res, args.targets, __version__, total, timing.optimisation,
+                              rounded=rounded, tolerance=tol_block, robust_comparison=comparison)
     figs = []
     if not args.no_plots:
         with Heartbeat(say, "drawing the figures", "figures drawn in {s:.1f} s", short="drawing"):

@@ -23,6 +23,7 @@ from __future__ import annotations
 import argparse
 import os
 import sys
+import time
 
 from softjax.cli._common import check_out, count, note, written
 
@@ -355,7 +356,9 @@ def run(args) -> int:
         from softjax import textile
 
         kw["opts"] = textile.Options(definition=args.definition or "hoop")
+    t0 = time.perf_counter()  # the map's seconds, measured here (the summary line and the .npz meta)
     res = maps.sweep_map(model, (xp, xv), (yp, yv) if yp else None, pressure_kpa=args.pressure, **kw)
+    res = maps.with_timing(res, time.perf_counter() - t0)
     if name != "custom":
         res.meta["standard"], res.meta["primary"] = name, maps.STANDARD_OUTPUT[name]
     elif args.output is None:

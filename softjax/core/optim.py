@@ -124,8 +124,6 @@ class OptResult(NamedTuple):
         Residual + Jacobian (or value + gradient) evaluations, summed over starts.
     history : list of (int, float, float)
         Per iteration: (iteration, best objective, its gradient norm).
-    wall_s : float
-        Wall time of the optimisation, s (compilation included where it happened inside).
     method : str
         ``"lm"`` or ``"lbfgsb"``.
     best : int
@@ -150,6 +148,9 @@ class OptResult(NamedTuple):
     trace : ndarray (iterations + 1, S)
         Objective of every start after each iteration (row 0: at the starts; constant after a start
         stopped).
+
+    No timing: the seconds an optimisation took are the caller's to measure (``time.perf_counter()``
+    around the call, where a time is reported), not part of the numerical result.
     """
 
     u: np.ndarray
@@ -158,7 +159,6 @@ class OptResult(NamedTuple):
     iterations: int
     evaluations: int
     history: list
-    wall_s: float
     method: str
     best: int
     converged: np.ndarray
@@ -360,7 +360,7 @@ def least_squares(
         ``criterion``, ``converged``, ``stopped_by``, ``relative_change``, ``start_iterations``,
         ``message``, ``history``, ``trace``, ``best`` (index of the smallest value), ``method = "lm"``.
     """
-    t0 = time.perf_counter()
+    t0 = time.perf_counter()  # the progress lines' elapsed seconds only: the result carries no timing
     if jacobian is None:
         jacobian = residual_and_jacobian(residual_fun)
     args = tuple(args)
@@ -465,7 +465,7 @@ def least_squares(
         for s in np.flatnonzero(reason == "max_iter"):
             verbose(f"  start {s} stopped: {message[s]}")
     converged = np.array([x == "converged" for x in status])
-    return OptResult(U, f, gn, it, evals, history, time.perf_counter() - t0, "lm", int(np.argmin(f)),
+    return OptResult(U, f, gn, it, evals, history, "lm", int(np.argmin(f)),
                      converged, stopped, status, criterion, relchg, stop_it, message, np.array(f_hist))
 
 

@@ -69,9 +69,9 @@ from softjax.core.roots import bracketed_root
 from softjax.glove.layout import Layout, layout
 
 __all__ = ["GloveDesignError", "OperatingPoint", "CurveSample", "TextileDesigner", "FingerDesign",
-           "ThumbDesign", "GloveDesign", "bend_per_length", "width_for_bend", "width_and_gradient",
-           "refine_maximum", "first_crossing", "designer_for", "required_bend", "source_max_lengths",
-           "design_glove", "N_RAMP", "WIDTH_SAMPLES"]
+           "ThumbDesign", "GloveDesign", "GloveTiming", "bend_per_length", "width_for_bend",
+           "width_and_gradient", "refine_maximum", "first_crossing", "designer_for", "required_bend",
+           "source_max_lengths", "design_glove", "N_RAMP", "WIDTH_SAMPLES"]
 
 RAD_PER_DEG = float(units.deg_to_rad(1.0))
 
@@ -594,6 +594,14 @@ class ThumbDesign(NamedTuple):
     op: OperatingPoint
 
 
+class GloveTiming(NamedTuple):
+    """Seconds of a glove design, measured by :func:`design_glove` around the calls (the numerical
+    results carry none): ``twist_thumb``, the twisting thumb's least squares (glove.json's
+    ``thumb_twist.optimiser.wall_s``; None without a twisting thumb)."""
+
+    twist_thumb: float | None = None
+
+
 class GloveDesign(NamedTuple):
     """spec (GloveSpec); fingers (FingerDesign, ...); thumb (ThumbDesign or None); shared_width_mm (None
     when widths are per finger); max_bend: (omega_max deg/mm, W mm, P kPa), the true maximum over the
@@ -601,7 +609,8 @@ class GloveDesign(NamedTuple):
     bending_length_rule ("fixed" | "source"); max_bending_length_mm: the glove-wide largest bending segment
     (the file's for "fixed", ceil(largest angle / omega) for "source"); joint_max_lengths_mm: {joint name:
     mm} the source rule's per-joint maxima ({} for "fixed"); twist_thumb: the twisting thumb
-    (:class:`softjax.glove.thumb.TwistThumbDesign`) when the file gives thumb twist targets, else None."""
+    (:class:`softjax.glove.thumb.TwistThumbDesign`) when the file gives thumb twist targets, else None;
+    timing: the run's :class:`GloveTiming` (seconds measured by :func:`design_glove`)."""
 
     spec: object
     fingers: tuple
@@ -614,6 +623,7 @@ class GloveDesign(NamedTuple):
     max_bending_length_mm: float | None = None
     joint_max_lengths_mm: dict = {}
     twist_thumb: object = None
+    timing: GloveTiming = GloveTiming()
 
 
 def designer_for(spec) -> TextileDesigner:
@@ -738,7 +748,7 @@ def _design_glove(spec, shared_width, d, progress, t_start) -> GloveDesign:
     if spec.thumb_length_mm is not None:
         op = op_shared if shared else d.point(d.w_lo)
         thumb = ThumbDesign(spec.thumb_length_mm, op.omega_deg_per_mm * spec.thumb_length_mm, op)
-    twist = None
+    twist, twist_s = None, None
     targets = getattr(spec, "thumb_targets", None)
     if targets is not None:
         # on use: only a glove with a twisting thumb needs it
@@ -748,6 +758,8 @@ def _design_glove(spec, shared_width, d, progress, t_start) -> GloveDesign:
         with Heartbeat(progress, "thumb: wale angles and lengths by least squares (implicit derivatives "
                        "through the textile solves; compiles on the first run)",
                        "thumb designed in {s:.1f} s", short="thumb"):
+            t0 = time.perf_counter()
             twist = design_twist_thumb(targets, d.base, op, d.opts)
+            twist_s = time.perf_counter() - t0
     return GloveDesign(spec, tuple(fingers), thumb, W_shared, d.max_bend(), d.curve(), d.kink(), rule,
-                       L_glove, per_joint, twist)
+                       L_glove, per_joint, twist, GloveTiming(twist_s))

@@ -34,7 +34,6 @@ wale at 0 and the finger rule's lengths L_j = psi*_j / omega(0) (section 6) clip
 
 from __future__ import annotations
 
-import time
 from functools import cache
 from typing import NamedTuple
 
@@ -227,7 +226,8 @@ class TwistThumbDesign(NamedTuple):
     """The twisting thumb: targets (:class:`softjax.glove.file.ThumbTargets`); op (the glove's
     OperatingPoint it works at); twisting and plain (:class:`ThumbEval`: the optimised thumb, and the
     plain bending thumb, wale 0 and the finger rule's lengths); status, converged, objective (sum r^2),
-    iterations, wall_s of the least squares."""
+    iterations of the least squares. No timing: the caller measures the seconds
+    (:func:`softjax.glove.designer.design_glove`, ``GloveDesign.timing``)."""
 
     targets: object
     op: object
@@ -237,7 +237,6 @@ class TwistThumbDesign(NamedTuple):
     converged: bool
     objective: float
     iterations: int
-    wall_s: float
 
 
 def model_for(base: tx.Params, op) -> ThumbModel:
@@ -301,9 +300,7 @@ def design_twist_thumb(targets, base: tx.Params, op, opts: tx.Options = tx.Optio
     U0 = np.stack([_unbox(x, lo, hi) for x in starts])
     tgt = tuple(jnp.asarray(v, float) for v in (targets.links_mm, targets.bends_deg, targets.twists_deg))
     args = (jnp.asarray(lo), jnp.asarray(hi), tgt, jnp.asarray(targets.weights, float), model)
-    t0 = time.perf_counter()
     res = least_squares(None, U0, args=args, jacobian=_jacobian(opts), max_iter=max_iter, verbose=progress)
-    wall = time.perf_counter() - t0
     b = int(res.best)
     x = np.asarray(_box(jnp.asarray(res.u[b]), jnp.asarray(lo), jnp.asarray(hi)))
     twisting = evaluate(x[:n] / RAD_PER_DEG, x[n:], targets, model, opts)
@@ -315,4 +312,4 @@ def design_twist_thumb(targets, base: tx.Params, op, opts: tx.Options = tx.Optio
                              f"operating point (width {op.width_mm:.3f} mm, {op.pressure_kpa:.0f} kPa; "
                              f"wale angles {walls} deg): no thumb design there")
     return TwistThumbDesign(targets, op, twisting, plain, str(res.status[b]), bool(res.converged[b]),
-                            float(res.value[b]), int(res.iterations), wall)
+                            float(res.value[b]), int(res.iterations))

@@ -30,7 +30,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import time
 
 import jax
 import jax.numpy as jnp
@@ -43,7 +42,7 @@ from softjax.maps import sweeps
 
 __all__ = ["MODELS", "STANDARD_MAPS", "STANDARD_OUTPUT", "sweep_map", "extension_map", "twist_map",
            "bending_map", "textile_map", "textile_twist_map", "standard_map", "model_of", "describe",
-           "GLOVE_WIDTH_MM"]
+           "with_timing", "GLOVE_WIDTH_MM"]
 
 MODELS = {"tube": tube, "bending": bending, "textile": textile}
 PRESSURE_LABEL, PRESSURE_UNIT = "pressure P", "kPa"
@@ -185,7 +184,9 @@ def sweep_map(model, x, y=None, *, params=None, opts=None, pressure_kpa: float |
     Returns
     -------
     SweepResult
-        Outputs (nx, ny) in the units of ``model.OUTPUTS``, NaN wherever the state is not ``ok``.
+        Outputs (nx, ny) in the units of ``model.OUTPUTS``, NaN wherever the state is not ``ok``;
+        ``meta`` without timing (a caller that reports the seconds measures them around this call and
+        adds them with :func:`with_timing`).
     """
     m = model_of(model)
     name = _name(m)
@@ -220,7 +221,6 @@ def sweep_map(model, x, y=None, *, params=None, opts=None, pressure_kpa: float |
         check_nonnegative("pressure_kpa", pressure_kpa, "kPa")
     if yv is None:
         yv = np.array([float(pressure_kpa)])
-    t0 = time.perf_counter()
     if chunk_size is None:  # a model that solves many states per second takes them in large chunks
         chunk_size = getattr(m, "MAP_CHUNK_STATES", None)
     kw = dict(chunk_size=chunk_size, mesh=mesh, progress=progress)
@@ -237,10 +237,8 @@ def sweep_map(model, x, y=None, *, params=None, opts=None, pressure_kpa: float |
         raw = sweeps.grid_sweep(fn, xv, yv, (params, jnp.asarray(p_fixed)), label=label, **kw)
         crit = np.where(raw["found"], raw["limit_kpa"], np.nan)
         lim, critical = (crit[:, 0], None) if y_name == "pressure" else (None, crit)
-    elapsed = time.perf_counter() - t0
     meta = {"model": name, "opts": repr(opts), "pressure_kpa": pressure_kpa, "warm_start": ramp,
-            "seconds": elapsed, "states": int(xv.size * yv.size),
-            "states_per_second": xv.size * yv.size / max(elapsed, 1e-12),
+            "states": int(xv.size * yv.size),
             "devices": int(mesh.devices.size if mesh is not None else len(jax.devices())),
             "caption": describe(m, params, opts, swept=(x_name, y_name)),
             "grid": f"{xv.size} × {yv.size} = {xv.size * yv.size} cells"}
@@ -252,6 +250,25 @@ def sweep_map(model, x, y=None, *, params=None, opts=None, pressure_kpa: float |
                            admissible=raw["admissible"], limit_curve=lim, critical=critical,
                            y_is_load=y_name == "pressure", load_value=pressure_kpa, units=unit_map,
                            labels=labels, meta=meta)
+
+
+def with_timing(res: sweeps.SweepResult, seconds: float) -> sweeps.SweepResult:
+    """``res`` with the seconds its map took, measured by the caller around :func:`sweep_map` (or a
+    standard map), in ``res.meta``: ``seconds`` and ``states_per_second`` (beside ``states``; the map
+    command's summary line and its .npz ``meta``). Returns ``res`` (its ``meta`` replaced)."""
+    meta, seconds = {}, float(seconds)
+    for k, v in res.meta.items():
+        if k in ("seconds", "states_per_second"):
+            continue
+        if k == "states":
+            meta["seconds"] = seconds
+        meta[k] = v
+        if k == "states":
+            meta["states_per_second"] = v / max(seconds, 1e-12)
+    if "states" not in meta:
+        meta["seconds"] = seconds
+    res.meta = meta
+    return res
 
 
 def _tag(res, name):

@@ -453,7 +453,8 @@ class SweepResult:
     below the largest sampled y (the loaded branch continues past the range) - or None;
     critical: (nx, ny) critical pressure per cell when neither axis is the pressure (the limit
     "curve" is then the contour critical == pressure), else None;
-    units / labels: per output and axis; meta: model, fixed parameters, timing, device count.
+    units / labels: per output and axis; meta: model, fixed parameters, device count (and the seconds
+    where the caller measured and added them, :func:`softjax.maps.standard.with_timing`).
     """
 
     x_name: str

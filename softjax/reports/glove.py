@@ -77,7 +77,7 @@ def build(design) -> dict:
                         "critical_pressure_kpa": [s.critical_pressure_kpa for s in c],
                         "ok": [s.ok for s in c], "governed_by": [s.governed_by for s in c]},
         "fingers": fingers, "thumb": thumb,
-        "thumb_twist": None if tw is None else twist_thumb_dict(tw),
+        "thumb_twist": None if tw is None else twist_thumb_dict(tw, _twist_thumb_s(design)),
     }
 
 
@@ -106,8 +106,16 @@ def _thumb_eval(e, names) -> dict:
             "max_twist_error_deg": err.twist_deg, "ok": e.ok}
 
 
-def twist_thumb_dict(t) -> dict:
-    """glove.json's ``thumb_twist`` of a :class:`softjax.glove.thumb.TwistThumbDesign` (docs/files.md)."""
+def _twist_thumb_s(design) -> float:
+    """The seconds the twisting thumb's least squares took, as :func:`softjax.glove.design_glove`
+    measured them (``GloveDesign.timing``); 0 when not timed."""
+    s = getattr(getattr(design, "timing", None), "twist_thumb", None)
+    return 0.0 if s is None else float(s)
+
+
+def twist_thumb_dict(t, wall_s: float) -> dict:
+    """glove.json's ``thumb_twist`` of a :class:`softjax.glove.thumb.TwistThumbDesign` (docs/files.md);
+    ``wall_s``: the seconds its least squares took, measured by the caller (``optimiser.wall_s``)."""
     tg = t.targets
     names = list(tg.joint_names)
     return {"targets": {"source": tg.source, "configuration": "last (closed)", "joint_names": names,
@@ -119,7 +127,7 @@ def twist_thumb_dict(t) -> dict:
                        "bending_length_mm": list(tg.length_range_mm)},
             "width_mm": t.op.width_mm, "operating_pressure_kpa": t.op.pressure_kpa, "wale_knit": "top",
             "optimiser": {"method": "lm", "status": t.status, "converged": t.converged,
-                          "objective": t.objective, "iterations": t.iterations, "wall_s": t.wall_s},
+                          "objective": t.objective, "iterations": t.iterations, "wall_s": float(wall_s)},
             "twisting": _thumb_eval(t.twisting, names), "plain": _thumb_eval(t.plain, names),
             "comparison": {k: {"twisting": getattr(t.twisting.errors, f), "plain": getattr(t.plain.errors, f)}
                            for k, f in (("max_link_error_mm", "link_mm"), ("max_bend_error_deg", "bend_deg"),

@@ -18,7 +18,7 @@ converged / iteration_limit / stalled / infeasible / nonfinite, ``criterion`` th
 ``iterations``, ``objective``, ``grad_norm``, ``relative_change`` (null if unknown), ``method``,
 ``message``; see :func:`optimiser_status`); ``solver`` {method, starts, best_start, values_per_start,
 status_per_start, iterations, evaluations, grad_norm, converged, stopped_by (of the best start), wall_s,
-total_s, history [[iteration, objective, grad norm]]}.
+total_s (the seconds the caller measured, passed in), history [[iteration, objective, grad norm]]}.
 
 What to build (docs/physics.md sections 2.1, 3.1 and 5.1): ``geometry`` (inner radius, wall, fibre
 layer, fibre, fibre density, continuous or whole fibre counts, neutral-axis angle); per segment its
@@ -236,7 +236,7 @@ def _int_or_float(v, whole):
 
 
 def build(problem, design_file, ev, sim, opt, target_set: str, version: str, total_s: float,
-          rounded=None, tolerance=None, robust_comparison=None) -> dict:
+          wall_s: float = 0.0, rounded=None, tolerance=None, robust_comparison=None) -> dict:
     """The recipe dictionary (the module docstring lists its fields).
 
     Parameters
@@ -250,13 +250,16 @@ def build(problem, design_file, ev, sim, opt, target_set: str, version: str, tot
     sim : Simulation
         The best design at the optimised pressures (mm, deg, kPa).
     opt : OptResult
-        The optimiser's result.
+        The optimiser's result (no timing).
     target_set : str
         The target set's name.
     version : str
         softjax's version.
     total_s : float
-        Wall time of the job so far, s.
+        Wall time of the job so far, s (``solver.total_s``), measured by the caller.
+    wall_s : float
+        Wall time of the optimisation, s (``solver.wall_s``), measured by the caller
+        (:func:`softjax.actuator.run.design_timed`'s ``Timing.optimisation``); 0 when not timed.
     rounded : (Problem, Evaluation, Simulation), optional
         :func:`softjax.actuator.run.evaluate_rounded` of the design (``rounded_recipe``; None: the block
         says it was not evaluated).
@@ -400,7 +403,7 @@ def build(problem, design_file, ev, sim, opt, target_set: str, version: str, tot
             "grad_norm": float(opt.grad_norm[opt.best]),
             "converged": bool(opt.converged[opt.best]),
             "stopped_by": str(opt.stopped_by[opt.best]),
-            "wall_s": float(opt.wall_s),
+            "wall_s": float(wall_s),
             "total_s": float(total_s),
             "history": [[int(i), float(f), float(g)] for i, f, g in opt.history],
         },

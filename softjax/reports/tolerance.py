@@ -215,10 +215,18 @@ def summary_line(block: dict) -> str:
             f"largest 1 sigma: link {sds['mm']:.3g} mm, angle {sds['deg']:.3g} deg; largest: {best[1]}")
 
 
-def stochastic_details(res) -> dict:
+def stochastic_details(res, timing=None) -> dict:
     """JSON-ready details of a stochastic design
     (:class:`softjax.actuator.tolerance.stochastic.StochasticResult`) for recipe.json's
     ``robust_comparison.robust_objective`` (:func:`compare`'s ``details``).
+
+    Parameters
+    ----------
+    res : StochasticResult
+        The design (numbers only).
+    timing : softjax.actuator.tolerance.stochastic.Timing, optional
+        The seconds its driver measured (:func:`~softjax.actuator.tolerance.stochastic.timed_design`);
+        None: no ``timing_s``.
 
     Returns
     -------
@@ -227,13 +235,14 @@ def stochastic_details(res) -> dict:
         (of the initial step size at the last step), ``clip_norm``, ``average_from_step`` (the design is
         the mean of the iterates from this step on), ``loss_per_step`` (batch mean of sum r^2, weighted
         mm^2 / deg^2), ``reference_loss``, ``independent_estimate`` {samples, feasible_samples,
-        expected_sq_error, standard_error, key}, ``timing_s`` {compile, steps, estimate}.
+        expected_sq_error, standard_error, key}, and with ``timing`` ``timing_s`` {compile, steps,
+        estimate}.
     """
     def num(v):
         v = float(v)
         return v if math.isfinite(v) else None
 
-    return {
+    out = {
         "optimiser": "optax: zero_nans, clip_by_global_norm (gradient / reference loss), adam with the "
                      "schedule; Polyak-Ruppert tail average of the iterates",
         **{k: getattr(res.settings, k) for k in ("batch", "steps", "learning_rate", "schedule", "final_rate",
@@ -245,6 +254,8 @@ def stochastic_details(res) -> dict:
             "expected_sq_error": num(res.expected_sq_error), "standard_error": num(res.standard_error),
             "key": "jax.random.split(jax.random.PRNGKey(seed), 3)[2] (the steps use [1])",
         },
-        "timing_s": {"compile": float(res.compile_s), "steps": float(res.run_s),
-                     "estimate": float(res.eval_s)},
     }
+    if timing is not None:
+        out["timing_s"] = {"compile": float(timing.compile), "steps": float(timing.steps),
+                           "estimate": float(timing.estimate)}
+    return out

@@ -259,7 +259,9 @@ class Candidate:
 @dataclass
 class SearchResult:
     """All candidates (ranked first, in rank order, then the pruned ones), the grammar, the number of
-    structures, timings (s) and the template slots."""
+    structures, timings (s: the search's run-level record, measured by :func:`search` around its
+    stages, ``bounds_s``, ``screen_s``, ``design_s``, ``total_s``; the candidates carry none) and the
+    template slots."""
 
     candidates: list
     grammar: Grammar
@@ -328,7 +330,9 @@ def _fit(template, layouts, grammar, U0_rows, max_iter, verbose):
             U0.append(u)
             owner.append(i)
     rows = BatchedRows(template, masks, scales)
+    t0 = time.perf_counter()  # the optimiser does not time itself: its seconds for the progress line
     res = levenberg_marquardt(template.problem, np.array(U0), max_iter=max_iter, verbose=None, fun=rows)
+    seconds = time.perf_counter() - t0
     owner = np.array(owner)
     out = []
     for i in range(len(layouts)):
@@ -337,7 +341,7 @@ def _fit(template, layouts, grammar, U0_rows, max_iter, verbose):
         out.append((float(res.value[b]), res.status[b], res.message[b], res.u[b]))
     if verbose is not None:
         verbose(f"  {len(layouts)} candidate(s) x {len(U0) // max(len(layouts), 1)} start(s): "
-                f"{res.iterations} iterations, {rows.evaluated} row evaluations, {res.wall_s:.1f} s")
+                f"{res.iterations} iterations, {rows.evaluated} row evaluations, {seconds:.1f} s")
     return out, rows.evaluated
 
 

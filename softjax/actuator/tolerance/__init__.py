@@ -47,7 +47,8 @@ Modules, one concept each:
 * :mod:`.robust`: the robust least-squares problem (:class:`RobustProblem`), :func:`robust_design`
   and the two designs under the same fresh samples (:func:`comparison`);
 * :mod:`.stochastic`: the ``"stochastic"`` robust design, Adam on fresh samples (the only module that
-  imports optax; not imported by this package until that mode runs);
+  imports optax; not imported by this package until that mode runs): a numerical result without
+  timings, and its driver ``timed_design`` returning the seconds alongside (``stochastic.Timing``);
 
 The JSON blocks and English sentences built from these typed results are
 :mod:`softjax.reports.tolerance` (``report``, ``compare``, ``sentence``, ``summary_line``); the

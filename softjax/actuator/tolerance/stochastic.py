@@ -31,6 +31,10 @@ The final design's expected squared error is then estimated on ``tol.samples`` *
 (mean over the feasible samples, with its standard error), and its outcome is judged on the loss record
 (:func:`plateau`): ``"converged"`` when the batch loss over the last :data:`PLATEAU_TAIL` of the steps
 shows no significant downward trend, ``"iteration_limit"`` when it still falls.
+
+:func:`timed_design` is the driver ``softjax design --robust`` runs: it returns the numerical result
+(:class:`StochasticResult`, no timing) and, alongside, the :class:`Timing` it measured around the
+compile, the steps and the estimate; :func:`robust_design` is the same run without the timing.
 """
 
 from __future__ import annotations
@@ -196,9 +200,8 @@ class StochasticResult(NamedTuple):
         Independent samples drawn, and feasible among them.
     settings : StochasticSettings
         What it ran with.
-    compile_s, run_s, eval_s : float
-        Seconds spent compiling the loop here (0 when reused), running it, and estimating the final
-        error.
+
+    No timing: :func:`timed_design` returns the seconds (:class:`Timing`) alongside.
     """
 
     problem: RobustProblem
@@ -214,9 +217,19 @@ class StochasticResult(NamedTuple):
     eval_samples: int
     eval_feasible: int
     settings: StochasticSettings
-    compile_s: float
-    run_s: float
-    eval_s: float
+
+
+class Timing(NamedTuple):
+    """Seconds of a stochastic design, measured by its driver (:func:`timed_design`) around the calls,
+    not by the numerics: ``compile`` (compiling the loop here; 0 when it was already compiled in this
+    process), ``steps`` (running the loop), ``estimate`` (the final design on independent samples),
+    ``total`` (all of it, from the compile to the result: recipe.json's
+    ``robust_comparison.cost_s.robust_optimisation``)."""
+
+    compile: float
+    steps: float
+    estimate: float
+    total: float
 
 
 def schedule(kind: str, learning_rate, steps: int):
@@ -322,15 +335,13 @@ def values_of(rp: RobustProblem, tol: Tolerances, u0, seed: int, learning_rate: 
 def _compiled(rp: RobustProblem, steps: int, kind: str, values: LoopValues):
     """The loop compiled ahead of time for ``values`` (their shapes): a
     :class:`softjax.core.cache.Program` keyed by the robust problem's structure, the steps and the
-    schedule (kept on disk), compiled once per process; returns (callable of values, compile seconds
-    spent here)."""
+    schedule (kept on disk), compiled once per process; returns (callable of values, whether it was
+    compiled here: False when already compiled in this process)."""
     key = ("robust_stochastic", rp.structure(), int(steps), kind, AVERAGE_TAIL, CLIP_NORM, FINAL_RATE)
     name = ("robust_stochastic", int(steps), kind)
     done = memoised((rp, name))
     prog = memo(key, lambda: Program(loop(rp, steps, kind), key, "robust_stochastic"))
-    t0 = time.perf_counter()
-    exe = compiled(rp, name, lambda: prog.compiled(values))
-    return exe, 0.0 if done else time.perf_counter() - t0
+    return compiled(rp, name, lambda: prog.compiled(values)), not done
 
 
 def plateau(loss) -> tuple[bool, float, float, int]:
@@ -355,7 +366,7 @@ def plateau(loss) -> tuple[bool, float, float, int]:
 def robust_design(problem, U0, tol: Tolerances, verbose=None, batch: int | None = None,
                   seed: int | None = None) -> StochasticResult:
     """Minimise the expected squared error of ``problem`` over the tolerances by Adam on fresh samples
-    (see the module docstring). Eager.
+    (see the module docstring). Eager. :func:`timed_design` without its :class:`Timing`.
 
     Parameters
     ----------
@@ -375,6 +386,24 @@ def robust_design(problem, U0, tol: Tolerances, verbose=None, batch: int | None 
     -------
     StochasticResult
     """
+    return timed_design(problem, U0, tol, verbose, batch, seed)[0]
+
+
+def timed_design(problem, U0, tol: Tolerances, verbose=None, batch: int | None = None,
+                 seed: int | None = None) -> tuple[StochasticResult, Timing]:
+    """:func:`robust_design`, and the seconds of its parts, measured here around the calls (the driver
+    of the mode: compile the loop, run it, estimate the final design, judge it).
+
+    Parameters
+    ----------
+    problem, U0, tol, verbose, batch, seed
+        As in :func:`robust_design`.
+
+    Returns
+    -------
+    (StochasticResult, Timing)
+        The numerical result (no timing) and the :class:`Timing` of the run.
+    """
     rp = RobustProblem.of(problem, tol, "stochastic", batch, seed)
     steps, kind = int(tol.robust_steps), str(tol.robust_schedule)
     sd = int(tol.robust_seed if seed is None else seed)
@@ -391,27 +420,50 @@ def robust_design(problem, U0, tol: Tolerances, verbose=None, batch: int | None 
     t_all = time.perf_counter()
     with Heartbeat(verbose, "compiling the stochastic design loop (first run; cached afterwards)",
                    "compiled in {s:.1f} s", short="compiling"):
-        exe, compile_s = _compiled(rp, steps, kind, values)
+        exe, fresh = _compiled(rp, steps, kind, values)
+    compile_s = time.perf_counter() - t_all if fresh else 0.0
     t0 = time.perf_counter()
     with Heartbeat(verbose, f"running {steps} steps (one compiled scan)", "done in {s:.1f} s",
                    short="iterating"):
         out = jax.tree_util.tree_map(np.asarray, jax.block_until_ready(exe(values)))
-    run_s = time.perf_counter() - t0
-
-    # the final design on independent samples (another key), by the tolerance analysis' own program
+    steps_s = time.perf_counter() - t0
     t0 = time.perf_counter()
-    x = np.asarray(to_bounded(problem.variables, jnp.asarray(out.u)))
+    ev, e, E = estimate(problem, tol, out.u, sd)
+    estimate_s = time.perf_counter() - t0
+    res = _result(rp, problem, out, ev, e, E, steps, kind, lr, sd)
+    timing = Timing(compile_s, steps_s, estimate_s, time.perf_counter() - t_all)
+    if verbose is not None:
+        verbose(f"  Adam: {res.opt.message[0]} ({timing.total:.1f} s: compiling {timing.compile:.1f} s, "
+                f"{steps} steps {timing.steps:.1f} s, estimate {timing.estimate:.1f} s)")
+    return res, timing
+
+
+def estimate(problem, tol: Tolerances, u, seed: int):
+    """The design ``u`` (n,) unconstrained on ``tol.samples`` independent samples (the third key of
+    :func:`keys` of ``seed``), by the tolerance analysis' own Monte Carlo program. Eager.
+
+    Returns
+    -------
+    (Evaluation, ndarray, int)
+        The nominal problem's evaluation of the design (delta = 0, NumPy), sum r^2 of every feasible
+        sample, and the number of samples drawn.
+    """
+    x = np.asarray(to_bounded(problem.variables, jnp.asarray(u)))
     ev = jax.tree_util.tree_map(lambda a: a[0], evaluate_designs(problem, x[None]))
     comps = components(tol, problem.actuator)
     E = int(tol.samples)
-    D = np.asarray(draw(jnp.asarray(keys(sd)[2]), jnp.asarray(comps.mean), jnp.asarray(comps.spread),
+    D = np.asarray(draw(jnp.asarray(keys(seed)[2]), jnp.asarray(comps.mean), jnp.asarray(comps.spread),
                         jnp.asarray(comps.uniform), E))
     mc = monte_carlo(problem, ev, D)
-    e = np.sum(mc.residuals[mc.feasible] ** 2, axis=1)
+    return ev, np.sum(mc.residuals[mc.feasible] ** 2, axis=1), E
+
+
+def _result(rp, problem, out: LoopOutput, ev, e, E: int, steps: int, kind: str, lr: float,
+            sd: int) -> StochasticResult:
+    """The :class:`StochasticResult` of a finished loop ``out`` and its estimate (``ev``, the feasible
+    samples' sum r^2 ``e`` of ``E`` drawn): the outcome judged on the loss record (:func:`plateau`)."""
     est = float(e.mean()) if e.size else float("nan")
     se = float(e.std(ddof=1) / math.sqrt(e.size)) if e.size > 1 else float("nan")
-    eval_s = time.perf_counter() - t0
-
     F, G = out.loss, out.grad
     ok, change, se_change, W = plateau(F)
     g_tail = float(np.linalg.norm(np.mean(G[-W:], axis=0)))
@@ -436,18 +488,13 @@ def robust_design(problem, U0, tol: Tolerances, verbose=None, batch: int | None 
                f"{PLATEAU_SE:g} standard errors {PLATEAU_SE * se_change:.2g}")
         msg = f"NOT CONVERGED (step limit {steps} reached; {why}), {tail}"
     gn = np.linalg.norm(G, axis=1)
-    wall = time.perf_counter() - t_all
     opt = OptResult(
         out.u[None], np.array([est]), np.array([g_tail]), steps, steps * rp.K + rp.K,
-        [(int(t), float(F[t]), float(gn[t])) for t in range(steps)], wall, OPTIMISER, 0,
+        [(int(t), float(F[t]), float(gn[t])) for t in range(steps)], OPTIMISER, 0,
         np.array([status == "converged"]), ("max_iter",), (status,), (crit,), np.array([rel]),
         np.array([steps]), (msg,), None,
     )
     settings = StochasticSettings(rp.K, steps, lr, kind, FINAL_RATE if kind != "constant" else 1.0, CLIP_NORM,
                                   _average_from(steps), sd)
-    if verbose is not None:
-        verbose(f"  Adam: {msg} ({wall:.1f} s: compiling {compile_s:.1f} s, {steps} steps {run_s:.1f} s, "
-                f"estimate {eval_s:.1f} s)")
     return StochasticResult(rp, opt, ev, out.u_last, F, G, out.learning_rate,
-                            float(out.reference_loss), est, se, E, int(e.size), settings, compile_s,
-                            run_s, eval_s)
+                            float(out.reference_loss), est, se, E, int(e.size), settings)
