@@ -172,7 +172,7 @@ def test_source_requirement_set_replaces_only_its_keys():
     for k in ("width_range_mm", "min_straight_length_mm", "shared_width", "fingers", "thumb_length_mm"):
         assert getattr(src, k) == getattr(base, k), k
     # rule "source": the requirement is the given bend, the governing joint the largest angle
-    from softjax.glove.designer import required_bend
+    from softjax.glove.design import required_bend
 
     idx = src.fingers[0]
     assert required_bend(idx, "source", 2.07) == (2.07, "PIP")
@@ -180,7 +180,7 @@ def test_source_requirement_set_replaces_only_its_keys():
 
 
 def test_per_joint_max_bending_lengths(tmp_path):
-    from softjax.glove.designer import required_bend
+    from softjax.glove.design import required_bend
 
     # the longest MCP segment the hand leaves room for, per joint: the governing joint moves to the MCP
     links = "link_lengths_mm = [89.0, 46.0, 27.0, 26.0]"

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from softjax.core.errors import DesignFileError
-from softjax.glove import designer as gd
+from softjax.glove import design as gd
 from softjax.glove import file as gf
 from softjax.glove import thumb as th
 
@@ -191,7 +191,7 @@ def test_thumb_figure_draws_the_twisting_thumb_against_its_target(twist, tmp_pat
 
     from softjax.cli import glove as cli_glove
     from softjax.cli._common import save_figures
-    from softjax.glove.designer import ThumbDesign
+    from softjax.glove.design import ThumbDesign
     from softjax.plots import use_agg
 
     use_agg()
@@ -237,7 +237,7 @@ def test_thumb_figure_without_twist_is_the_plain_arc(twist):
     import matplotlib.pyplot as plt
 
     from softjax.cli import glove as cli_glove
-    from softjax.glove.designer import ThumbDesign
+    from softjax.glove.design import ThumbDesign
     from softjax.plots import use_agg
 
     use_agg()
@@ -256,7 +256,7 @@ def test_thumb_figure_without_twist_is_the_plain_arc(twist):
 def test_overview_side_view_has_the_thumbs_target_band(twist):
     import matplotlib.pyplot as plt
 
-    from softjax.glove.designer import ThumbDesign
+    from softjax.glove.design import ThumbDesign
     from softjax.plots import glove as gp
     from softjax.plots import use_agg
 

@@ -227,7 +227,7 @@ class TwistThumbDesign(NamedTuple):
     OperatingPoint it works at); twisting and plain (:class:`ThumbEval`: the optimised thumb, and the
     plain bending thumb, wale 0 and the finger rule's lengths); status, converged, objective (sum r^2),
     iterations of the least squares. No timing: the caller measures the seconds
-    (:func:`softjax.glove.designer.design_glove`, ``GloveDesign.timing``)."""
+    (:func:`softjax.glove.design.design_glove`, ``GloveDesign.timing``)."""
 
     targets: object
     op: object
