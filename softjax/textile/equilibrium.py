@@ -63,6 +63,7 @@ import jax.numpy as jnp
 from softjax.core import contract
 from softjax.core.continuation import LimitPoint, first_maximum, path
 from softjax.core.contract import jit_with_options
+from softjax.core.solver import Solution, linear_solve, solve_along
 from softjax.core.solver import attach as _attach
 from softjax.core.solver import solve as _root
 from softjax.textile.model import (
@@ -141,6 +142,61 @@ def _path_y(params, v_ratios, opts: Options):
     return path(_vres(opts), ref, (params, v_ratios[0]), lambda a, v: (a[0], v), v_ratios, opts.solver)
 
 
+def _predict(y1, s1, t1, y2, s2, n_ok, s):
+    """The quadratic predictor of :func:`softjax.core.continuation.path` (the same expression, so
+    that the samples :func:`_path_to_decrease` solves are that path's)."""
+    h, d = s - s1, s2 - s1
+    quad = (n_ok >= 2) & (d != 0)
+    c = (y2 - y1 - t1 * d) / jnp.where(quad, d * d, 1.0)
+    extrap = y1 + t1 * h + jnp.where(quad, c * h * h, 0.0)
+    return jnp.where((n_ok >= 1) & jnp.all(jnp.isfinite(extrap)), extrap, y1)
+
+
+def _path_to_decrease(params, v_ratios, opts: Options):
+    """:func:`_path_y` up to its first sampled decrease of the load (or first failed solve), and the
+    tangents dy/dv there: ``(Solution (m,), tangents (m, n))``.
+
+    The samples it solves are those of the scan (the same predictor and solve); the ones after the
+    stop are not solved (``converged`` False, ``y`` the last state, no derivatives): nothing past the
+    first decrease enters the ramp (its limit search brackets the maximum by the samples around that
+    decrease, and :func:`_context` replaces the rest of the path by the limit point). The loop runs
+    without derivatives; the implicit ones are attached to every sample from its own Jacobian."""
+    vres = _vres(opts)
+    fixed = jax.lax.stop_gradient(params)
+    y0 = _system_y(jnp.array(REFERENCE), opts)
+    m, n = v_ratios.shape[0], y0.shape[0]
+    z = jnp.zeros((), float)
+
+    def cond(c):
+        return (c[0] < m) & ~c[1]
+
+    def body(c):
+        k, _, y1, s1, t1, y2, s2, n_ok, L1, Y, C, RN, IT, JS, TS = c
+        s = v_ratios[k]
+        sol, t = solve_along(vres, _predict(y1, s1, t1, y2, s2, n_ok, s), (fixed, v_ratios[0]),
+                             lambda a, v: (a[0], v), s, opts.solver)
+        ok = sol.converged
+        ok_t = ok & jnp.all(jnp.isfinite(t))
+        L = _load(sol.y, fixed, opts)
+        stop = ~ok | ((k >= 1) & (L < L1))
+        return (k + 1, stop, jnp.where(ok, sol.y, y1), jnp.where(ok, s, s1),
+                jnp.where(ok_t, t, jnp.where(ok, 0.0, t1)), jnp.where(ok, y1, y2), jnp.where(ok, s1, s2),
+                n_ok + ok.astype(jnp.int32), L, Y.at[k].set(sol.y), C.at[k].set(ok),
+                RN.at[k].set(sol.residual_norm), IT.at[k].set(sol.iterations), JS.at[k].set(sol.jacobian),
+                TS.at[k].set(t))
+
+    init = (jnp.asarray(0), jnp.asarray(False), y0, v_ratios[0], jnp.zeros_like(y0), y0, v_ratios[0],
+            jnp.asarray(0, jnp.int32), z, jnp.zeros((m, n)) + y0, jnp.zeros(m, bool), jnp.full(m, jnp.inf),
+            jnp.zeros(m, jnp.int32), jnp.zeros((m, n, n)) + jnp.eye(n), jnp.zeros((m, n)))
+    out = jax.lax.while_loop(cond, body, init)
+    k_end, Y, C, RN, IT, JS, TS = out[0], *out[9:]
+    done = jnp.arange(m) < k_end
+    Y = jnp.where(done[:, None], Y, out[2])  # the unsolved tail: the last converged state
+    TS = jnp.where(jnp.all(jnp.isfinite(TS), axis=1)[:, None], TS, 0.0)
+    ys = jax.vmap(lambda y, v, J: _attach(vres, y, (params, v), J))(Y, v_ratios, JS)
+    return Solution(ys, C, RN, IT, JS), TS
+
+
 def volume_path(params: TextileParams, v_ratios=None, *, opts: Options = Options()) -> TextileState:
     """Volume-controlled states at V/(pi Ri^2 L) = ``v_ratios``, increasing from 1, warm-started.
 
@@ -172,13 +228,70 @@ def volume_path(params: TextileParams, v_ratios=None, *, opts: Options = Options
         sols.y, sols.converged, sols.residual_norm, sols.iterations, loaded)
 
 
-def _limit(params, opts: Options, v_ratios, sols):
+def _path_tangent(J):
+    """dy/dv (n,) at a volume-path state from its Jacobian ``J`` = dR/dy: the control v enters only
+    the last (volume) equation, with coefficient -1, so J dy/dv = -dR/dv = e_last (no derivatives)."""
+    J = jax.lax.stop_gradient(J)
+    return linear_solve(J, jnp.zeros(J.shape[-1], J.dtype).at[-1].set(1.0))
+
+
+def _hermite_basis(u):
+    """The cubic Hermite basis on [0, 1] at u: (h00, h10, h01, h11)."""
+    u2, u3 = u * u, u * u * u
+    return 2 * u3 - 3 * u2 + 1, u3 - 2 * u2 + u, 3 * u2 - 2 * u3, u3 - u2
+
+
+def _hermite_y(u, h, ya, ta, yb, tb):
+    """The cubic Hermite in v between path states ``ya``, ``yb`` (tangents dy/dv ``ta``, ``tb``, the
+    interval's width ``h``) at the fraction ``u`` of the interval."""
+    h00, h10, h01, h11 = _hermite_basis(u)
+    return h00 * ya + h10 * h * ta + h01 * yb + h11 * h * tb
+
+
+def _hermite_dy(u, h, ya, ta, yb, tb):
+    """d/dv of :func:`_hermite_y` at the fraction ``u`` of the interval."""
+    u2 = u * u
+    d00, d10, d11 = 6 * u2 - 6 * u, 3 * u2 - 4 * u + 1, 3 * u2 - 2 * u
+    return d00 * (ya - yb) / h + d10 * ta + d11 * tb
+
+
+def _invert_hermite(p, u0, h, Pa, ga, Pb, gb, n_iter: int = 6):
+    """u in [0, 1] with the cubic Hermite of the load (values ``Pa``, ``Pb``, slopes dP/dv ``ga``,
+    ``gb`` on an interval of width ``h``) equal to ``p``: Newton on the cubic from ``u0`` (the linear
+    estimate), kept inside [0, 1] (a start for the pressure solve; scalar work, no model evaluation)."""
+    def step(_, u):
+        h00, h10, h01, h11 = _hermite_basis(u)
+        f = h00 * Pa + h10 * h * ga + h01 * Pb + h11 * h * gb - p
+        u2 = u * u
+        df = (6 * u2 - 6 * u) * (Pa - Pb) + (3 * u2 - 4 * u + 1) * h * ga + (3 * u2 - 2 * u) * h * gb
+        du = jnp.where(df > 0, f / jnp.where(df > 0, df, 1.0), 0.0)
+        return jnp.clip(u - du, 0.0, 1.0)
+
+    return jax.lax.fori_loop(0, n_iter, step, u0, unroll=True)
+
+
+def _slopes(params, opts: Options, ys, tangents):
+    """dP/dv (m,) of the ``definition``'s load along the path (no derivatives): grad P . dy/dv."""
+    return jax.vmap(lambda y, t: jax.jvp(lambda y_: _load(y_, params, opts), (y,), (t,))[1])(
+        jax.lax.stop_gradient(ys), tangents)
+
+
+def _limit(params, opts: Options, v_ratios, sols, tangents):
     loads = jax.vmap(lambda y: _load(y, params, opts))(sols.y)
     vres = _vres(opts)
+    ys = jax.lax.stop_gradient(sols.y)
+    m = v_ratios.shape[0]
 
     def load_of_control(s):
-        guess = jax.vmap(lambda col: jnp.interp(s, v_ratios, col), in_axes=1)(sols.y)
-        sol = _root(vres, jax.lax.stop_gradient(guess), (params, s), opts.solver)
+        # the start: the cubic Hermite of the path in v on the sample interval holding s
+        s0 = jax.lax.stop_gradient(s)
+        k = jnp.clip(jnp.searchsorted(v_ratios, s0) - 1, 0, m - 2)
+        h = v_ratios[k + 1] - v_ratios[k]
+        u = jnp.clip((s0 - v_ratios[k]) / h, 0.0, 1.0)
+        guess = _hermite_y(u, h, ys[k], tangents[k], ys[k + 1], tangents[k + 1])
+        lin = jax.vmap(lambda col: jnp.interp(s0, v_ratios, col), in_axes=1)(ys)
+        guess = jnp.where(jnp.all(jnp.isfinite(guess)), guess, lin)
+        sol = _root(vres, guess, (params, s), opts.solver)
         return _load(sol.y, params, opts), sol.y, sol.converged
 
     def attach(s, y):
@@ -194,12 +307,14 @@ class _PathContext(NamedTuple):
     loads: jax.Array  # (m,)
     ys: jax.Array  # (m, 6), or (m, 5) for the untwisted system (opts.twist False)
     limit: LimitPoint
+    dy: jax.Array  # (m, n) dy/dv at the entries of ys (no derivatives): the Hermite starts
+    slopes: jax.Array  # (m,) dP/dv there (no derivatives)
 
 
 def _context(params, opts: Options) -> _PathContext:
     v_ratios = _v_ratios(opts)
-    sols = _path_y(params, v_ratios, opts)
-    lp, loads = _limit(params, opts, v_ratios, sols)
+    sols, tangents = _path_to_decrease(params, v_ratios, opts)
+    lp, loads = _limit(params, opts, v_ratios, sols, tangents)
     valid = jnp.cumprod(sols.converged.astype(jnp.int32)).astype(bool)
     last = jnp.max(jnp.where(valid, jnp.arange(v_ratios.shape[0]), 0))
     v_end = jnp.where(lp.found, lp.control, v_ratios[last])
@@ -208,7 +323,22 @@ def _context(params, opts: Options) -> _PathContext:
     v = jnp.where(rising, v_ratios, v_end)
     loads = jnp.where(rising, loads, lp.load)
     ys = jnp.where(rising[:, None], sols.y, y_end)
-    return _PathContext(v, loads, ys, lp._replace(control=v_end, y=y_end))
+    # dy/dv and dP/dv at the end state: of the last converged sample, or at a found maximum dP/dv = 0
+    # and dy/dv the derivative of the path's cubic Hermite on the sample interval holding it (no
+    # model evaluation; the samples past the maximum are on the path)
+    m = v_ratios.shape[0]
+    v_end0 = jax.lax.stop_gradient(v_end)
+    k = jnp.clip(jnp.searchsorted(v_ratios, v_end0) - 1, 0, m - 2)
+    h = v_ratios[k + 1] - v_ratios[k]
+    ys0 = jax.lax.stop_gradient(sols.y)
+    t_lim = _hermite_dy(jnp.clip((v_end0 - v_ratios[k]) / h, 0.0, 1.0), h, ys0[k], tangents[k],
+                        ys0[k + 1], tangents[k + 1])
+    slopes = _slopes(params, opts, ys0, tangents)
+    t_end = jnp.where(lp.found, t_lim, tangents[last])
+    g_end = jnp.where(lp.found, 0.0, slopes[last])
+    dy = jnp.where(rising[:, None], tangents, t_end)
+    slopes = jnp.where(rising, slopes, g_end)
+    return _PathContext(v, loads, ys, lp._replace(control=v_end, y=y_end), dy, slopes)
 
 
 def limit_pressure(params: TextileParams, *, opts: Options = Options()) -> LimitPoint:
@@ -259,7 +389,13 @@ def _solve_on_branch(params, pressure, opts: Options, ctx: _PathContext, limit=N
     i = jnp.maximum(j - 1, 0)
     dp = ctx.loads[j] - ctx.loads[i]
     t = jnp.where(dp > 0, (pressure - ctx.loads[i]) / jnp.where(dp > 0, dp, 1.0), 1.0)
-    guess = jax.lax.stop_gradient(ctx.ys[i] + t * (ctx.ys[j] - ctx.ys[i]))
+    linear = ctx.ys[i] + t * (ctx.ys[j] - ctx.ys[i])
+    # the start: the cubic Hermite of the path in v at the v where the cubic Hermite of P(v) on the
+    # bracket equals the pressure (values and slopes dP/dv at both ends; the linear estimate else)
+    h = ctx.v[j] - ctx.v[i]
+    u = _invert_hermite(pressure, t, h, ctx.loads[i], ctx.slopes[i], ctx.loads[j], ctx.slopes[j])
+    cubic = _hermite_y(u, h, ctx.ys[i], ctx.dy[i], ctx.ys[j], ctx.dy[j])
+    guess = jax.lax.stop_gradient(jnp.where(jnp.all(jnp.isfinite(cubic)), cubic, linear))
     # above the path's maximum there is no state on the loaded branch: no Newton solve is attempted
     # (one would run to its iteration limit). The solve is made at the path's first sample instead,
     # from that sample (a root with a regular Jacobian: no step, finite implicit derivatives), and the
